@@ -1,0 +1,50 @@
+# Stability margins from piloted 3-2-1-1 inputs.  `make reports FLIGHT=8`, `make test`.
+PYTHON ?= python3
+VENV   := .venv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+DATA   ?= data
+OUT    ?= reports
+FLIGHT ?= 8
+SEED   ?= 0
+
+.PHONY: setup data reports campaign evidence test bench clean check-pango
+
+setup: $(STAMP)
+
+$(STAMP): pyproject.toml
+	@$(PYTHON) -c 'import sys; sys.exit(0 if sys.version_info >= (3, 11) else "Python >= 3.11 is needed (found " + sys.version.split()[0] + ")")'
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e '.[dev]'
+	@touch $(STAMP)
+
+# WeasyPrint needs Pango from the system; say what to install instead of a stack trace.
+check-pango: $(STAMP)
+	@$(PY) -m pipeline.pdf --check || { \
+	  echo "PDF output needs the Pango library: on Debian/Ubuntu 'apt-get install libpango-1.0-0 libpangoft2-1.0-0'"; \
+	  echo "(on macOS 'brew install pango'); HTML reports are still written."; exit 1; }
+
+$(DATA)/.campaign: $(STAMP)
+	$(VENV)/bin/margins simulate --out $(DATA) --seed $(SEED)
+	@touch $@
+
+data: $(DATA)/.campaign
+
+reports: $(DATA)/.campaign check-pango
+	$(VENV)/bin/margins run --flight $(FLIGHT) --data $(DATA) --out $(OUT)
+
+campaign: $(DATA)/.campaign check-pango
+	$(VENV)/bin/margins campaign --data $(DATA) --out $(OUT)
+
+evidence: $(DATA)/.campaign
+	$(VENV)/bin/margins evidence --flight $(FLIGHT) --data $(DATA) --out $(OUT)
+
+test: $(STAMP)
+	$(PY) -m pytest
+
+bench: $(STAMP)
+	$(PY) -m benchmarks
+
+clean:
+	rm -rf $(VENV) $(DATA) $(OUT) benchmarks/results build *.egg-info

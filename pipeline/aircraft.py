@@ -1,0 +1,366 @@
+"""Aircraft definition: load and validate ``configs/aircraft/<name>.toml``.
+
+The TOML contract is DESIGN.md §5.  Everything numerical downstream (the exact
+sampled-data loop, the simulator, Method III) reads the aircraft through the
+objects defined here, never through the raw TOML.
+"""
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+#: Names of the short-period parameters, in the order of the paper's X vector
+#: (eqs. 2-3).  The TOML model tables use exactly these keys.
+PARAM_NAMES: tuple[str, ...] = ("K_q", "z_th2", "a", "b", "K_nz", "z_h2", "z_h3")
+
+#: Standard gravity, m/s^2 (DESIGN.md §3).
+G0 = 9.80665
+
+
+class AircraftConfigError(ValueError):
+    """An aircraft TOML that breaks the contract; the message names file and key."""
+
+
+@dataclass(frozen=True)
+class TransferFunction:
+    """A SISO transfer function given by polynomial coefficients.
+
+    Attributes
+    ----------
+    num, den : tuple of float
+        Coefficients in descending powers of ``s`` (``domain="s"``) or of ``z``
+        (``domain="z"``).
+    domain : {"s", "z"}
+        Continuous (``s``) or discrete at the FCS frame time (``z``).
+    """
+
+    num: tuple[float, ...]
+    den: tuple[float, ...]
+    domain: str = "s"
+
+    def discrete(self, dt: float) -> "TransferFunction":
+        """The form the flight computer runs at frame time ``dt`` (s).
+
+        A ``z`` function is returned as is.  An ``s`` function is mapped with the
+        Tustin (bilinear) transform: a continuous controller or stick filter
+        given in ``s`` is, in the aircraft, code running at the FCS rate, and the
+        simulator and the exact loop must see the same code.
+        """
+        if self.domain == "z":
+            return self
+        # s = (2/dt)(z-1)/(z+1); multiply through by (z+1)^n, n = deg(den), so that no
+        # spurious pole-zero pair appears (scipy's cont2discrete adds one at z = 1 for a
+        # static gain)
+        n = len(self.den) - 1
+        k = 2.0 / dt
+
+        def sub(c):
+            c = np.asarray(c, dtype=float)
+            m = len(c) - 1
+            out = np.zeros(n + 1)
+            for i, ci in enumerate(c):  # ci * s^(m-i)
+                p = m - i
+                term = ci * k**p * np.polymul(np.poly1d([1.0, -1.0]) ** p, np.poly1d([1.0, 1.0]) ** (n - p))
+                term = np.atleast_1d(np.asarray(term, dtype=float))
+                out[n + 1 - len(term):] += term
+            return out
+
+        numd, dend = sub(self.num), sub(self.den)
+        numd, dend = numd / dend[0], dend / dend[0]
+        return TransferFunction(tuple(float(c) for c in numd), tuple(float(c) for c in dend), "z")
+
+    def freqresp(self, f_hz, dt: float | None = None) -> np.ndarray:
+        """Complex response at frequencies ``f_hz`` (Hz).
+
+        ``z`` functions are evaluated exactly at ``z = exp(j w dt)``; ``s``
+        functions at ``s = j w``.
+        """
+        w = 2 * np.pi * np.asarray(f_hz, dtype=float)
+        if self.domain == "z":
+            if dt is None:
+                raise ValueError("a z-domain transfer function needs dt")
+            x = np.exp(1j * w * dt)
+        else:
+            x = 1j * w
+        return np.polyval(self.num, x) / np.polyval(self.den, x)
+
+    def dc_gain(self) -> float:
+        x = 1.0 if self.domain == "z" else 0.0
+        return float(np.polyval(self.num, x) / np.polyval(self.den, x))
+
+
+@dataclass(frozen=True)
+class ShortPeriod:
+    """Short-period transfer-function parameters (DESIGN.md §3, eqs. 2-4).
+
+    ``P_q(s) = K_q (s + z_th2) / (s^2 + a s + b)`` (deg/s per deg of elevon) and
+    ``P_nzcg(s) = K_nz (s + z_h2)(s + z_h3) / (s^2 + a s + b)`` (g per deg).
+    ``b < 0`` is an unstable airframe.
+    """
+
+    K_q: float  #: pitch-rate gain, (deg/s)/deg
+    z_th2: float  #: pitch-rate numerator zero, 1/s
+    a: float  #: 2 zeta w_n, 1/s
+    b: float  #: w_n^2, 1/s^2 (negative: unstable)
+    K_nz: float  #: normal-acceleration gain at the CG, g/deg
+    z_h2: float  #: first Nz numerator zero, 1/s
+    z_h3: float  #: second Nz numerator zero, 1/s
+
+    def as_vector(self) -> np.ndarray:
+        return np.array([getattr(self, n) for n in PARAM_NAMES], dtype=float)
+
+    @classmethod
+    def from_vector(cls, x) -> "ShortPeriod":
+        return cls(*(float(v) for v in x))
+
+    def as_dict(self) -> dict[str, float]:
+        return {n: float(getattr(self, n)) for n in PARAM_NAMES}
+
+    @property
+    def unstable_root(self) -> float:
+        """Largest real part of the short-period roots, 1/s."""
+        return float(np.max(np.roots([1.0, self.a, self.b]).real))
+
+    @property
+    def time_to_double_s(self) -> float:
+        """Time to double amplitude of the divergent mode, s (inf if stable)."""
+        p = self.unstable_root
+        return math.log(2.0) / p if p > 0 else math.inf
+
+
+@dataclass(frozen=True)
+class ModelTable:
+    """Short-period look-up table over Mach x altitude (bilinear)."""
+
+    mach: np.ndarray
+    alt_ft: np.ndarray
+    values: dict[str, np.ndarray]  #: name -> array (len(mach), len(alt_ft))
+
+    def at(self, mach: float, alt_ft: float) -> ShortPeriod:
+        """Bilinear interpolation at (``mach``, ``alt_ft``), clamped to the table edge."""
+        from scipy.interpolate import RegularGridInterpolator
+
+        pt = np.array([[np.clip(mach, self.mach[0], self.mach[-1]),
+                        np.clip(alt_ft, self.alt_ft[0], self.alt_ft[-1])]])
+        out = {}
+        for n in PARAM_NAMES:
+            f = RegularGridInterpolator((self.mach, self.alt_ft), self.values[n], method="linear")
+            out[n] = float(f(pt)[0])
+        return ShortPeriod(**out)
+
+    def contains(self, mach: float, alt_ft: float) -> bool:
+        return bool(self.mach[0] <= mach <= self.mach[-1] and self.alt_ft[0] <= alt_ft <= self.alt_ft[-1])
+
+
+@dataclass(frozen=True)
+class Controller:
+    """Feedback paths of one undercarriage configuration (negative feedback, DESIGN.md §2)."""
+
+    q: TransferFunction  #: deg of P2 per deg/s of pitch rate
+    nz: TransferFunction  #: deg of P2 per g of normal acceleration
+
+
+@dataclass(frozen=True)
+class Bounds:
+    """Method III bound rules (DESIGN.md §3); the paper's by default."""
+
+    lower_factor: float = 0.8  #: lower bound = lower_factor * x0 (sign-aware) for the first six parameters
+    upper_factor: float = 1.2  #: upper bound = upper_factor * x0 (sign-aware)
+    b_scale: float = 1.0 / 3.0  #: b bounds are b_scale * b0 + b_lower_offset ... b_scale * b0 + b_upper_offset
+    b_lower_offset: float = -3.0  #: paper: b0/3 - 3
+    b_upper_offset: float = 17.0  #: paper: b0/3 + 17
+
+    def around(self, x0: ShortPeriod) -> tuple[np.ndarray, np.ndarray]:
+        """Lower and upper bound vectors (XLB, XUB) about the table value ``x0``."""
+        v = x0.as_vector()
+        lo = np.empty(7)
+        hi = np.empty(7)
+        for i, n in enumerate(PARAM_NAMES):
+            if n == "b":
+                lo[i] = self.b_scale * v[i] + self.b_lower_offset
+                hi[i] = self.b_scale * v[i] + self.b_upper_offset
+            else:
+                p, m = self.upper_factor * v[i], self.lower_factor * v[i]
+                lo[i], hi[i] = min(p, m), max(p, m)
+        return lo, hi
+
+
+@dataclass(frozen=True)
+class Aircraft:
+    """A validated aircraft definition (DESIGN.md §5)."""
+
+    name: str
+    path: Path
+    sample_rate_hz: float  #: flight-control computer rate, Hz
+    delay_s: float  #: computation delay between P2 and the actuator, s
+    nz_offset_m: float  #: accelerometer distance ahead of the CG (x_s), m
+    actuator: TransferFunction  #: elevon actuator, deg/deg, continuous
+    controllers: dict[str, Controller]  #: "gear_up" / "gear_down"
+    stick_filter: TransferFunction  #: stick -> P1 (deg per stick unit)
+    models: dict[str, ModelTable]  #: "gear_up" / "gear_down"
+    bounds: Bounds = field(default_factory=Bounds)
+    channel_map: dict[str, str] = field(default_factory=dict)  #: raw log name -> contract name
+    raw: dict = field(default_factory=dict, repr=False)  #: the TOML as read
+
+    @property
+    def dt(self) -> float:
+        """FCS frame time, s."""
+        return 1.0 / self.sample_rate_hz
+
+    def config(self, gear_down: bool) -> str:
+        return "gear_down" if gear_down else "gear_up"
+
+    def controller(self, gear_down: bool) -> Controller:
+        return self.controllers[self.config(gear_down)]
+
+    def model_at(self, mach: float, alt_ft: float, gear_down: bool) -> ShortPeriod:
+        """Design-table short-period parameters at a flight condition."""
+        return self.models[self.config(gear_down)].at(mach, alt_ft)
+
+
+# --------------------------------------------------------------------------- loading
+
+
+def _get(d: dict, key: str, where: str, path: Path):
+    if not isinstance(d, dict) or key not in d:
+        have = ", ".join(sorted(d)) if isinstance(d, dict) else "nothing"
+        raise AircraftConfigError(f"{path}: missing key '{where}{key}' (found: {have})")
+    return d[key]
+
+
+def _number(v, where: str, path: Path, positive: bool = False) -> float:
+    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+        raise AircraftConfigError(f"{path}: '{where}' must be a finite number, got {v!r}")
+    if positive and v <= 0:
+        raise AircraftConfigError(f"{path}: '{where}' must be positive, got {v!r}")
+    return float(v)
+
+
+def _coeffs(v, where: str, path: Path) -> tuple[float, ...]:
+    if not isinstance(v, list) or not v:
+        raise AircraftConfigError(f"{path}: '{where}' must be a non-empty list of numbers")
+    out = tuple(_number(c, f"{where}[{i}]", path) for i, c in enumerate(v))
+    return out
+
+
+def _tf(d: dict, where: str, path: Path, default_domain: str | None = None) -> TransferFunction:
+    num = _coeffs(_get(d, "num", where + ".", path), where + ".num", path)
+    den = _coeffs(_get(d, "den", where + ".", path), where + ".den", path)
+    domain = d.get("domain", default_domain)
+    if domain not in ("s", "z"):
+        raise AircraftConfigError(f"{path}: '{where}.domain' must be \"s\" or \"z\", got {domain!r}")
+    if den[0] == 0:
+        raise AircraftConfigError(f"{path}: '{where}.den' leading coefficient is zero")
+    if len(num) > len(den):
+        raise AircraftConfigError(f"{path}: '{where}' is improper (num longer than den)")
+    return TransferFunction(num, den, domain)
+
+
+def _table(d: dict, where: str, path: Path) -> ModelTable:
+    mach = np.array(_coeffs(_get(d, "mach", where + ".", path), where + ".mach", path))
+    alt = np.array(_coeffs(_get(d, "alt_ft", where + ".", path), where + ".alt_ft", path))
+    for name, ax in (("mach", mach), ("alt_ft", alt)):
+        if len(ax) < 2 or np.any(np.diff(ax) <= 0):
+            raise AircraftConfigError(f"{path}: '{where}.{name}' must be strictly increasing with >= 2 points")
+    values = {}
+    for n in PARAM_NAMES:
+        rows = _get(d, n, where + ".", path)
+        try:
+            arr = np.array(rows, dtype=float)
+        except (TypeError, ValueError) as exc:
+            raise AircraftConfigError(f"{path}: '{where}.{n}' is not a numeric 2-D array") from exc
+        if arr.shape != (len(mach), len(alt)):
+            raise AircraftConfigError(
+                f"{path}: '{where}.{n}' has shape {arr.shape}, expected (len(mach), len(alt_ft)) = "
+                f"({len(mach)}, {len(alt)})")
+        if not np.all(np.isfinite(arr)):
+            raise AircraftConfigError(f"{path}: '{where}.{n}' has non-finite entries")
+        values[n] = arr
+    extra = set(d) - set(PARAM_NAMES) - {"mach", "alt_ft"}
+    if extra:
+        raise AircraftConfigError(
+            f"{path}: unknown key(s) in '{where}': {', '.join(sorted(extra))} "
+            f"(expected {', '.join(PARAM_NAMES)})")
+    return ModelTable(mach, alt, values)
+
+
+_TOP_KEYS = {"aircraft", "fcs", "sensor", "actuator", "controller", "stick_filter", "model",
+             "bounds", "channels", "simulator", "methods"}
+
+
+def load_aircraft(name_or_path: str | Path, aircraft_dir: str | Path = "configs/aircraft") -> Aircraft:
+    """Read and validate an aircraft TOML.
+
+    Parameters
+    ----------
+    name_or_path
+        A name (``"lca-like"``, looked up as ``<aircraft_dir>/<name>.toml``) or a path.
+    aircraft_dir
+        Directory of aircraft definitions.
+
+    Raises
+    ------
+    AircraftConfigError
+        With the file and the offending key in the message.
+    """
+    p = Path(name_or_path)
+    if p.suffix != ".toml":
+        p = Path(aircraft_dir) / f"{name_or_path}.toml"
+    if not p.is_file():
+        raise AircraftConfigError(f"{p}: aircraft definition not found")
+    try:
+        raw = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise AircraftConfigError(f"{p}: not valid TOML: {exc}") from exc
+    unknown = set(raw) - _TOP_KEYS
+    if unknown:
+        raise AircraftConfigError(
+            f"{p}: unknown top-level table(s) {', '.join(sorted(unknown))} "
+            f"(expected some of {', '.join(sorted(_TOP_KEYS))})")
+
+    fcs = _get(raw, "fcs", "", p)
+    fs = _number(_get(fcs, "sample_rate_hz", "fcs.", p), "fcs.sample_rate_hz", p, positive=True)
+    delay = _number(_get(fcs, "delay_s", "fcs.", p), "fcs.delay_s", p)
+    if delay < 0:
+        raise AircraftConfigError(f"{p}: 'fcs.delay_s' must be >= 0, got {delay}")
+    sensor = _get(raw, "sensor", "", p)
+    xs = _number(_get(sensor, "nz_offset_m", "sensor.", p), "sensor.nz_offset_m", p)
+    act = _tf(_get(raw, "actuator", "", p), "actuator", p, default_domain="s")
+    if act.domain != "s":
+        raise AircraftConfigError(f"{p}: 'actuator' must be continuous (domain \"s\")")
+
+    ctl_raw = _get(raw, "controller", "", p)
+    controllers = {}
+    for cfg in ("gear_up", "gear_down"):
+        c = _get(ctl_raw, cfg, "controller.", p)
+        controllers[cfg] = Controller(
+            q=_tf(_get(c, "q", f"controller.{cfg}.", p), f"controller.{cfg}.q", p),
+            nz=_tf(_get(c, "nz", f"controller.{cfg}.", p), f"controller.{cfg}.nz", p),
+        )
+    stick = _tf(_get(raw, "stick_filter", "", p), "stick_filter", p, default_domain="s")
+
+    model_raw = _get(raw, "model", "", p)
+    models = {cfg: _table(_get(model_raw, cfg, "model.", p), f"model.{cfg}", p)
+              for cfg in ("gear_up", "gear_down")}
+
+    b_raw = raw.get("bounds", {})
+    known_b = set(Bounds.__dataclass_fields__)
+    bad = set(b_raw) - known_b
+    if bad:
+        raise AircraftConfigError(
+            f"{p}: unknown key(s) in 'bounds': {', '.join(sorted(bad))} (expected {', '.join(sorted(known_b))})")
+    bounds = Bounds(**{k: _number(v, f"bounds.{k}", p) for k, v in b_raw.items()})
+
+    chan = raw.get("channels", {})
+    if not all(isinstance(k, str) and isinstance(v, str) for k, v in chan.items()):
+        raise AircraftConfigError(f"{p}: 'channels' must map raw channel names to contract names (strings)")
+
+    return Aircraft(
+        name=p.stem, path=p, sample_rate_hz=fs,
+        delay_s=delay, nz_offset_m=xs, actuator=act, controllers=controllers, stick_filter=stick,
+        models=models, bounds=bounds, channel_map=dict(chan), raw=raw,
+    )

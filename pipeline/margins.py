@@ -1,0 +1,273 @@
+"""Gain and phase margins of the broken loop beta (DESIGN.md §2).
+
+All crossings are found, none is assumed unique.  Two entry points:
+
+* :func:`model_margins` for a model (a callable beta(f)): a dense log grid up to
+  Nyquist, then every bracketed crossing is refined by Brent's method.
+* :func:`frd_margins` for a measured frequency response (Method I / II bins):
+  crossings between adjacent bins by linear interpolation of gain (dB) and
+  unwrapped phase, *counted and reported*: a noisy curve that crosses many
+  times is flagged, not silently reduced to one number (python-control #61).
+
+Conventions: critical point beta = -1; ``gm_db = -20 log10 |beta(w_pc)|`` at the
+smallest-margin phase crossover above the gain crossover (positive);
+``gm_lower_db`` at the crossover below it closest to 0 dB (negative);
+``pm_deg = 180 + angle(beta(w_gc))``, wrapped into (-180, 180], smallest over
+all gain crossovers.  python-control's ``stability_margins`` does not tell the
+two sides of an unstable airframe apart (#784), hence this module.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+from scipy.optimize import brentq
+
+
+@dataclass(frozen=True)
+class Crossing:
+    """One crossing of the broken-loop response."""
+
+    kind: str  #: "gain" (|beta| = 1) or "phase" (angle beta = -180 mod 360)
+    f_hz: float  #: frequency, Hz
+    gain_db: float  #: 20 log10 |beta|, dB
+    phase_deg: float  #: unwrapped phase of beta, deg
+
+
+@dataclass(frozen=True)
+class ExclusionZone:
+    """Nichols exclusion template about (-180 deg, 0 dB) (MIL-F-9490D / SAE AS94900 style).
+
+    ``shape`` is ``"rectangle"`` (|dB| < gain_db and |phase+180| < phase_deg),
+    ``"diamond"`` (sum of the normalised distances < 1) or ``"ellipse"``.
+    """
+
+    gain_db: float = 6.0  #: half-height of the zone, dB
+    phase_deg: float = 45.0  #: half-width of the zone, deg
+    shape: str = "rectangle"  #: "rectangle" | "diamond" | "ellipse"
+
+    def metric(self, gain_db, phase_deg) -> np.ndarray:
+        """Normalised distance to the zone boundary (< 1 inside the zone)."""
+        g = np.abs(np.asarray(gain_db, dtype=float)) / self.gain_db
+        p = np.abs(_wrap180(np.asarray(phase_deg, dtype=float) + 180.0)) / self.phase_deg
+        if self.shape == "rectangle":
+            return np.maximum(g, p)
+        if self.shape == "diamond":
+            return g + p
+        if self.shape == "ellipse":
+            return np.hypot(g, p)
+        raise ValueError(f"unknown exclusion-zone shape {self.shape!r}")
+
+    def outline(self, n: int = 200) -> tuple[np.ndarray, np.ndarray]:
+        """(phase_deg, gain_db) of the boundary, for figures."""
+        t = np.linspace(0, 2 * np.pi, n)
+        if self.shape == "rectangle":
+            ph = np.array([-1, 1, 1, -1, -1]) * self.phase_deg - 180.0
+            g = np.array([-1, -1, 1, 1, -1]) * self.gain_db
+            return ph, g
+        if self.shape == "diamond":
+            ph = np.array([-1, 0, 1, 0, -1]) * self.phase_deg - 180.0
+            g = np.array([0, -1, 0, 1, 0]) * self.gain_db
+            return ph, g
+        return self.phase_deg * np.cos(t) - 180.0, self.gain_db * np.sin(t)
+
+
+@dataclass(frozen=True)
+class ZoneCheck:
+    """Result of the exclusion-zone test."""
+
+    passed: bool  #: True when beta stays outside the zone over the checked band
+    min_metric: float  #: closest normalised approach (< 1: inside the zone)
+    f_hz: float  #: frequency of the closest approach, Hz
+    gain_db: float  #: loop gain there, dB
+    phase_deg: float  #: loop phase there (wrapped to (-360, 0]), deg
+
+
+@dataclass(frozen=True)
+class Margins:
+    """Stability margins of beta (DESIGN.md §2).  NaN where a margin does not exist."""
+
+    gm_db: float  #: upper gain margin, dB (how far the loop gain may rise)
+    wpc_hz: float  #: phase crossover of gm_db, Hz
+    gm_lower_db: float  #: lower gain margin, dB (negative: how far the gain may fall)
+    wpc_lower_hz: float  #: phase crossover of gm_lower_db, Hz
+    pm_deg: float  #: phase margin, deg (smallest over the gain crossovers)
+    wgc_hz: float  #: gain crossover of pm_deg, Hz
+    crossings: tuple[Crossing, ...] = field(default=())  #: every crossing found, in frequency order
+    zone: ZoneCheck | None = None  #: exclusion-zone check
+    status: str = "ok"  #: "ok" or a short reason
+
+    @property
+    def n_gain_crossings(self) -> int:
+        return sum(c.kind == "gain" for c in self.crossings)
+
+    @property
+    def n_phase_crossings(self) -> int:
+        return sum(c.kind == "phase" for c in self.crossings)
+
+
+def _wrap180(x):
+    """Wrap degrees into (-180, 180]."""
+    return 180.0 - np.mod(180.0 - np.asarray(x, dtype=float), 360.0)
+
+
+def _classify(crossings: list[Crossing]) -> tuple[float, float, float, float, float, float, str]:
+    gains = [c for c in crossings if c.kind == "gain"]
+    phases = [c for c in crossings if c.kind == "phase"]
+    status = []
+    if gains:
+        pms = [float(_wrap180(180.0 + c.phase_deg)) for c in gains]
+        i = int(np.argmin(pms))
+        pm, wgc = pms[i], gains[i].f_hz
+        # The upper/lower split uses the highest gain crossover: above it the loop
+        # gain only falls (the region of the ~3 Hz phase crossover).
+        w_split_hi = max(c.f_hz for c in gains)
+        w_split_lo = min(c.f_hz for c in gains)
+    else:
+        pm = wgc = math.nan
+        w_split_hi = w_split_lo = math.nan
+        status.append("no gain crossover")
+    up = [c for c in phases if gains and c.f_hz > w_split_hi]
+    lo = [c for c in phases if gains and c.f_hz < w_split_lo]
+    if up:
+        c = min(up, key=lambda c: -c.gain_db)
+        gm, wpc = -c.gain_db, c.f_hz
+    else:
+        gm = wpc = math.nan
+        if gains:
+            status.append("no phase crossover above the gain crossover")
+    if lo:
+        c = min(lo, key=lambda c: abs(c.gain_db))
+        gml, wpcl = -c.gain_db, c.f_hz
+    else:
+        gml = wpcl = math.nan
+    return gm, wpc, gml, wpcl, pm, wgc, "; ".join(status) or "ok"
+
+
+def _zone_check(f, beta, zone: ExclusionZone | None) -> ZoneCheck | None:
+    if zone is None:
+        return None
+    gdb = 20 * np.log10(np.abs(beta))
+    ph = np.degrees(np.angle(beta))
+    m = zone.metric(gdb, ph)
+    i = int(np.argmin(m))
+    return ZoneCheck(bool(m[i] >= 1.0), float(m[i]), float(f[i]), float(gdb[i]),
+                     float(np.mod(ph[i], -360.0) if ph[i] != 0 else 0.0))
+
+
+def model_margins(beta: Callable[[np.ndarray], np.ndarray], *, f_min_hz: float = 0.005,
+                  f_max_hz: float, n_grid: int = 4000, zone: ExclusionZone | None = ExclusionZone(),
+                  zone_band_hz: tuple[float, float] | None = None) -> Margins:
+    """Margins of a model loop, every crossing refined to machine precision.
+
+    Parameters
+    ----------
+    beta
+        Callable returning the complex broken-loop response at an array of Hz.
+    f_min_hz, f_max_hz
+        Search range, Hz (``f_max_hz`` is normally just below Nyquist).
+    n_grid
+        Log-spaced grid points used to bracket the crossings.
+    zone
+        Exclusion zone to check (None: no check).
+    zone_band_hz
+        Band of the zone check (default: the whole search range).
+    """
+    f = np.geomspace(f_min_hz, f_max_hz, n_grid)
+    b = beta(f)
+    mag = np.abs(b)
+    ph = np.unwrap(np.angle(b))
+    # put the low-frequency phase in (-360, 0] so that PM = 180 + phase reads naturally
+    ph = ph - 2 * np.pi * np.ceil(ph[0] / (2 * np.pi))
+    crossings: list[Crossing] = []
+
+    def refine(g: Callable[[float], float], i: int) -> float:
+        try:
+            return brentq(g, f[i], f[i + 1], xtol=1e-12, rtol=1e-12)
+        except ValueError:
+            return 0.5 * (f[i] + f[i + 1])
+
+    def at(fx: float) -> tuple[float, float]:
+        bx = complex(beta(np.array([fx]))[0])
+        # unwrapped phase continuous with the grid
+        j = min(np.searchsorted(f, fx), len(f) - 1)
+        p = np.angle(bx)
+        p += 2 * np.pi * np.round((ph[j] - p) / (2 * np.pi))
+        return 20 * math.log10(abs(bx)), math.degrees(p)
+
+    lg = np.log(mag)
+    for i in np.nonzero(np.sign(lg[:-1]) * np.sign(lg[1:]) < 0)[0]:
+        fx = refine(lambda x: math.log(abs(complex(beta(np.array([x]))[0]))), i)
+        crossings.append(Crossing("gain", fx, *at(fx)))
+    # phase crossover: angle = -180 mod 360  <=>  (phase + 180) / 360 integer
+    k = (ph + np.pi) / (2 * np.pi)
+    for i in np.nonzero(np.floor(k[:-1]) != np.floor(k[1:]))[0]:
+        target = np.pi * (2 * max(np.floor(k[i]), np.floor(k[i + 1])) - 1)
+
+        def g(x, i=i, target=target):
+            bx = complex(beta(np.array([x]))[0])
+            p = np.angle(bx)
+            p += 2 * np.pi * np.round((0.5 * (ph[i] + ph[i + 1]) - p) / (2 * np.pi))
+            return p - target
+
+        fx = refine(g, i)
+        crossings.append(Crossing("phase", fx, *at(fx)))
+    crossings.sort(key=lambda c: c.f_hz)
+    gm, wpc, gml, wpcl, pm, wgc, status = _classify(crossings)
+    if zone_band_hz is None:
+        zf, zb = f, b
+    else:
+        sel = (f >= zone_band_hz[0]) & (f <= zone_band_hz[1])
+        zf, zb = f[sel], b[sel]
+    return Margins(gm, wpc, gml, wpcl, pm, wgc, tuple(crossings), _zone_check(zf, zb, zone), status)
+
+
+def frd_margins(f_hz, beta, *, zone: ExclusionZone | None = ExclusionZone(),
+                max_crossings: int = 3) -> Margins:
+    """Margins of a measured frequency response (bins in increasing frequency).
+
+    Crossings are located between adjacent bins by linear interpolation in
+    (log f, dB, unwrapped phase).  If more than ``max_crossings`` gain or phase
+    crossings are found the curve is too noisy to be trusted: the margins are
+    still computed but ``status`` says how many crossings there were, so that a
+    noisy Method I / II estimate never passes silently as a clean one.
+    """
+    f = np.asarray(f_hz, dtype=float)
+    b = np.asarray(beta, dtype=complex)
+    ok = np.isfinite(b) & (np.abs(b) > 0)
+    f, b = f[ok], b[ok]
+    if len(f) < 2:
+        return Margins(*(math.nan,) * 6, (), None, "no usable frequency bins")
+    gdb = 20 * np.log10(np.abs(b))
+    ph = np.degrees(np.unwrap(np.angle(b)))
+    ph = ph - 360.0 * np.ceil(ph[0] / 360.0)
+    lf = np.log(f)
+    crossings: list[Crossing] = []
+    for i in np.nonzero(np.sign(gdb[:-1]) * np.sign(gdb[1:]) < 0)[0]:
+        t = gdb[i] / (gdb[i] - gdb[i + 1])
+        crossings.append(Crossing("gain", float(np.exp(lf[i] + t * (lf[i + 1] - lf[i]))), 0.0,
+                                  float(ph[i] + t * (ph[i + 1] - ph[i]))))
+    k = (ph + 180.0) / 360.0
+    for i in np.nonzero(np.floor(k[:-1]) != np.floor(k[1:]))[0]:
+        target = 360.0 * max(np.floor(k[i]), np.floor(k[i + 1])) - 180.0
+        t = (target - ph[i]) / (ph[i + 1] - ph[i])
+        crossings.append(Crossing("phase", float(np.exp(lf[i] + t * (lf[i + 1] - lf[i]))),
+                                  float(gdb[i] + t * (gdb[i + 1] - gdb[i])), float(target)))
+    crossings.sort(key=lambda c: c.f_hz)
+    gm, wpc, gml, wpcl, pm, wgc, status = _classify(crossings)
+    ng = sum(c.kind == "gain" for c in crossings)
+    npc = sum(c.kind == "phase" for c in crossings)
+    if ng > max_crossings or npc > max_crossings:
+        note = f"noisy: {ng} gain and {npc} phase crossings"
+        status = note if status == "ok" else f"{note}; {status}"
+    return Margins(gm, wpc, gml, wpcl, pm, wgc, tuple(crossings), _zone_check(f, b, zone), status)
+
+
+def loop_margins(loop, *, zone: ExclusionZone | None = ExclusionZone(), f_min_hz: float = 0.005,
+                 n_grid: int = 4000) -> Margins:
+    """Margins of a :class:`pipeline.loop.BrokenLoop` up to just below Nyquist."""
+    nyq = 0.5 / loop.dt
+    return model_margins(loop.freqresp, f_min_hz=f_min_hz, f_max_hz=0.999 * nyq, n_grid=n_grid,
+                         zone=zone)
