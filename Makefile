@@ -8,7 +8,7 @@ OUT    ?= reports
 FLIGHT ?= 8
 SEED   ?= 0
 
-.PHONY: setup data reports campaign evidence test bench clean check-pango
+.PHONY: setup data reports campaign test bench clean check-pango
 
 setup: $(STAMP)
 
@@ -37,8 +37,7 @@ reports: $(DATA)/.campaign check-pango
 campaign: $(DATA)/.campaign check-pango
 	$(VENV)/bin/margins campaign --data $(DATA) --out $(OUT)
 
-evidence: $(DATA)/.campaign
-	$(VENV)/bin/margins evidence --flight $(FLIGHT) --data $(DATA) --out $(OUT)
+
 
 test: $(STAMP)
 	$(PY) -m pytest

@@ -1,0 +1,355 @@
+"""Flight-log ingest: read one ``flight_<NNN>.parquet`` and check it against the contract.
+
+The contract is DESIGN.md §5.  :func:`read_flight` returns a :class:`Flight` or raises
+:class:`FlightLogError`, whose message always names the file, and where it applies the
+channel and the log time, e.g.::
+
+    data/flight_008.parquet: channel 'time_s': time goes backwards at t=123.450 s (next sample t=123.437 s)
+
+Two kinds of defect are told apart:
+
+* **fatal** (raise :class:`FlightLogError`): unreadable or empty file, missing or invalid
+  schema metadata, unknown aircraft, missing channel, wrong dtype, time not strictly
+  increasing, sample rate not the metadata's or not the aircraft's FCS rate (1 %);
+* **local** (recorded in :attr:`Flight.bad_spans` plus a line in :attr:`Flight.warnings`):
+  runs of NaN / null / infinite samples in a contract channel, and gaps in time
+  (``dt > 1.5`` nominal frame).  A local defect outside every analysis window is only a
+  warning; one inside a window fails that segment only: the segment finder and the
+  caller ask :meth:`Flight.span_is_clean` (or :meth:`Flight.require_clean`).
+
+The data are kept as recorded (NaN stay NaN); nothing is interpolated here.
+"""
+from __future__ import annotations
+
+import hashlib
+import io
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+
+from .aircraft import AircraftConfigError, load_aircraft
+
+#: Contract columns (DESIGN.md §5), in order.
+FLOAT_CHANNELS: tuple[str, ...] = ("time_s", "stick_pitch", "p1_deg", "p2_deg", "q_dps", "nz_g",
+                                   "mach", "alt_ft")
+BOOL_CHANNELS: tuple[str, ...] = ("gear_down",)
+CHANNELS: tuple[str, ...] = FLOAT_CHANNELS + BOOL_CHANNELS
+
+#: Schema-metadata keys every log must carry.
+METADATA_KEYS: tuple[str, ...] = ("flight", "aircraft", "sample_rate_hz")
+
+#: Relative tolerance on the sample rate (log vs metadata, metadata vs aircraft FCS rate).
+RATE_TOL = 0.01
+#: A time step longer than this many nominal frames is a gap.
+GAP_FACTOR = 1.5
+
+
+class FlightLogError(Exception):
+    """A flight log that breaks the contract; the message names file, channel and time."""
+
+
+@dataclass
+class Flight:
+    """One ingested flight log.
+
+    ``bad_spans`` holds ``(t0_s, t1_s, channel, reason)`` for every NaN / null / infinite run
+    (``t0_s``, ``t1_s``: first and last bad sample) and every time gap (``t0_s``, ``t1_s``:
+    the samples either side, channel ``time_s``).
+    """
+
+    path: Path
+    flight: int
+    aircraft: str
+    sample_rate_hz: float
+    data: pd.DataFrame
+    sha256: str
+    warnings: list[str] = field(default_factory=list)
+    bad_spans: list[tuple[float, float, str, str]] = field(default_factory=list)
+    metadata: dict[str, str] = field(default_factory=dict)  #: all schema metadata (UTF-8), pandas' own excluded
+    aircraft_def: object = field(default=None, repr=False)  #: the loaded :class:`pipeline.aircraft.Aircraft`
+
+    @property
+    def name(self) -> str:
+        """``flight_<NNN>``."""
+        return f"flight_{self.flight:03d}"
+
+    @property
+    def time(self) -> np.ndarray:
+        return self.data["time_s"].to_numpy()
+
+    @property
+    def t_start(self) -> float:
+        return float(self.data["time_s"].iloc[0])
+
+    @property
+    def t_end(self) -> float:
+        return float(self.data["time_s"].iloc[-1])
+
+    def span_is_clean(self, t0: float, t1: float) -> str | None:
+        """``None`` if no bad span overlaps ``[t0, t1]``; else the reasons (file, channel, time)."""
+        hits = [s for s in self.bad_spans if s[0] <= t1 and s[1] >= t0]
+        if not hits:
+            return None
+        return "; ".join(f"{self.path}: channel '{ch}': {why} from t={a:.3f} s to t={b:.3f} s"
+                         for a, b, ch, why in hits)
+
+    def require_clean(self, t0: float, t1: float) -> None:
+        """Raise :class:`FlightLogError` if a bad span overlaps ``[t0, t1]``."""
+        why = self.span_is_clean(t0, t1)
+        if why is not None:
+            raise FlightLogError(why)
+
+    def window(self, t0: float, t1: float) -> pd.DataFrame:
+        """Rows with ``t0 <= time_s <= t1`` (a copy)."""
+        t = self.data["time_s"]
+        return self.data.loc[(t >= t0) & (t <= t1)].copy()
+
+
+# --------------------------------------------------------------------------- helpers
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """Inclusive index ranges ``(i0, i1)`` of the True runs of ``mask``."""
+    if not mask.any():
+        return []
+    m = np.concatenate(([False], mask, [False])).astype(np.int8)
+    d = np.diff(m)
+    starts = np.flatnonzero(d == 1)
+    ends = np.flatnonzero(d == -1) - 1
+    return list(zip(starts.tolist(), ends.tolist()))
+
+
+def _metadata(schema: pa.Schema, path: Path) -> dict[str, str]:
+    raw = schema.metadata or {}
+    md = {}
+    for k, v in raw.items():
+        try:
+            key = k.decode("utf-8")
+            if key == "pandas":
+                continue
+            md[key] = v.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise FlightLogError(f"{path}: schema metadata key {k!r} is not UTF-8") from exc
+    missing = [k for k in METADATA_KEYS if k not in md]
+    if missing:
+        raise FlightLogError(
+            f"{path}: schema metadata lacks key(s) {', '.join(repr(k) for k in missing)} "
+            f"(found: {', '.join(sorted(md)) or 'none'}; the contract needs flight, aircraft, sample_rate_hz)")
+    return md
+
+
+def _parse_metadata(md: dict[str, str], path: Path) -> tuple[int, str, float]:
+    s = md["flight"].strip()
+    try:
+        flight = int(s)
+    except ValueError:
+        raise FlightLogError(f"{path}: schema metadata 'flight' must be an integer, got {md['flight']!r}") from None
+    if flight < 0:
+        raise FlightLogError(f"{path}: schema metadata 'flight' must be >= 0, got {flight}")
+    aircraft = md["aircraft"].strip()
+    if not aircraft:
+        raise FlightLogError(f"{path}: schema metadata 'aircraft' is empty")
+    try:
+        fs = float(md["sample_rate_hz"])
+    except ValueError:
+        raise FlightLogError(
+            f"{path}: schema metadata 'sample_rate_hz' must be a number, got {md['sample_rate_hz']!r}") from None
+    if not math.isfinite(fs) or fs <= 0:
+        raise FlightLogError(f"{path}: schema metadata 'sample_rate_hz' must be positive, got {md['sample_rate_hz']!r}")
+    return flight, aircraft, fs
+
+
+def _apply_channel_map(df: pd.DataFrame, cmap: dict[str, str], path: Path) -> pd.DataFrame:
+    rename = {}
+    for raw, target in cmap.items():
+        if raw not in df.columns or raw == target:
+            continue
+        if target in df.columns and target not in cmap:
+            raise FlightLogError(
+                f"{path}: channel '{raw}' maps onto '{target}', but the log also has a column '{target}'")
+        rename[raw] = target
+    targets = list(rename.values())
+    dup = sorted({t for t in targets if targets.count(t) > 1})
+    if dup:
+        srcs = [r for r, t in rename.items() if t in dup]
+        raise FlightLogError(f"{path}: channels {', '.join(repr(s) for s in srcs)} all map onto '{dup[0]}'")
+    return df.rename(columns=rename)
+
+
+def _fmt_t(t) -> str:
+    return f"t={float(t):.3f} s"
+
+
+# --------------------------------------------------------------------------- reading
+
+
+def read_flight(path, *, aircraft_dir="configs/aircraft", channel_map: dict[str, str] | None = None) -> Flight:
+    """Read and check a flight log (DESIGN.md §5).
+
+    Parameters
+    ----------
+    path
+        ``flight_<NNN>.parquet``.
+    aircraft_dir
+        Where the aircraft named in the metadata is looked up (``<aircraft_dir>/<name>.toml``).
+    channel_map
+        ``{raw name: contract name}``; replaces the aircraft's ``[channels]`` map when given.
+
+    Raises
+    ------
+    FlightLogError
+        For a fatal contract violation (see the module docstring).
+    """
+    path = Path(path)
+    try:
+        blob = path.read_bytes()
+    except OSError as exc:
+        raise FlightLogError(f"{path}: cannot read file: {exc.strerror or exc}") from exc
+    if not blob:
+        raise FlightLogError(f"{path}: file is empty")
+    sha = hashlib.sha256(blob).hexdigest()
+    try:
+        table = pq.read_table(io.BytesIO(blob))
+    except Exception as exc:  # pyarrow raises several types for a bad file
+        raise FlightLogError(f"{path}: not a readable Parquet file: {exc}") from exc
+
+    md = _metadata(table.schema, path)
+    flight, aircraft_name, fs = _parse_metadata(md, path)
+
+    try:
+        ac = load_aircraft(aircraft_name, aircraft_dir)
+    except AircraftConfigError as exc:
+        raise FlightLogError(f"{path}: aircraft '{aircraft_name}' (schema metadata) cannot be loaded: {exc}") from exc
+    cmap = dict(ac.channel_map if channel_map is None else channel_map)
+
+    if table.num_rows == 0:
+        raise FlightLogError(f"{path}: log has no samples")
+    try:
+        df = table.to_pandas()
+    except Exception as exc:
+        raise FlightLogError(f"{path}: cannot convert to a table: {exc}") from exc
+    df = df.reset_index(drop=True)
+    df.columns = [str(c) for c in df.columns]
+    df = _apply_channel_map(df, cmap, path)
+
+    missing = [c for c in CHANNELS if c not in df.columns]
+    if missing:
+        raise FlightLogError(
+            f"{path}: missing channel(s) {', '.join(repr(c) for c in missing)} "
+            f"(found: {', '.join(df.columns)}; channel map: {cmap or 'none'})")
+
+    warnings: list[str] = []
+    bad: list[tuple[float, float, str, str]] = []
+
+    # ---- dtypes: floats must be real numbers; integers / float32 are converted (and said so)
+    for c in FLOAT_CHANNELS:
+        s = df[c]
+        dt = s.dtype
+        if pd.api.types.is_bool_dtype(dt) or not pd.api.types.is_numeric_dtype(dt):
+            raise FlightLogError(f"{path}: channel '{c}': dtype {dt} is not float64 (the contract needs float64)")
+        if dt != np.float64:
+            df[c] = s.astype(np.float64)
+            warnings.append(f"{path}: channel '{c}': stored as {dt}, converted to float64")
+    if len(df) < 2:
+        raise FlightLogError(f"{path}: channel 'time_s': only {len(df)} sample(s)")
+
+    t = df["time_s"].to_numpy()
+    fin = np.isfinite(t)
+    if not fin.all():
+        i = int(np.flatnonzero(~fin)[0])
+        where = f"after {_fmt_t(t[i - 1])}" if i > 0 and np.isfinite(t[i - 1]) else "at the start of the log"
+        raise FlightLogError(f"{path}: channel 'time_s': non-finite time stamp (sample {i}, {where})")
+    dts = np.diff(t)
+    back = np.flatnonzero(dts <= 0)
+    if back.size:
+        i = int(back[0])
+        what = "repeats" if dts[i] == 0 else "goes backwards"
+        raise FlightLogError(
+            f"{path}: channel 'time_s': time {what} at {_fmt_t(t[i])} (next sample t={t[i + 1]:.3f} s, "
+            f"sample {i + 1}); it must be strictly increasing")
+
+    # ---- gear_down: bool; 0/1 integers accepted with a warning; nulls are a bad span
+    g = df["gear_down"]
+    gnull = g.isna().to_numpy()
+    if gnull.any():
+        for i0, i1 in _runs(gnull):
+            n = i1 - i0 + 1
+            bad.append((float(t[i0]), float(t[i1]), "gear_down", f"{n} null samples"))
+        g = g.ffill().bfill()
+    if not pd.api.types.is_bool_dtype(g.dtype):
+        orig = df["gear_down"].dtype
+        try:
+            if pd.api.types.is_float_dtype(orig) and not gnull.any():
+                raise TypeError  # a float column is not a flag
+            vals = np.asarray(g, dtype=float)
+            ok = bool(len(vals)) and set(np.unique(vals).tolist()) <= {0.0, 1.0}
+        except (TypeError, ValueError):
+            ok = False
+        if not ok or pd.api.types.is_string_dtype(orig) and not gnull.any():
+            raise FlightLogError(f"{path}: channel 'gear_down': dtype {orig} is not bool (the contract needs bool)")
+        if not gnull.any():
+            warnings.append(f"{path}: channel 'gear_down': stored as {orig}, converted to bool")
+        g = pd.Series(vals != 0.0, index=df.index)
+    df["gear_down"] = g.astype(bool)
+
+    # ---- sample rate: median dt vs metadata vs aircraft FCS rate
+    med = float(np.median(dts))
+    fs_log = 1.0 / med
+    if abs(fs_log / fs - 1.0) > RATE_TOL:
+        raise FlightLogError(
+            f"{path}: channel 'time_s': median sample interval {med * 1e3:.3f} ms ({fs_log:.3f} Hz) over "
+            f"t={t[0]:.3f} s to t={t[-1]:.3f} s does not match schema metadata sample_rate_hz={fs:g} (1 % tolerance)")
+    if abs(fs / ac.sample_rate_hz - 1.0) > RATE_TOL:
+        raise FlightLogError(
+            f"{path}: channel 'time_s': sample_rate_hz={fs:g} (schema metadata, from t={t[0]:.3f} s) is not the "
+            f"FCS rate {ac.sample_rate_hz:g} Hz of aircraft '{ac.name}' ({ac.path}) within 1 %")
+
+    # ---- gaps
+    nominal = 1.0 / fs
+    for i in np.flatnonzero(dts > GAP_FACTOR * nominal).tolist():
+        missing_n = int(round(dts[i] / nominal)) - 1
+        bad.append((float(t[i]), float(t[i + 1]), "time_s",
+                    f"gap of {dts[i]:.3f} s (~{missing_n} missing samples)"))
+
+    # ---- NaN / infinite runs in the contract channels
+    for c in FLOAT_CHANNELS[1:]:
+        v = df[c].to_numpy()
+        nonfin = ~np.isfinite(v)
+        for i0, i1 in _runs(nonfin):
+            n = i1 - i0 + 1
+            seg = v[i0:i1 + 1]
+            kind = "NaN" if np.isnan(seg).all() else ("infinite" if np.isinf(seg).all() else "NaN/infinite")
+            bad.append((float(t[i0]), float(t[i1]), c, f"{n} {kind} samples"))
+
+    bad.sort(key=lambda s: (s[0], s[2]))
+    for a, b, ch, why in bad:
+        warnings.append(f"{path}: channel '{ch}': {why} from t={a:.3f} s to t={b:.3f} s")
+
+    return Flight(path=path, flight=flight, aircraft=aircraft_name, sample_rate_hz=fs, data=df, sha256=sha,
+                  warnings=warnings, bad_spans=bad, metadata=md, aircraft_def=ac)
+
+
+def write_flight(df: pd.DataFrame, path, *, flight: int, aircraft: str, sample_rate_hz: float,
+                 extra_metadata: dict[str, str] | None = None) -> Path:
+    """Write ``df`` as a contract flight log (schema metadata included); returns the path.
+
+    The inverse of :func:`read_flight`, for the simulator and tests.  Written to a temporary
+    file first and renamed, so a reader never sees half a file.
+    """
+    path = Path(path)
+    table = pa.Table.from_pandas(df, preserve_index=False)
+    md = dict(table.schema.metadata or {})
+    meta = {"flight": str(int(flight)), "aircraft": str(aircraft), "sample_rate_hz": repr(float(sample_rate_hz))}
+    meta.update(extra_metadata or {})
+    md.update({k.encode(): str(v).encode() for k, v in meta.items()})
+    table = table.replace_schema_metadata(md)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + ".tmp")
+    pq.write_table(table, tmp)
+    tmp.replace(path)
+    return path

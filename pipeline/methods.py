@@ -1,0 +1,227 @@
+"""Methods I, II and III of the paper (DESIGN.md §3).
+
+* Method I  — closed loop: ``G = P2/P1``, ``beta = 1/G - 1``.
+* Method II — open loop with the known controller: ``H_q = q/P2``,
+  ``H_nz = Nz/P2``, ``beta = C_q(z) H_q + C_nz(z) H_nz``.
+* Method III — fit the short-period parameters X to Method II's ``H_q`` and
+  ``H_nz`` (bins where the P2 spectrum is above the q / Nz cut-offs), with the
+  actuator, the hold and the computation delay cascaded *exactly* as in the
+  sampled-data loop (:mod:`pipeline.loop`), inside the bounds of the aircraft's
+  rules; beta is then the exact loop of the fitted model.
+
+Each method returns a :class:`MethodResult`; a method that cannot produce a
+margin says why in ``status`` and its margins are NaN.  No plotting here.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from .aircraft import PARAM_NAMES, Aircraft, ShortPeriod
+from .loop import actuated_airframe, broken_loop, discretize_delayed
+from .margins import ExclusionZone, Margins, frd_margins, loop_margins
+from .spectra import SpectrumConfig, db_rel_peak, debias, spectrum
+
+
+@dataclass(frozen=True)
+class MethodConfig:
+    """Settings of Methods I-III; the paper's by default."""
+
+    spectrum: SpectrumConfig = field(default_factory=SpectrumConfig)  #: band, transform, de-biasing
+    q_cutoff_db: float = -35.0  #: P2 level (dB re its band peak) above which a bin is used for q
+    nz_cutoff_db: float = -20.0  #: P2 level (dB re its band peak) above which a bin is used for Nz
+    min_bins: int = 4  #: fewer usable bins than this: Method III reports NaN
+    weighted: bool = False  #: False: the paper's RSS cost; True: each channel normalised by its mean |H|
+    max_nfev: int = 200  #: least-squares evaluation budget
+    zone: ExclusionZone = field(default_factory=ExclusionZone)  #: Nichols requirement
+
+
+@dataclass(frozen=True)
+class SegmentSignals:
+    """The de-biased signals of one analysis window (deg, deg/s, g)."""
+
+    fs: float  #: sample rate, Hz
+    p1: np.ndarray
+    p2: np.ndarray
+    q: np.ndarray
+    nz: np.ndarray
+    input_start_s: float  #: time of the 3-2-1-1 start from the window start, s
+
+    @classmethod
+    def from_window(cls, *, fs: float, p1, p2, q, nz, input_start_s: float,
+                    config: SpectrumConfig = SpectrumConfig()) -> "SegmentSignals":
+        kw = dict(fs=fs, trim_end_s=input_start_s, trim_s=config.trim_s)
+        return cls(fs, debias(p1, **kw), debias(p2, **kw), debias(q, **kw), debias(nz, **kw), input_start_s)
+
+
+@dataclass(frozen=True)
+class Spectra:
+    """Segment spectra over the band (complex, unit x s) and the P2 level."""
+
+    f_hz: np.ndarray
+    P1: np.ndarray
+    P2: np.ndarray
+    Q: np.ndarray
+    NZ: np.ndarray
+    p2_db: np.ndarray  #: P2 level, dB re its band peak
+    q_bins: np.ndarray  #: bool mask: P2 above the q cut-off
+    nz_bins: np.ndarray  #: bool mask: P2 above the Nz cut-off
+
+    @property
+    def H_q(self) -> np.ndarray:
+        return self.Q / self.P2
+
+    @property
+    def H_nz(self) -> np.ndarray:
+        return self.NZ / self.P2
+
+
+@dataclass(frozen=True)
+class MethodResult:
+    """Outcome of one method on one segment."""
+
+    method: str  #: "I", "II", "III"
+    margins: Margins  #: margins of beta (NaN where none)
+    f_hz: np.ndarray  #: frequencies of beta, Hz
+    beta: np.ndarray  #: broken-loop response at f_hz
+    status: str  #: "ok" or a short reason
+    fit: "FitResult | None" = None  #: Method III only
+
+
+@dataclass(frozen=True)
+class FitResult:
+    """Method III's fit."""
+
+    x: ShortPeriod  #: fitted parameters
+    x0: ShortPeriod  #: table values (centre of the bounds)
+    lower: np.ndarray  #: XLB
+    upper: np.ndarray  #: XUB
+    cost: float  #: J(X) of DESIGN.md §3 at the optimum
+    cost0: float  #: J(x0)
+    n_q: int  #: bins used for q
+    n_nz: int  #: bins used for Nz
+    on_bound: tuple[str, ...]  #: parameters within 0.1 % (of the bound width) of a bound
+    nfev: int  #: function evaluations
+    H_q: np.ndarray  #: fitted model q/P2 at the spectra frequencies
+    H_nz: np.ndarray  #: fitted model Nz/P2 at the spectra frequencies
+    beta_lower: np.ndarray  #: beta of the XLB model at the dense frequencies
+    beta_upper: np.ndarray  #: beta of the XUB model
+    f_dense_hz: np.ndarray  #: dense frequencies of beta / beta_lower / beta_upper
+
+
+def segment_spectra(sig: SegmentSignals, config: MethodConfig = MethodConfig()) -> Spectra:
+    """Spectra of P1, P2, q, Nz over the band and the cut-off masks."""
+    c = config.spectrum
+    f, P1 = spectrum(sig.p1, fs=sig.fs, config=c)
+    _, P2 = spectrum(sig.p2, fs=sig.fs, config=c)
+    _, Q = spectrum(sig.q, fs=sig.fs, config=c)
+    _, NZ = spectrum(sig.nz, fs=sig.fs, config=c)
+    lvl = db_rel_peak(P2)
+    return Spectra(f, P1, P2, Q, NZ, lvl, lvl > config.q_cutoff_db, lvl > config.nz_cutoff_db)
+
+
+def method_i(sp: Spectra, config: MethodConfig = MethodConfig()) -> MethodResult:
+    """Closed loop: beta = P1/P2 - 1 at every bin of the band."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        beta = sp.P1 / sp.P2 - 1.0
+    m = frd_margins(sp.f_hz, beta, zone=config.zone)
+    return MethodResult("I", m, sp.f_hz, beta, m.status)
+
+
+def method_ii(sp: Spectra, aircraft: Aircraft, gear_down: bool, config: MethodConfig = MethodConfig()) -> MethodResult:
+    """Open loop with the known (digital) controller at z = exp(j w T)."""
+    ctl = aircraft.controller(gear_down)
+    dt = aircraft.dt
+    cq, cn = ctl.q.discrete(dt), ctl.nz.discrete(dt)
+    beta = cq.freqresp(sp.f_hz, dt) * sp.H_q + cn.freqresp(sp.f_hz, dt) * sp.H_nz
+    m = frd_margins(sp.f_hz, beta, zone=config.zone)
+    return MethodResult("II", m, sp.f_hz, beta, m.status)
+
+
+class _PlantModel:
+    """Exact sampled-data P2 -> (q, Nz) response as a function of X."""
+
+    def __init__(self, aircraft: Aircraft):
+        self.aircraft = aircraft
+
+    def __call__(self, x: np.ndarray, f_hz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        sp = ShortPeriod.from_vector(x)
+        d = discretize_delayed(actuated_airframe(self.aircraft, sp), self.aircraft.dt, self.aircraft.delay_s)
+        H = d.freqresp(f_hz)
+        return H[0, 0], H[1, 0]
+
+
+def method_iii(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool,
+               config: MethodConfig = MethodConfig(), f_dense_hz: np.ndarray | None = None) -> MethodResult:
+    """Bounded least-squares fit of X (eqs. 2-4) to Method II's H_q and H_nz.
+
+    Parameters
+    ----------
+    sp
+        Segment spectra (bins, cut-off masks).
+    x0
+        Design-table parameters at the segment's Mach and altitude: the
+        centre of the bounds and the starting point.
+    """
+    nyq = 0.5 * aircraft.sample_rate_hz
+    if f_dense_hz is None:
+        f_dense_hz = np.geomspace(0.05, 0.999 * nyq, 600)
+    lo, hi = aircraft.bounds.around(x0)
+    nan_m = Margins(*(math.nan,) * 6, (), None, "")
+    iq, inz = np.nonzero(sp.q_bins)[0], np.nonzero(sp.nz_bins)[0]
+    if len(iq) < config.min_bins or len(inz) < config.min_bins:
+        why = (f"too few excited bins (q: {len(iq)}, Nz: {len(inz)}; need {config.min_bins}) "
+               f"above the {config.q_cutoff_db:g}/{config.nz_cutoff_db:g} dB cut-offs")
+        return MethodResult("III", nan_m, f_dense_hz, np.full(len(f_dense_hz), np.nan + 0j), why)
+    model = _PlantModel(aircraft)
+    fq, fn = sp.f_hz[iq], sp.f_hz[inz]
+    Hq_m, Hn_m = sp.H_q[iq], sp.H_nz[inz]
+    f_all = np.concatenate([fq, fn])
+    if config.weighted:
+        wq, wn = 1.0 / np.mean(np.abs(Hq_m)), 1.0 / np.mean(np.abs(Hn_m))
+    else:
+        wq = wn = 1.0
+
+    def resid(x):
+        Hq, Hn = model(x, f_all)
+        eq = (Hq_m - Hq[: len(fq)]) * wq
+        en = (Hn_m - Hn[len(fq):]) * wn
+        return np.concatenate([eq.real, eq.imag, en.real, en.imag])
+
+    # scale by the bound widths so every parameter moves on the same footing
+    xs = np.clip(x0.as_vector(), lo, hi)
+    scale = hi - lo
+    try:
+        sol = least_squares(resid, xs, bounds=(lo, hi), x_scale=scale, method="trf",
+                            max_nfev=config.max_nfev, xtol=1e-10, ftol=1e-10)
+    except (ValueError, np.linalg.LinAlgError) as exc:
+        return MethodResult("III", nan_m, f_dense_hz, np.full(len(f_dense_hz), np.nan + 0j),
+                            f"fit failed: {exc}")
+    x = ShortPeriod.from_vector(sol.x)
+    on_bound = tuple(n for n, v, a, b in zip(PARAM_NAMES, sol.x, lo, hi)
+                     if min(v - a, b - v) <= 1e-3 * (b - a))
+    loop = broken_loop(aircraft, x, gear_down)
+    m = loop_margins(loop, zone=config.zone)
+    beta = loop.freqresp(f_dense_hz)
+    beta_lo = broken_loop(aircraft, ShortPeriod.from_vector(lo), gear_down).freqresp(f_dense_hz)
+    beta_hi = broken_loop(aircraft, ShortPeriod.from_vector(hi), gear_down).freqresp(f_dense_hz)
+    Hq_fit, Hn_fit = model(sol.x, sp.f_hz)
+    cost = float(np.sqrt(np.sum(resid(sol.x) ** 2)))
+    cost0 = float(np.sqrt(np.sum(resid(xs) ** 2)))
+    fit = FitResult(x, x0, lo, hi, cost, cost0, len(iq), len(inz), on_bound, int(sol.nfev),
+                    Hq_fit, Hn_fit, beta_lo, beta_hi, f_dense_hz)
+    status = m.status
+    if not loop.spectral_radius() < 1.0:
+        status = "fitted model gives an unstable closed loop"
+    return MethodResult("III", m, f_dense_hz, beta, status, fit)
+
+
+def run_methods(sig: SegmentSignals, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool,
+                config: MethodConfig = MethodConfig()) -> tuple[Spectra, list[MethodResult]]:
+    """Methods I, II and III on one segment."""
+    sp = segment_spectra(sig, config)
+    return sp, [method_i(sp, config), method_ii(sp, aircraft, gear_down, config),
+                method_iii(sp, aircraft, x0=x0, gear_down=gear_down, config=config)]
