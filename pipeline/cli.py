@@ -44,10 +44,11 @@ def _run_one(flight: int, data: Path, out: Path, aircraft_dir: Path, report: boo
     from .aircraft import AircraftConfigError
     from .ingest import FlightLogError
     from .run import run_flight
+    from .segments import SegmentOverrideError
 
     try:
         o = run_flight(flight, data_dir=data, out_dir=out, aircraft_dir=aircraft_dir, report=report)
-    except (FlightLogError, AircraftConfigError) as exc:
+    except (FlightLogError, AircraftConfigError, SegmentOverrideError) as exc:
         return flight, f"flight {flight:3d}: FAILED: {exc}", EXIT_PARTIAL
     return flight, o.log_row(), EXIT_PARTIAL if o.n_failed else EXIT_OK
 
@@ -78,11 +79,12 @@ def main(argv: list[str] | None = None) -> int:
         from .aircraft import AircraftConfigError
         from .ingest import FlightLogError
         from .run import run_flight
+        from .segments import SegmentOverrideError
 
         try:
             o = run_flight(args.flight, data_dir=args.data, out_dir=args.out, aircraft_dir=args.aircraft_dir,
                            report=not args.no_report)
-        except AircraftConfigError as exc:
+        except (AircraftConfigError, SegmentOverrideError) as exc:
             print(f"margins run: {exc}", file=sys.stderr)
             return EXIT_USAGE
         except FlightLogError as exc:

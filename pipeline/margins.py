@@ -40,13 +40,18 @@ class Crossing:
 class ExclusionZone:
     """Nichols exclusion template about (-180 deg, 0 dB) (MIL-F-9490D / SAE AS94900 style).
 
-    ``shape`` is ``"rectangle"`` (|dB| < gain_db and |phase+180| < phase_deg),
-    ``"diamond"`` (sum of the normalised distances < 1) or ``"ellipse"``.
+    ``shape`` is ``"diamond"`` (the default: vertices at +-gain_db on the
+    -180 deg line and +-phase_deg on the 0 dB line; normalised distances summing
+    to < 1 are inside), ``"ellipse"`` or ``"rectangle"`` (|dB| < gain_db and
+    |phase+180| < phase_deg).  The diamond is the template that enforces exactly
+    "GM >= 6 dB and PM >= 45 deg" on the axes while letting a curve that meets
+    both pass between them; the rectangle also rejects the corners (a stricter
+    reading some programmes use).
     """
 
     gain_db: float = 6.0  #: half-height of the zone, dB
     phase_deg: float = 45.0  #: half-width of the zone, deg
-    shape: str = "rectangle"  #: "rectangle" | "diamond" | "ellipse"
+    shape: str = "diamond"  #: "diamond" | "ellipse" | "rectangle"
 
     def metric(self, gain_db, phase_deg) -> np.ndarray:
         """Normalised distance to the zone boundary (< 1 inside the zone)."""

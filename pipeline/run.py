@@ -22,13 +22,13 @@ from pathlib import Path
 import numpy as np
 
 from . import fmt
-from .aircraft import Aircraft, AircraftConfigError, load_aircraft
+from .aircraft import Aircraft, AircraftConfigError
 from .ingest import Flight, FlightLogError, read_flight
 from .loop import broken_loop
 from .margins import Margins, loop_margins
 from .methods import MethodConfig, MethodResult, SegmentSignals, Spectra, run_methods
 from .quality import grade_segment, rank_segments
-from .segments import Segment, SegmentConfig, find_segments
+from .segments import Segment, SegmentConfig, SegmentOverrideError, find_segments
 
 #: margins.csv columns: DESIGN.md §5 first (the contract), then the product's own.
 CSV_COLUMNS = [
@@ -165,7 +165,7 @@ def _window(flight: Flight, seg: Segment) -> dict[str, np.ndarray]:
 def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, config: RunConfig,
                     timings: dict[str, float]) -> SegmentOutcome:
     """Quality, Methods I-III on flight data and replay, linear-model margins for one segment."""
-    bad = flight.span_is_clean(seg.win_start_s, seg.win_end_s)
+    bad = seg.problem or flight.span_is_clean(seg.win_start_s, seg.win_end_s)
     lin_sp = aircraft.model_at(seg.mach, seg.alt_ft, seg.gear_down)
     t0 = time.perf_counter()
     lin = loop_margins(broken_loop(aircraft, lin_sp, seg.gear_down), zone=config.methods.zone)
@@ -205,7 +205,7 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, config:
 
         t0 = time.perf_counter()
         seed = zlib.crc32(f"{flight.flight}:{seg.name}:{config.replay_seed}".encode())
-        rp = simulate_closed_loop(aircraft, lin_sp, gear_down=seg.gear_down, stick=w["stick_pitch"] - w["stick_pitch"][0],
+        rp = simulate_closed_loop(aircraft, lin_sp, gear_down=seg.gear_down, stick=w["stick_pitch"] - seg.stick_trim,
                                   mach=seg.mach, alt_ft=seg.alt_ft, config=SimConfig(),
                                   rng=np.random.default_rng(seed), turbulence=config.replay_turbulence,
                                   noise=config.replay_noise)
@@ -250,7 +250,7 @@ def run_flight(flight_no: int, *, data_dir: Path = Path("data"), out_dir: Path =
     path = Path(data_dir) / f"flight_{flight_no:03d}.parquet"
     t0 = time.perf_counter()
     flight = read_flight(path, aircraft_dir=aircraft_dir)
-    aircraft = load_aircraft(flight.aircraft, aircraft_dir)
+    aircraft = flight.aircraft_def
     timings["ingest"] = time.perf_counter() - t0
     t0 = time.perf_counter()
     segs = find_segments(flight, config=config.segments, overrides_dir=config.overrides_dir)
@@ -290,4 +290,4 @@ def run_flight(flight_no: int, *, data_dir: Path = Path("data"), out_dir: Path =
 
 
 __all__ = ["RunConfig", "run_flight", "FlightOutcome", "CSV_COLUMNS", "STAGES",
-           "FlightLogError", "AircraftConfigError"]
+           "FlightLogError", "AircraftConfigError", "SegmentOverrideError"]

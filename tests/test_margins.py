@@ -53,11 +53,27 @@ def test_matches_python_control_on_stable_loop():
 
 
 def test_exclusion_zone():
-    z = ExclusionZone()
+    z = ExclusionZone(shape="rectangle")
     assert z.metric(0.0, -180.0) == 0.0
     assert z.metric(6.0, -180.0) == pytest.approx(1.0)
     assert z.metric(0.0, -135.0) == pytest.approx(1.0)
     assert z.metric(0.0, 180.0) == 0.0  # -180 and +180 are the same point
+    d = ExclusionZone()  # diamond
+    assert d.metric(3.0, -180.0 + 22.5) == pytest.approx(1.0)
+    assert d.metric(6.0, -180.0) == pytest.approx(1.0) and d.metric(0.0, -225.0) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("name,mach,alt,gd", [("F8_seg4", 0.538, 9500.0, False), ("F8_seg5", 0.409, 11000.0, True)])
+def test_linear_model_clears_the_default_zone(name, mach, alt, gd):
+    ac = load_aircraft("lca-like", ROOT / "configs" / "aircraft")
+    loop = broken_loop(ac, ac.model_at(mach, alt, gd), gd)
+    m = loop_margins(loop)
+    assert m.zone.passed and m.zone.min_metric > 1.0
+    # the same loop with its gain raised to leave only 3 dB of upper margin enters it
+    k = 10 ** ((m.gm_db - 3.0) / 20)
+    worse = model_margins(lambda f: k * loop.freqresp(f), f_max_hz=0.999 * 0.5 / ac.dt)
+    assert worse.gm_db == pytest.approx(3.0, abs=1e-6)
+    assert not worse.zone.passed
 
 
 def _points():
