@@ -221,9 +221,17 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, config:
         fit = results[2].fit
         detail[source] = {"spectra": _spectra_detail(sp, fit.H_q if fit else None, fit.H_nz if fit else None),
                           "methods": [_method_detail(r) for r in results]}
+        if fit is not None:  # the fitted model's q/P2 and Nz/P2 on the dense grid (Fig. 8)
+            hq, hn = broken_loop(aircraft, fit.x, seg.gear_down).plant_freqresp(fit.f_dense_hz)
+            detail[source]["fit_plant"] = {"H_q": fmt.complex_array(fit.f_dense_hz, hq),
+                                           "H_nz": fmt.complex_array(fit.f_dense_hz, hn)}
         rows += _rows(seg, source, results, lin)
-    detail["linear"]["beta"] = fmt.complex_array(
-        results[2].f_hz, broken_loop(aircraft, lin_sp, seg.gear_down).freqresp(results[2].f_hz))
+    f_dense = results[2].f_hz
+    lin_loop = broken_loop(aircraft, lin_sp, seg.gear_down)
+    hq, hn = lin_loop.plant_freqresp(f_dense)
+    detail["linear"]["beta"] = fmt.complex_array(f_dense, lin_loop.freqresp(f_dense))
+    detail["linear"]["H_q"] = fmt.complex_array(f_dense, hq)
+    detail["linear"]["H_nz"] = fmt.complex_array(f_dense, hn)
     return SegmentOutcome(seg, rows, detail, quality=q)
 
 
