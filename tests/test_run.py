@@ -1,0 +1,145 @@
+"""End to end on the default campaign: labelling, Method III against the simulator's truth,
+results contract, determinism, exit codes and bad input."""
+import csv
+import json
+import math
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pyarrow as pa
+import pyarrow.parquet as pq
+import pytest
+
+from pipeline.cli import main
+from pipeline.run import CSV_COLUMNS, RunConfig, run_flight
+
+ROOT = Path(__file__).resolve().parents[1]
+ADIR = ROOT / "configs" / "aircraft"
+CONTRACT = ["segment", "start_s", "end_s", "mach", "alt_ft", "gear_down", "source", "method", "gm_db",
+            "wpc_hz", "gm_lower_db", "pm_deg", "wgc_hz", "linear_gm_db", "linear_pm_deg", "status"]
+
+
+@pytest.fixture(scope="module")
+def runs(campaign_dir, tmp_path_factory):
+    out = tmp_path_factory.mktemp("reports")
+    res = {}
+    for n in (6, 7, 8, 10):
+        res[n] = run_flight(n, data_dir=campaign_dir, out_dir=out, aircraft_dir=ADIR, report=False)
+    return out, res
+
+
+def _rows(out, n):
+    with open(out / f"flight_{n:03d}" / "margins.csv", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def test_margins_csv_contract(runs):
+    out, _ = runs
+    rows = _rows(out, 8)
+    assert list(rows[0].keys())[: len(CONTRACT)] == CONTRACT
+    assert {r["method"] for r in rows} == {"I", "II", "III"}
+    assert {r["source"] for r in rows} == {"flight", "replay"}
+    assert len(rows) == 5 * 2 * 3
+    for r in rows:  # a number or NaN with a reason, never an empty margin
+        for k in ("gm_db", "pm_deg", "linear_gm_db", "linear_pm_deg"):
+            assert r[k] == "NaN" or math.isfinite(float(r[k]))
+        if r["gm_db"] == "NaN" or r["pm_deg"] == "NaN":
+            assert r["status"] != "ok"
+
+
+def test_labelling_matches_truth(runs, campaign_dir):
+    out, res = runs
+    found = 0
+    for n, o in res.items():
+        truth = json.loads((campaign_dir / f"flight_{n:03d}.truth.json").read_text())["segments"]
+        segs = [s.segment for s in o.segments]
+        assert [s.name for s in segs] == [t["name"] for t in truth]
+        for s, t in zip(segs, truth):
+            assert abs(s.start_s - t["start_s"]) <= 0.2 and abs(s.end_s - t["end_s"]) <= 0.2
+            found += 1
+    assert found == 12
+
+
+def test_method_iii_flight_margins_within_paper_accuracy_of_truth(runs, campaign_dir):
+    """Every segment: Method III's flight margins within 1.5 dB and 4 deg of the true margins
+    of the simulated ("flight") aircraft, which differs from the design table."""
+    out, _ = runs
+    worst_gm = worst_pm = 0.0
+    for n in (6, 7, 8, 10):
+        truth = {t["name"]: t for t in json.loads((campaign_dir / f"flight_{n:03d}.truth.json").read_text())["segments"]}
+        for r in _rows(out, n):
+            if r["method"] != "III":
+                continue
+            t = truth[r["segment"]]["true_margins" if r["source"] == "flight" else "linear_margins"]
+            assert r["status"] == "ok", r
+            dgm, dpm = float(r["gm_db"]) - t["gm_db"], float(r["pm_deg"]) - t["pm_deg"]
+            assert abs(dgm) <= 1.5 and abs(dpm) <= 4.0, (r["segment"], r["source"], dgm, dpm)
+            worst_gm, worst_pm = max(worst_gm, abs(dgm)), max(worst_pm, abs(dpm))
+    assert worst_gm > 0 and worst_pm > 0  # noisy data: not a copy of the truth
+
+
+def test_linear_margins_are_the_design_table(runs, campaign_dir):
+    out, _ = runs
+    truth = {t["name"]: t for t in json.loads((campaign_dir / "flight_008.truth.json").read_text())["segments"]}
+    for r in _rows(out, 8):
+        lm = truth[r["segment"]]["linear_margins"]
+        # the pipeline interpolates the table at the logged (noisy) mean Mach / altitude
+        assert float(r["linear_gm_db"]) == pytest.approx(lm["gm_db"], abs=0.1)
+        assert float(r["linear_pm_deg"]) == pytest.approx(lm["pm_deg"], abs=0.3)
+
+
+def test_results_are_byte_identical(campaign_dir, tmp_path):
+    a, b = tmp_path / "a", tmp_path / "b"
+    run_flight(10, data_dir=campaign_dir, out_dir=a, aircraft_dir=ADIR, report=False)
+    run_flight(10, data_dir=campaign_dir, out_dir=b, aircraft_dir=ADIR, report=False)
+    for f in ("margins.csv", "results.json"):
+        assert (a / "flight_010" / f).read_bytes() == (b / "flight_010" / f).read_bytes()
+
+
+def test_cli_exit_codes_and_clear_errors(campaign_dir, tmp_path, capsys):
+    assert main(["run", "--help"]) == 0
+    assert main(["run"]) == 2  # --flight missing
+    assert main(["run", "--flight", "99", "--data", str(campaign_dir), "--out", str(tmp_path)]) == 2
+    # a log whose q channel has a NaN run inside a segment: that segment fails, the rest is produced
+    data = tmp_path / "data"
+    data.mkdir()
+    src = campaign_dir / "flight_010.parquet"
+    table = pq.read_table(src)
+    df = table.to_pandas()
+    truth = json.loads((campaign_dir / "flight_010.truth.json").read_text())["segments"][0]
+    bad = (df.time_s > truth["start_s"] + 1) & (df.time_s < truth["start_s"] + 1.5)
+    df.loc[bad, "q_dps"] = np.nan
+    t2 = pa.Table.from_pandas(df, preserve_index=False).replace_schema_metadata(table.schema.metadata)
+    pq.write_table(t2, data / "flight_010.parquet")
+    rc = main(["run", "--flight", "10", "--data", str(data), "--out", str(tmp_path / "o"), "--no-report"])
+    assert rc == 1
+    rows = list(csv.DictReader(open(tmp_path / "o" / "flight_010" / "margins.csv")))
+    assert rows and all(r["gm_db"] == "NaN" and "q_dps" in r["status"] for r in rows)
+    err = capsys.readouterr().err
+    assert "F10_seg1" in err and "Traceback" not in err
+    # a log that breaks the contract: exit 1, message names file and channel, nothing written
+    df2 = df.drop(columns=["nz_g"])
+    t3 = pa.Table.from_pandas(df2, preserve_index=False).replace_schema_metadata(table.schema.metadata)
+    pq.write_table(t3, data / "flight_010.parquet")
+    rc = main(["run", "--flight", "10", "--data", str(data), "--out", str(tmp_path / "p"), "--no-report"])
+    err = capsys.readouterr().err
+    assert rc == 1 and "flight_010.parquet" in err and "nz_g" in err and "Traceback" not in err
+    assert not (tmp_path / "p" / "flight_010").exists()
+
+
+def test_campaign_goes_on_past_a_bad_flight(campaign_dir, tmp_path, capsys):
+    data = tmp_path / "data"
+    data.mkdir()
+    shutil.copy(campaign_dir / "flight_010.parquet", data)
+    (data / "flight_011.parquet").write_bytes(b"not a parquet file")
+    rc = main(["campaign", "--data", str(data), "--out", str(tmp_path / "o"), "--no-report"])
+    out = capsys.readouterr().out
+    assert rc == 1
+    assert "flight  10: 1 segments" in out and "flight  11: FAILED" in out
+    assert (tmp_path / "o" / "flight_010" / "margins.csv").is_file()
+    # incremental: a second run only redoes the failed flight
+    rc = main(["campaign", "--data", str(data), "--out", str(tmp_path / "o"), "--no-report"])
+    out = capsys.readouterr().out
+    assert "flight  10: up to date" in out and rc == 1
