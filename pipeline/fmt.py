@@ -62,6 +62,14 @@ def jsonable(x):
     if isinstance(x, (list, tuple)):
         return [jsonable(v) for v in x]
     if isinstance(x, np.ndarray):
+        if x.dtype.kind == "f":  # vectorised: the bulk of results.json is float arrays
+            r = np.round(x.astype(float), 10)
+            out = r.tolist()
+            if not np.all(np.isfinite(r)):
+                out = np.where(np.isfinite(r), r, None).tolist() if r.ndim else None
+            return out
+        if x.dtype.kind in "iub":
+            return x.tolist()
         return [jsonable(v) for v in x.tolist()]
     if isinstance(x, (np.bool_, bool)):
         return bool(x)
@@ -79,4 +87,4 @@ def jsonable(x):
 
 def json_bytes(obj) -> bytes:
     # fixed key order and rounding: same inputs give byte-identical files
-    return (json.dumps(jsonable(obj), sort_keys=True, indent=1, allow_nan=False) + "\n").encode("utf-8")
+    return (json.dumps(jsonable(obj), sort_keys=True, separators=(",", ":"), allow_nan=False) + "\n").encode("utf-8")

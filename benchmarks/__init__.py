@@ -1,0 +1,1 @@
+"""Accuracy and speed benchmarks (``make bench``); results in benchmarks/results/."""
