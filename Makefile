@@ -23,18 +23,23 @@ $(STAMP): pyproject.toml
 check-pango: $(STAMP)
 	@$(PY) -m pipeline.pdf --check || { \
 	  echo "PDF output needs the Pango library: on Debian/Ubuntu 'apt-get install libpango-1.0-0 libpangoft2-1.0-0'"; \
-	  echo "(on macOS 'brew install pango'); HTML reports are still written."; exit 1; }
+	  echo "(on macOS: brew install pango), then run make again."; exit 1; }
 
-$(DATA)/.campaign: $(STAMP)
-	$(VENV)/bin/margins simulate --out $(DATA) --seed $(SEED)
+# The synthetic campaign is (re)made only in the default data/ directory, and again
+# whenever the simulator or its configuration changes; DATA=/your/logs is never written to.
+SIM_DEPS := pipeline/simulate.py configs/campaign/default.toml configs/aircraft/lca-like.toml
+data/.campaign: $(STAMP) $(SIM_DEPS)
+	$(VENV)/bin/margins simulate --out data --seed $(SEED)
 	@touch $@
 
-data: $(DATA)/.campaign
+data: data/.campaign
 
-reports: $(DATA)/.campaign check-pango
+LOGS := $(if $(filter data data/,$(DATA)),data/.campaign)
+
+reports: $(LOGS) check-pango
 	$(VENV)/bin/margins run --flight $(FLIGHT) --data $(DATA) --out $(OUT)
 
-campaign: $(DATA)/.campaign check-pango
+campaign: $(LOGS) check-pango
 	$(VENV)/bin/margins campaign --data $(DATA) --out $(OUT)
 
 

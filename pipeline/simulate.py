@@ -621,6 +621,23 @@ def load_campaign(campaign_path: str | Path = Path("configs/campaign/default.tom
     return raw
 
 
+def sim_config_from(table: dict, *, where: str = "campaign") -> SimConfig:
+    """A :class:`SimConfig` from a ``[simulator]`` TOML table; unknown keys are named."""
+    from dataclasses import fields
+
+    known = {f.name: f for f in fields(SimConfig)}
+    bad = sorted(set(table) - set(known))
+    if bad:
+        raise ValueError(f"{where}: unknown key(s) in [simulator]: {', '.join(bad)} "
+                         f"(known: {', '.join(sorted(known))})")
+    out = {}
+    for k, v in table.items():
+        if isinstance(v, bool) or not isinstance(v, (int, float)):
+            raise ValueError(f"{where}: [simulator].{k} must be a number, got {v!r}")
+        out[k] = int(v) if k == "substeps" else float(v)
+    return SimConfig(**out)
+
+
 def flight_seed(seed: int, flight_no: int) -> np.random.Generator:
     """The flight's random generator, derived deterministically from (seed, flight)."""
     return np.random.default_rng(np.random.SeedSequence([int(seed), int(flight_no)]))
@@ -859,14 +876,18 @@ def write_flight(out_dir: str | Path, df, truth: dict) -> tuple[Path, Path]:
 def write_campaign(out_dir: str | Path, *, seed: int = 0,
                    campaign_path: str | Path = Path("configs/campaign/default.toml"),
                    aircraft_dir: str | Path = Path("configs/aircraft"),
-                   config: SimConfig = SimConfig(), flights=None) -> list[Path]:
+                   config: SimConfig | None = None, flights=None) -> list[Path]:
     """Write the synthetic campaign: ``flight_<NNN>.parquet`` + ``.truth.json`` per flight.
 
     Deterministic: the same seed gives byte-identical files.  ``flights`` restricts
     the flights written (default: every flight of the campaign, in order).
+    ``config`` defaults to :class:`SimConfig` updated by the campaign file's
+    ``[simulator]`` table (noise, turbulence, mismatch, pilot: any SimConfig field).
     Returns the paths written (parquet, truth, parquet, truth, ...).
     """
     camp = load_campaign(campaign_path)
+    if config is None:
+        config = sim_config_from(camp.get("simulator", {}), where=str(campaign_path))
     ac = load_aircraft(camp.get("aircraft", "lca-like"), aircraft_dir)
     segs = camp["segment"]
     order = []

@@ -247,7 +247,12 @@ def write_campaign(points) -> None:
               f"gear_down = {'true' if p['gd'] else 'false'}", f"mach = {p['mach']}", f"alt_ft = {float(p['alt'])}", ""]
     out = ROOT / "configs" / "campaign" / "default.toml"
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text("\n".join(L), encoding="utf-8")
+    keep = ""
+    if out.is_file():  # the hand-written [simulator] table is kept as it is
+        old = out.read_text(encoding="utf-8")
+        i = old.find("\n# Simulator settings")
+        keep = old[i:] if i >= 0 else ""
+    out.write_text("\n".join(L) + keep, encoding="utf-8")
     print("wrote", out)
 
 

@@ -328,3 +328,17 @@ def _t3(name):
         if r["segment"] == name:
             return float(r["t3_gm_linear_db"])
     return None
+
+
+def test_simulator_table_of_the_campaign_file():
+    from pipeline.simulate import SimConfig, sim_config_from
+
+    assert sim_config_from({}) == SimConfig()
+    c = sim_config_from({"q_noise_dps": 0.2, "substeps": 4})
+    assert c.q_noise_dps == 0.2 and c.substeps == 4
+    with pytest.raises(ValueError, match="q_noise"):
+        sim_config_from({"q_noise": 0.2}, where="camp.toml")
+    # the committed campaign states the defaults explicitly
+    import tomllib
+    camp = tomllib.loads((Path(__file__).resolve().parents[1] / "configs/campaign/default.toml").read_text())
+    assert sim_config_from(camp["simulator"]) == SimConfig()
