@@ -37,9 +37,9 @@ def _one_seed(seed: int) -> list[dict]:
             o = run_flight(n, data_dir=d / "data", out_dir=d / "out", aircraft_dir=ROOT / "configs" / "aircraft",
                            report=False)
             names = {s.segment.name for s in o.segments}
-            for t in truth:
-                if t["name"] not in names:
-                    out.append({"seed": seed, "segment": t["name"], "source": "-", "method": "-",
+            for name in truth:
+                if name not in names:
+                    out.append({"seed": seed, "segment": name, "source": "-", "method": "-",
                                 "status": "not labelled"})
             for s in o.segments:
                 t = truth.get(s.segment.name)
