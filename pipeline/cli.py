@@ -6,6 +6,7 @@ produced); 2 usage or configuration error.
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
@@ -50,6 +51,10 @@ def _run_one(flight: int, data: Path, out: Path, aircraft_dir: Path, report: boo
         o = run_flight(flight, data_dir=data, out_dir=out, aircraft_dir=aircraft_dir, report=report)
     except (FlightLogError, AircraftConfigError, SegmentOverrideError) as exc:
         return flight, f"flight {flight:3d}: FAILED: {exc}", EXIT_PARTIAL
+    except Exception as exc:  # noqa: BLE001 - one flight's bug must not stop a nightly campaign
+        if os.environ.get("MARGINS_DEBUG"):
+            raise
+        return flight, f"flight {flight:3d}: FAILED: internal error {type(exc).__name__}: {exc}", EXIT_PARTIAL
     return flight, o.log_row(), EXIT_PARTIAL if o.n_failed else EXIT_OK
 
 
@@ -89,6 +94,11 @@ def main(argv: list[str] | None = None) -> int:
             return EXIT_USAGE
         except FlightLogError as exc:
             print(f"margins run: {exc}", file=sys.stderr)
+            return EXIT_PARTIAL
+        except Exception as exc:  # noqa: BLE001 - a message, not a traceback (MARGINS_DEBUG=1 for one)
+            if os.environ.get("MARGINS_DEBUG"):
+                raise
+            print(f"margins run: flight {args.flight}: internal error {type(exc).__name__}: {exc}", file=sys.stderr)
             return EXIT_PARTIAL
         print(o.log_row())
         for s in o.segments:
