@@ -17,10 +17,19 @@ from . import __version__
 _NAME = re.compile(r"flight_(\d{3})\.parquet$")
 
 
-def _stamp(log: Path, aircraft_dir: Path, report: bool) -> str:
+def _stamp(log: Path, aircraft_dir: Path, report: bool, overrides_dir: Path = Path("configs/segments")) -> str:
+    """Hash of everything a flight's results depend on: its log, the aircraft
+    definitions, its segment override file, the software (version and sources)."""
     h = hashlib.sha256()
     h.update(log.read_bytes())
     for p in sorted(Path(aircraft_dir).glob("*.toml")):
+        h.update(p.name.encode())
+        h.update(p.read_bytes())
+    ov = Path(overrides_dir) / log.name.replace(".parquet", ".toml")
+    if ov.is_file():
+        h.update(ov.read_bytes())
+    pkg = Path(__file__).resolve().parent
+    for p in sorted(pkg.glob("*.py")) + sorted((pkg.parent / "templates").glob("*")):
         h.update(p.name.encode())
         h.update(p.read_bytes())
     h.update(f"{__version__}:{report}".encode())
