@@ -45,7 +45,7 @@ campaign: $(LOGS) check-pango
 
 
 test: $(STAMP)
-	$(PY) -m pytest
+	$(PY) -m pytest -q
 
 bench: $(STAMP)
 	$(PY) -m benchmarks

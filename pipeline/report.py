@@ -251,12 +251,21 @@ def render_html(results: dict, rows: list[dict], *, aircraft, flight, figures: d
         version=__version__)
 
 
-def write_report(results: dict, rows: list[dict], out_dir: Path, *, aircraft, flight) -> list[Path]:
-    """Write ``report.html``, ``report.pdf`` and ``figures/*.png`` into ``out_dir``; the paths written."""
+def write_report(results: dict, rows: list[dict], out_dir: Path, *, aircraft, flight,
+                 timings: dict | None = None) -> list[Path]:
+    """Write ``report.html``, ``report.pdf`` and ``figures/*.png`` into ``out_dir``; the paths written.
+
+    ``timings``, if given, receives the seconds spent in "figures", "html" and "pdf".
+    """
+    import time
+
     from .figures import render_all
 
+    timings = {} if timings is None else timings
     out_dir = Path(out_dir)
+    t0 = time.perf_counter()
     figs = render_all(results, out_dir / "figures")
+    t1 = time.perf_counter()
     html = render_html(results, rows, aircraft=aircraft, flight=flight, figures=figs)
     paths = []
     p = out_dir / "report.html"
@@ -264,6 +273,8 @@ def write_report(results: dict, rows: list[dict], out_dir: Path, *, aircraft, fl
     tmp.write_text(html, encoding="utf-8")
     os.replace(tmp, p)
     paths.append(p)
+    t2 = time.perf_counter()
+    timings["figures"], timings["html"] = t1 - t0, t2 - t1
     ok, why = weasyprint_available()
     if not ok:
         raise RuntimeError(f"PDF not written: WeasyPrint cannot load ({why}); install Pango "
@@ -272,6 +283,7 @@ def write_report(results: dict, rows: list[dict], out_dir: Path, *, aircraft, fl
     tmp = pdf.with_name(".report.pdf.tmp")
     write_pdf(html, tmp, base_url=str(out_dir))
     os.replace(tmp, pdf)
+    timings["pdf"] = time.perf_counter() - t2
     paths.append(pdf)
     paths += [v[0] for v in figs.values()]
     return paths

@@ -76,6 +76,7 @@ class FlightOutcome:
     timings_s: dict[str, float]
     error: str | None = None
     files: list[Path] = field(default_factory=list)
+    report_timings_s: dict[str, float] = field(default_factory=dict)  #: figures / html / pdf
 
     @property
     def n_failed(self) -> int:
@@ -292,7 +293,8 @@ def run_flight(flight_no: int, *, data_dir: Path = Path("data"), out_dir: Path =
         t0 = time.perf_counter()
         from .report import write_report
 
-        outcome.files += write_report(results, rows, flight_dir, aircraft=aircraft, flight=flight)
+        outcome.files += write_report(results, rows, flight_dir, aircraft=aircraft, flight=flight,
+                                      timings=outcome.report_timings_s)
         timings["report"] = time.perf_counter() - t0
     return outcome
 
