@@ -271,7 +271,7 @@ def frd_margins(f_hz, beta, *, zone: ExclusionZone | None = ExclusionZone(),
 
 
 def loop_margins(loop, *, zone: ExclusionZone | None = ExclusionZone(), f_min_hz: float = 0.005,
-                 n_grid: int = 4000) -> Margins:
+                 n_grid: int = 2000) -> Margins:
     """Margins of a :class:`pipeline.loop.BrokenLoop` up to just below Nyquist."""
     nyq = 0.5 / loop.dt
     return model_margins(loop.freqresp, f_min_hz=f_min_hz, f_max_hz=0.999 * nyq, n_grid=n_grid,

@@ -21,7 +21,7 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from .aircraft import PARAM_NAMES, Aircraft, ShortPeriod
-from .loop import actuated_airframe, broken_loop, discretize_delayed
+from .loop import airframe_ss, broken_loop, discretize_delayed, series, tf_ss
 from .margins import ExclusionZone, Margins, frd_margins, loop_margins
 from .spectra import SpectrumConfig, db_rel_peak, debias, spectrum
 
@@ -146,10 +146,12 @@ class _PlantModel:
 
     def __init__(self, aircraft: Aircraft):
         self.aircraft = aircraft
+        self.actuator = tf_ss(aircraft.actuator)  # realised once: it does not depend on X
 
     def __call__(self, x: np.ndarray, f_hz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         sp = ShortPeriod.from_vector(x)
-        d = discretize_delayed(actuated_airframe(self.aircraft, sp), self.aircraft.dt, self.aircraft.delay_s)
+        af, _ = airframe_ss(sp, self.aircraft.nz_offset_m)
+        d = discretize_delayed(series(self.actuator, af), self.aircraft.dt, self.aircraft.delay_s)
         H = d.freqresp(f_hz)
         return H[0, 0], H[1, 0]
 
@@ -196,7 +198,7 @@ def method_iii(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: b
     scale = hi - lo
     try:
         sol = least_squares(resid, xs, bounds=(lo, hi), x_scale=scale, method="trf",
-                            max_nfev=config.max_nfev, xtol=1e-10, ftol=1e-10)
+                            max_nfev=config.max_nfev, xtol=1e-8, ftol=1e-8)
     except (ValueError, np.linalg.LinAlgError) as exc:
         return MethodResult("III", nan_m, f_dense_hz, np.full(len(f_dense_hz), np.nan + 0j),
                             f"fit failed: {exc}")
