@@ -38,6 +38,7 @@ from pipeline.aircraft import (PARAM_NAMES, Aircraft, Bounds, Controller, ModelT
                                ShortPeriod, TransferFunction)
 from pipeline.loop import broken_loop  # noqa: E402
 from pipeline.margins import loop_margins  # noqa: E402
+from pipeline.simulate import isa as atmosphere  # noqa: E402
 
 G = 9.80665
 FS = 80.0
@@ -57,18 +58,6 @@ ALT_GRID = {"gear_up": [0.0, 5000.0, 10000.0, 15000.0, 20000.0, 25000.0, 30000.0
 ALTS = {"F6_seg1": 12000, "F6_seg2": 27000, "F7_seg1": 31000, "F7_seg2": 17000,
         "F7_seg3": 8000, "F7_seg4": 4000, "F8_seg1": 6000, "F8_seg2": 37000,
         "F8_seg3": 14000, "F8_seg4": 9500, "F8_seg5": 11000, "F10_seg1": 2000}
-
-
-def atmosphere(alt_ft: float) -> tuple[float, float]:
-    """ISA troposphere/stratosphere: density (kg/m^3), speed of sound (m/s)."""
-    h = alt_ft * 0.3048
-    if h <= 11000:
-        T = 288.15 - 0.0065 * h
-        rho = 1.225 * (T / 288.15) ** 4.2559
-    else:
-        T = 216.65
-        rho = 0.36392 * math.exp(-(h - 11000) / 6341.6)
-    return rho, math.sqrt(1.4 * 287.053 * T)
 
 
 def physical(mach: float, alt_ft: float, gear_down: bool, s_ctl: float = 1.0, s_mq: float = 1.0) -> ShortPeriod:
