@@ -20,7 +20,7 @@ from pathlib import Path
 import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
-PAPER = ROOT.parent / "shared" / "reference" / "paper_tables.csv"
+PAPER = ROOT / "tests" / "data" / "paper_tables.csv"
 
 
 def _one_seed(seed: int) -> list[dict]:

@@ -88,8 +88,10 @@ class FlightOutcome:
         n = len(self.segments)
         rows = sum(len(s.rows) for s in self.segments)
         t = sum(self.timings_s.values())
+        note = (" (no 3-2-1-1 found: add segments by hand in configs/segments/"
+                f"flight_{self.flight:03d}.toml)") if n == 0 else ""
         return (f"flight {self.flight:3d}: {n} segments, {rows} margin rows, {self.n_failed} failed, "
-                f"{t:.1f} s -> {self.out_dir}")
+                f"{t:.1f} s -> {self.out_dir}{note}")
 
 
 def _atomic_write(path: Path, data: bytes) -> None:

@@ -125,7 +125,7 @@ def bilinear_weights(grid_m, grid_a, mach, alt):
 
 def main() -> None:
     ac = aircraft_stub()
-    rows = list(csv.DictReader(open(ROOT.parent / "shared" / "reference" / "paper_tables.csv")))
+    rows = list(csv.DictReader(open(ROOT / "tests" / "data" / "paper_tables.csv")))
     points = []
     for r in rows:
         seg, gd = r["segment"], r["gear"] == "down"

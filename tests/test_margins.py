@@ -99,7 +99,7 @@ def test_table3_linear_match():
     """The design table reproduces the paper's Table 3 linear-model margins."""
     import csv
     ac = load_aircraft("lca-like", ROOT / "configs" / "aircraft")
-    rows = {r["segment"]: r for r in csv.DictReader(open(ROOT.parent / "shared" / "reference" / "paper_tables.csv"))}
+    rows = {r["segment"]: r for r in csv.DictReader(open(ROOT / "tests" / "data" / "paper_tables.csv"))}
     for name, mach, alt, gd in _points():
         m = loop_margins(broken_loop(ac, ac.model_at(mach, alt, gd), gd))
         assert m.gm_db == pytest.approx(-float(rows[name]["t3_gm_linear_db"]), abs=1.5), name

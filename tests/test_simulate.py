@@ -321,7 +321,7 @@ def test_parquet_contract(campaign, points):
 
 def _t3(name):
     import csv
-    path = ROOT.parent / "shared" / "reference" / "paper_tables.csv"
+    path = ROOT / "tests" / "data" / "paper_tables.csv"
     if not path.is_file():
         return None
     for r in csv.DictReader(open(path)):
