@@ -11,7 +11,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def run_speed(results_dir: Path, *, repeats: int = 3) -> str:
+def run_speed(results_dir: Path, *, repeats: int = 5) -> str:
     from pipeline.run import STAGES, run_flight
     from pipeline.simulate import write_campaign
 
@@ -26,19 +26,19 @@ def run_speed(results_dir: Path, *, repeats: int = 3) -> str:
                 o = run_flight(n, data_dir=d / "data", out_dir=d / "out", aircraft_dir=ROOT / "configs" / "aircraft",
                                report=False)
                 k = max(1, len(o.segments))
-                est = sum(o.timings_s[s] for s in ("quality", "methods", "replay", "linear"))
-                per_seg += [est / k] * k
+                per_seg += [s.elapsed_s for s in o.segments]
                 for s in STAGES:
                     split[s].append(o.timings_s[s] / k)
         med = statistics.median(per_seg)
-        lines += [f"median per-segment estimation (quality + Methods I-III + margins + replay + linear model): "
-                  f"**{med * 1000:.0f} ms** (target <= 100 ms)", "",
+        lines += [f"median per-segment estimation (quality + Methods I-III + margins + replay + linear model), "
+                  f"over {len(per_seg)} segment runs: **{med * 1000:.0f} ms** (target <= 100 ms); "
+                  f"90th percentile {sorted(per_seg)[int(0.9 * (len(per_seg) - 1))] * 1000:.0f} ms", "",
                   "| stage | median per segment (ms) |", "|---|---|"]
         for s in STAGES:
             lines.append(f"| {s} | {statistics.median(split[s]) * 1000:.1f} |")
         # the whole command, report included
         walls = []
-        for _ in range(repeats):
+        for _ in range(3):
             t0 = time.perf_counter()
             subprocess.run([sys.executable, "-m", "pipeline", "run", "--flight", "8", "--data", str(d / "data"),
                             "--out", str(d / "rep"), "--aircraft-dir", str(ROOT / "configs" / "aircraft")],
@@ -47,7 +47,7 @@ def run_speed(results_dir: Path, *, repeats: int = 3) -> str:
         o = run_flight(8, data_dir=d / "data", out_dir=d / "rep2", aircraft_dir=ROOT / "configs" / "aircraft",
                        report=True)
         lines += ["", f"`margins run --flight 8` with the report, wall time (process start included): "
-                  f"median **{statistics.median(walls):.1f} s** of {repeats} (target <= 20 s)", ""]
+                  f"median **{statistics.median(walls):.1f} s** of {len(walls)} (target <= 20 s)", ""]
         rep = getattr(o, "report_timings_s", None) or {}
         if rep:
             tot = sum(rep.values())

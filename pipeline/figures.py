@@ -315,7 +315,6 @@ def fig_spectra(seg: dict, source: str = "flight", results: dict | None = None) 
     cut = {"q": _num(cfg.get("q_cutoff_db", -35.0)), "nz": _num(cfg.get("nz_cutoff_db", -20.0))}
     fig = _fig(7.2, 4.0, left=0.075, right=0.985, bottom=0.095, top=0.935, wspace=0.34, hspace=0.36)
     axs = fig.subplots(2, 3)
-    name = _seg_name(seg)
     sp = (seg.get(source) or {}).get("spectra")
     rows = (("q", "q", "H_q", "q_bins", "Fig. 6", "deg/s/deg"), ("nz", "Nz", "H_nz", "nz_bins", "Fig. 7", "g/deg"))
     for r, (key, lab, hk, bk, fno, unit) in enumerate(rows):

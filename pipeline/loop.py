@@ -137,10 +137,27 @@ class DelayedZOH:
         f = np.atleast_1d(np.asarray(f_hz, dtype=float))
         z = np.exp(2j * np.pi * f * self.dt)
         n = self.Phi.shape[0]
-        zI = z[:, None, None] * np.eye(n)[None]
-        G = np.linalg.solve(zI - self.Phi[None], np.broadcast_to(self.Gamma0, (len(z),) + self.Gamma0.shape)
-                            + self.Gamma1[None] / z[:, None, None])
-        H = np.einsum("ij,fjk->ikf", self.C, G) * z[None, None, :] ** (-self.N)
+        lam, V = np.linalg.eig(self.Phi)
+        try:
+            Vi = np.linalg.inv(V)
+            # 1-norm condition number of the eigenvectors (cheap; an SVD is not needed)
+            cond = np.abs(V).sum(axis=0).max() * np.abs(Vi).sum(axis=0).max()
+        except np.linalg.LinAlgError:
+            cond = np.inf
+        if cond < 1e8:
+            # modal form: C (zI - Phi)^-1 G = (C V) diag(1 / (z - lam)) (V^-1 G), cheap for many z
+            CV = self.C @ V
+            W0, W1 = Vi @ self.Gamma0, Vi @ self.Gamma1  # (n, n_in)
+            R = 1.0 / (z[None, :] - lam[:, None])  # (n, n_f)
+            G = W0[:, :, None] * R[:, None, :] + W1[:, :, None] * (R / z[None, :])[:, None, :]
+            H = np.einsum("oi,ikf->okf", CV, G)
+        else:  # (nearly) defective transition matrix: solve at each frequency
+            zI = z[:, None, None] * np.eye(n)[None]
+            Gs = np.linalg.solve(zI - self.Phi[None],
+                                 np.broadcast_to(self.Gamma0, (len(z),) + self.Gamma0.shape)
+                                 + self.Gamma1[None] / z[:, None, None])
+            H = np.einsum("ij,fjk->ikf", self.C, Gs)
+        H = H * z[None, None, :] ** (-self.N)
         # D acts on the input value held at t = kT: u[k-N] if tf == 0 else u[k-N-1]
         lag = self.N + (1 if self.frac_s > 0 else 0)
         H = H + self.D[:, :, None] * z[None, None, :] ** (-lag)
@@ -153,12 +170,13 @@ def discretize_delayed(ss: StateSpace, dt: float, delay_s: float) -> DelayedZOH:
     tf = delay_s - N * dt
     if tf < 1e-12 * dt:
         tf = 0.0
-    Phi, G_all = zoh_integrals(ss.A, ss.B, dt)
     if tf == 0.0:
+        Phi, G_all = zoh_integrals(ss.A, ss.B, dt)
         return DelayedZOH(Phi, G_all, np.zeros_like(G_all), ss.C, ss.D, N, 0.0, dt)
     E0, G0_ = zoh_integrals(ss.A, ss.B, dt - tf)
     E1, G1_ = zoh_integrals(ss.A, ss.B, tf)
-    return DelayedZOH(Phi, G0_, E0 @ G1_, ss.C, ss.D, N, tf, dt)
+    # e^{AT} = e^{A(T - tf)} e^{A tf}: two exponentials serve the whole frame
+    return DelayedZOH(E0 @ E1, G0_, E0 @ G1_, ss.C, ss.D, N, tf, dt)
 
 
 # --------------------------------------------------------------------------- the broken loop

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import csv
 import io
-import json
 import math
 import os
 import time
@@ -64,6 +63,7 @@ class SegmentOutcome:
     detail: dict
     failed: str | None = None
     quality: object | None = None  #: pipeline.quality.SegmentQuality of the flight input
+    elapsed_s: float = 0.0  #: wall time of the whole estimation of this segment, s
 
 
 @dataclass
@@ -268,10 +268,13 @@ def run_flight(flight_no: int, *, data_dir: Path = Path("data"), out_dir: Path =
     timings["segments"] = time.perf_counter() - t0
     outcomes = []
     for seg in segs:
+        t_seg = time.perf_counter()
         try:
-            outcomes.append(analyse_segment(flight, aircraft, seg, config=config, timings=timings))
+            o = analyse_segment(flight, aircraft, seg, config=config, timings=timings)
         except (ValueError, np.linalg.LinAlgError) as exc:  # one segment fails, the rest go on
-            outcomes.append(SegmentOutcome(seg, [], {"segment": asdict(seg)}, failed=f"analysis failed: {exc}"))
+            o = SegmentOutcome(seg, [], {"segment": asdict(seg)}, failed=f"analysis failed: {exc}")
+        o.elapsed_s = time.perf_counter() - t_seg
+        outcomes.append(o)
     graded = [o.quality for o in outcomes if o.quality is not None]
     ranking = [{"segment": n, "score": s, "rank": r} for n, s, r in rank_segments(graded)] if graded else []
     t0 = time.perf_counter()

@@ -1,7 +1,6 @@
 """Flight-log ingest: every contract violation is a clear FlightLogError (file, channel, time)."""
 import hashlib
 import re
-import shutil
 from pathlib import Path
 
 import numpy as np

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pipeline.aircraft import ShortPeriod, TransferFunction
-from pipeline.loop import airframe_ss, discretize_delayed, tf_ss, StateSpace
+from pipeline.loop import airframe_ss, discretize_delayed, StateSpace
 
 
 def test_airframe_realisation_matches_eqs_2_to_4():
@@ -81,3 +81,14 @@ def test_tustin_matches_scipy():
     np.testing.assert_allclose(d.den, dd, rtol=1e-12)
     # a static gain stays a static gain (no spurious pole at z = 1)
     assert TransferFunction((0.3,), (1.0,), "s").discrete(0.0125).den == (1.0,)
+
+
+@pytest.mark.parametrize("A", [np.array([[-1.0, 1.0], [0.0, -1.0]]),  # Jordan block: defective
+                               np.array([[-1.0, 0.3], [-2.0, -0.5]])])
+def test_freqresp_modal_and_defective_paths_agree_with_direct_solve(A):
+    ss = StateSpace(A, np.array([[0.0], [1.0]]), np.array([[1.0, 0.0]]), np.zeros((1, 1)))
+    d = discretize_delayed(ss, 0.0125, 0.008)
+    f = np.array([0.05, 0.5, 3.0, 20.0])
+    z = np.exp(2j * np.pi * f * d.dt)
+    ref = [(d.C @ np.linalg.solve(zi * np.eye(2) - d.Phi, d.Gamma0 + d.Gamma1 / zi))[0, 0] * zi ** -d.N for zi in z]
+    np.testing.assert_allclose(d.freqresp(f)[0, 0], ref, rtol=1e-9)

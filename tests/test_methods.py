@@ -9,7 +9,7 @@ from pipeline.aircraft import load_aircraft
 from pipeline.loop import broken_loop
 from pipeline.margins import loop_margins
 from pipeline.methods import MethodConfig, SegmentSignals, method_i, method_ii, method_iii, segment_spectra
-from pipeline.simulate import SimConfig, pilot_3211, simulate_closed_loop
+from pipeline.simulate import pilot_3211, simulate_closed_loop
 
 ROOT = Path(__file__).resolve().parents[1]
 AC = load_aircraft("lca-like", ROOT / "configs" / "aircraft")

@@ -7,13 +7,12 @@ import shutil
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
 from pipeline.cli import main
-from pipeline.run import CSV_COLUMNS, RunConfig, run_flight
+from pipeline.run import run_flight
 
 ROOT = Path(__file__).resolve().parents[1]
 ADIR = ROOT / "configs" / "aircraft"
