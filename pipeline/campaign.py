@@ -17,11 +17,17 @@ from . import __version__
 _NAME = re.compile(r"flight_(\d{3})\.parquet$")
 
 
-def _stamp(log: Path, aircraft_dir: Path, report: bool, overrides_dir: Path = Path("configs/segments")) -> str:
+def _stamp(log: Path, aircraft_dir: Path, report: bool, overrides_dir: Path = Path("configs/segments"),
+           config_path: Path | None = None) -> str:
     """Hash of everything a flight's results depend on: its log, the aircraft
-    definitions, its segment override file, the software (version and sources)."""
+    definitions, its segment override file, the run settings, the software."""
+    from .config import DEFAULT_PATH
+
     h = hashlib.sha256()
     h.update(log.read_bytes())
+    cfg = Path(config_path) if config_path is not None else DEFAULT_PATH
+    if cfg.is_file():
+        h.update(cfg.read_bytes())
     for p in sorted(Path(aircraft_dir).glob("*.toml")):
         h.update(p.name.encode())
         h.update(p.read_bytes())
@@ -41,7 +47,7 @@ def flights_in(data: Path) -> list[int]:
 
 
 def run_campaign(data: Path, out: Path, *, aircraft_dir: Path, workers: int = 1, executor: str = "local",
-                 scheduler: str | None = None, report: bool = True) -> int:
+                 scheduler: str | None = None, report: bool = True, config_path: Path | None = None) -> int:
     """Run every flight of ``data`` that changed; print one log row per flight; exit code."""
     from .cli import EXIT_OK, EXIT_PARTIAL, EXIT_USAGE, _run_one
 
@@ -52,13 +58,13 @@ def run_campaign(data: Path, out: Path, *, aircraft_dir: Path, workers: int = 1,
     todo, stamps = [], {}
     for n in flights:
         log = Path(data) / f"flight_{n:03d}.parquet"
-        stamps[n] = _stamp(log, aircraft_dir, report)
+        stamps[n] = _stamp(log, aircraft_dir, report, config_path=config_path)
         sf = Path(out) / f"flight_{n:03d}" / "stamp.json"
         if sf.is_file() and json.loads(sf.read_text()).get("stamp") == stamps[n]:
             print(f"flight {n:3d}: up to date")
             continue
         todo.append(n)
-    args = [(n, Path(data), Path(out), Path(aircraft_dir), report) for n in todo]
+    args = [(n, Path(data), Path(out), Path(aircraft_dir), report, config_path) for n in todo]
     if executor == "dask":
         try:
             from dask.distributed import Client

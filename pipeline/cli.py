@@ -30,6 +30,8 @@ def _parser() -> argparse.ArgumentParser:
     r.add_argument("--aircraft-dir", type=Path, default=Path("configs/aircraft"),
                    help="aircraft definitions (default: configs/aircraft/)")
     r.add_argument("--no-report", action="store_true", help="write margins.csv and results.json only")
+    r.add_argument("--config", type=Path, default=None,
+                   help="run settings TOML (default: configs/methods.toml if present, else the paper's)")
     c = sub.add_parser("campaign", help="every flight in DIR, incrementally")
     c.add_argument("--data", type=Path, default=Path("data"))
     c.add_argument("--out", type=Path, default=Path("reports"))
@@ -38,18 +40,23 @@ def _parser() -> argparse.ArgumentParser:
     c.add_argument("--executor", choices=("local", "dask"), default="local")
     c.add_argument("--scheduler", default=None, help="dask scheduler address (with --executor dask)")
     c.add_argument("--no-report", action="store_true")
+    c.add_argument("--config", type=Path, default=None, help="run settings TOML (as for run)")
     return p
 
 
-def _run_one(flight: int, data: Path, out: Path, aircraft_dir: Path, report: bool) -> tuple[int, str, int]:
+def _run_one(flight: int, data: Path, out: Path, aircraft_dir: Path, report: bool,
+             config_path: Path | None = None) -> tuple[int, str, int]:
     from .aircraft import AircraftConfigError
+    from .config import load_run_config
     from .ingest import FlightLogError
+    from .pdf import ReportError
     from .run import run_flight
     from .segments import SegmentOverrideError
 
     try:
-        o = run_flight(flight, data_dir=data, out_dir=out, aircraft_dir=aircraft_dir, report=report)
-    except (FlightLogError, AircraftConfigError, SegmentOverrideError) as exc:
+        o = run_flight(flight, data_dir=data, out_dir=out, aircraft_dir=aircraft_dir, report=report,
+                       config=load_run_config(config_path))
+    except (FlightLogError, AircraftConfigError, SegmentOverrideError, ReportError) as exc:
         return flight, f"flight {flight:3d}: FAILED: {exc}", EXIT_PARTIAL
     except Exception as exc:  # noqa: BLE001 - one flight's bug must not stop a nightly campaign
         if os.environ.get("MARGINS_DEBUG"):
@@ -82,17 +89,20 @@ def main(argv: list[str] | None = None) -> int:
             print(f"margins run: {path}: no such flight log", file=sys.stderr)
             return EXIT_USAGE
         from .aircraft import AircraftConfigError
+        from .config import RunConfigError, load_run_config
         from .ingest import FlightLogError
+        from .pdf import ReportError
         from .run import run_flight
         from .segments import SegmentOverrideError
 
         try:
+            config = load_run_config(args.config)
             o = run_flight(args.flight, data_dir=args.data, out_dir=args.out, aircraft_dir=args.aircraft_dir,
-                           report=not args.no_report)
-        except (AircraftConfigError, SegmentOverrideError) as exc:
+                           report=not args.no_report, config=config)
+        except (AircraftConfigError, SegmentOverrideError, RunConfigError) as exc:
             print(f"margins run: {exc}", file=sys.stderr)
             return EXIT_USAGE
-        except FlightLogError as exc:
+        except (FlightLogError, ReportError) as exc:
             print(f"margins run: {exc}", file=sys.stderr)
             return EXIT_PARTIAL
         except Exception as exc:  # noqa: BLE001 - a message, not a traceback (MARGINS_DEBUG=1 for one)
@@ -108,8 +118,16 @@ def main(argv: list[str] | None = None) -> int:
     if args.command == "campaign":
         from .campaign import run_campaign
 
+        from .config import RunConfigError, load_run_config
+
+        try:
+            load_run_config(args.config)  # a bad settings file is a usage error, before any flight runs
+        except RunConfigError as exc:
+            print(f"margins campaign: {exc}", file=sys.stderr)
+            return EXIT_USAGE
         return run_campaign(args.data, args.out, aircraft_dir=args.aircraft_dir, workers=args.workers,
-                            executor=args.executor, scheduler=args.scheduler, report=not args.no_report)
+                            executor=args.executor, scheduler=args.scheduler, report=not args.no_report,
+                            config_path=args.config)
     return EXIT_USAGE
 
 

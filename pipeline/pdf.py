@@ -4,6 +4,10 @@ from __future__ import annotations
 import sys
 
 
+class ReportError(RuntimeError):
+    """The report could not be completed (e.g. no PDF without Pango); the message says why."""
+
+
 def weasyprint_available() -> tuple[bool, str]:
     """Whether WeasyPrint and its system libraries (Pango) load; and why not."""
     try:

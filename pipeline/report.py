@@ -27,7 +27,7 @@ from pathlib import Path
 from jinja2 import Environment, FileSystemLoader, Undefined, select_autoescape
 
 from . import __version__, fmt
-from .pdf import weasyprint_available, write_pdf
+from .pdf import ReportError, weasyprint_available, write_pdf
 
 TEMPLATES = Path(__file__).resolve().parents[1] / "templates"
 REPO = Path(__file__).resolve().parents[1]
@@ -277,8 +277,8 @@ def write_report(results: dict, rows: list[dict], out_dir: Path, *, aircraft, fl
     timings["figures"], timings["html"] = t1 - t0, t2 - t1
     ok, why = weasyprint_available()
     if not ok:
-        raise RuntimeError(f"PDF not written: WeasyPrint cannot load ({why}); install Pango "
-                           "(Debian: apt-get install libpango-1.0-0 libpangoft2-1.0-0)")
+        raise ReportError(f"{p}: written, but no PDF: WeasyPrint cannot load ({why}); install Pango "
+                          "(Debian: apt-get install libpango-1.0-0 libpangoft2-1.0-0) and run again")
     pdf = out_dir / "report.pdf"
     tmp = pdf.with_name(".report.pdf.tmp")
     write_pdf(html, tmp, base_url=str(out_dir))

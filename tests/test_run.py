@@ -142,3 +142,29 @@ def test_campaign_goes_on_past_a_bad_flight(campaign_dir, tmp_path, capsys):
     rc = main(["campaign", "--data", str(data), "--out", str(tmp_path / "o"), "--no-report"])
     out = capsys.readouterr().out
     assert "flight  10: up to date" in out and rc == 1
+
+
+def test_missing_pango_is_a_message_not_a_traceback(campaign_dir, tmp_path, capsys, monkeypatch):
+    import pipeline.report as report
+
+    monkeypatch.setattr(report, "weasyprint_available", lambda: (False, "cannot load library 'libpango-1.0-0'"))
+    rc = main(["run", "--flight", "10", "--data", str(campaign_dir), "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert rc == 1 and "Pango" in err and "apt-get install libpango" in err and "Traceback" not in err
+    d = tmp_path / "flight_010"
+    assert (d / "report.html").is_file() and (d / "margins.csv").is_file() and not (d / "report.pdf").exists()
+
+
+def test_settings_file_is_used(campaign_dir, tmp_path):
+    cfg = tmp_path / "m.toml"
+    cfg.write_text('[methods.zone]\nshape = "rectangle"\ngain_db = 12.0\n[run]\nreplay = false\n')
+    assert main(["run", "--flight", "10", "--data", str(campaign_dir), "--out", str(tmp_path), "--no-report",
+                 "--config", str(cfg)]) == 0
+    rows = list(csv.DictReader(open(tmp_path / "flight_010" / "margins.csv")))
+    assert {r["source"] for r in rows} == {"flight"}
+    res = json.loads((tmp_path / "flight_010" / "results.json").read_text())
+    assert res["config"]["methods"]["zone"] == {"gain_db": 12.0, "phase_deg": 45.0, "shape": "rectangle"}
+    bad = tmp_path / "bad.toml"
+    bad.write_text("[methods]\nq_cutof_db = 1\n")
+    assert main(["run", "--flight", "10", "--data", str(campaign_dir), "--out", str(tmp_path), "--config", str(bad)]) == 2
+    assert main(["campaign", "--data", str(campaign_dir), "--out", str(tmp_path), "--config", str(bad)]) == 2
