@@ -168,3 +168,39 @@ def test_settings_file_is_used(campaign_dir, tmp_path):
     bad.write_text("[methods]\nq_cutof_db = 1\n")
     assert main(["run", "--flight", "10", "--data", str(campaign_dir), "--out", str(tmp_path), "--config", str(bad)]) == 2
     assert main(["campaign", "--data", str(campaign_dir), "--out", str(tmp_path), "--config", str(bad)]) == 2
+
+
+def _growth(ac, sp, gear_down, mach, alt, gain, seconds, probe):
+    """Ratio of the late to the early pitch-rate amplitude after a small stick pulse,
+    noise-free, with the whole feedback scaled by ``gain``: > 1 grows, < 1 decays."""
+    from pipeline.simulate import simulate_closed_loop
+
+    n = int(seconds * ac.sample_rate_hz)
+    st = np.zeros(n)
+    st[8:8 + probe] = 0.05
+    q = simulate_closed_loop(ac, sp, gear_down=gear_down, stick=st, mach=mach, alt_ft=alt,
+                             rng=np.random.default_rng(0), loop_gain=gain, turbulence=False, noise=False)["q_dps"]
+    w = n // 8
+    return np.abs(q[-w:]).max() / np.abs(q[2 * w:3 * w]).max()
+
+
+@pytest.mark.parametrize("segment", ["F8_seg3", "F8_seg4", "F8_seg5"])
+def test_estimated_margins_predict_the_stability_boundary_of_the_flown_aircraft(runs, campaign_dir, segment):
+    """Independent truth in the time domain: the simulated ("flight") aircraft, with its loop
+    gain raised by Method III's *estimated* upper margin + 1 dB, diverges; at the estimate
+    - 1 dB it does not; likewise at the estimated lower margin."""
+    from pipeline.aircraft import ShortPeriod, load_aircraft
+
+    out, _ = runs
+    row = next(r for r in _rows(out, 8) if r["segment"] == segment and r["source"] == "flight"
+               and r["method"] == "III")
+    t = next(s for s in json.loads((campaign_dir / "flight_008.truth.json").read_text())["segments"]
+             if s["name"] == segment)
+    ac = load_aircraft("lca-like", ADIR)
+    sp = ShortPeriod(**t["true_params"])
+    gd, mach, alt = t["gear_down"], t["mach"], t["alt_ft"]
+    gm, gml = float(row["gm_db"]), float(row["gm_lower_db"])
+    assert _growth(ac, sp, gd, mach, alt, 10 ** ((gm + 1.0) / 20), 30, 4) > 10
+    assert _growth(ac, sp, gd, mach, alt, 10 ** ((gm - 1.0) / 20), 30, 4) < 1
+    assert _growth(ac, sp, gd, mach, alt, 10 ** ((gml - 1.0) / 20), 240, 80) > 3
+    assert _growth(ac, sp, gd, mach, alt, 10 ** ((gml + 1.0) / 20), 240, 80) < 1
