@@ -111,6 +111,8 @@ def main(argv: list[str] | None = None) -> int:
             print(f"margins run: flight {args.flight}: internal error {type(exc).__name__}: {exc}", file=sys.stderr)
             return EXIT_PARTIAL
         print(o.log_row())
+        for w in o.warnings:
+            print(f"  warning: {w}", file=sys.stderr)
         for s in o.segments:
             if s.failed:
                 print(f"  {s.segment.name}: {s.failed}", file=sys.stderr)

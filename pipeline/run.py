@@ -77,6 +77,7 @@ class FlightOutcome:
     error: str | None = None
     files: list[Path] = field(default_factory=list)
     report_timings_s: dict[str, float] = field(default_factory=dict)  #: figures / html / pdf
+    warnings: list[str] = field(default_factory=list)  #: the log's warnings (NaN runs, gaps ... outside segments)
 
     @property
     def n_failed(self) -> int:
@@ -90,7 +91,8 @@ class FlightOutcome:
         t = sum(self.timings_s.values())
         note = (" (no 3-2-1-1 found: add segments by hand in configs/segments/"
                 f"flight_{self.flight:03d}.toml)") if n == 0 else ""
-        return (f"flight {self.flight:3d}: {n} segments, {rows} margin rows, {self.n_failed} failed, "
+        warn = f", {len(self.warnings)} log warnings" if self.warnings else ""
+        return (f"flight {self.flight:3d}: {n} segments, {rows} margin rows, {self.n_failed} failed{warn}, "
                 f"{t:.1f} s -> {self.out_dir}{note}")
 
 
@@ -293,7 +295,7 @@ def run_flight(flight_no: int, *, data_dir: Path = Path("data"), out_dir: Path =
     _atomic_write(files[0], csv_bytes(rows))
     _atomic_write(files[1], fmt.json_bytes(results))
     timings["results"] = time.perf_counter() - t0
-    outcome = FlightOutcome(flight_no, flight_dir, outcomes, timings, files=files)
+    outcome = FlightOutcome(flight_no, flight_dir, outcomes, timings, files=files, warnings=list(flight.warnings))
     if report:
         t0 = time.perf_counter()
         from .report import write_report
