@@ -173,7 +173,8 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, config:
     bad = seg.problem or flight.span_is_clean(seg.win_start_s, seg.win_end_s)
     lin_sp = aircraft.model_at(seg.mach, seg.alt_ft, seg.gear_down)
     t0 = time.perf_counter()
-    lin = loop_margins(broken_loop(aircraft, lin_sp, seg.gear_down), zone=config.methods.zone)
+    lin_loop = broken_loop(aircraft, lin_sp, seg.gear_down)
+    lin = loop_margins(lin_loop, zone=config.methods.zone)
     timings["linear"] = timings.get("linear", 0.0) + time.perf_counter() - t0
     detail = {"segment": asdict(seg), "linear": {"params": lin_sp.as_dict(), "margins": _margin_dict(lin),
                                                  "crossings": _crossings(lin), "zone": _zone(lin)}}
@@ -194,7 +195,6 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, config:
     w = _window(flight, seg)
     fs = flight.sample_rate_hz
     input_start = seg.start_s - seg.win_start_s
-    nz_trimmed = w["nz_g"]
     t0 = time.perf_counter()
     q = grade_segment(seg.name, t=w["time_s"], stick=w["stick_pitch"], p1=w["p1_deg"], p2=w["p2_deg"],
                       fs=fs, start_s=seg.start_s, end_s=seg.end_s, wgc_hz=lin.wgc_hz, wpc_hz=lin.wpc_hz)
@@ -204,10 +204,13 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, config:
                         "q": w["q_dps"], "nz": w["nz_g"]}
 
     rows: list[dict] = []
-    sources = [("flight", w["p1_deg"], w["p2_deg"], w["q_dps"], nz_trimmed)]
+    # Nz is logged total (trim included): the de-biasing of SegmentSignals removes the trim
+    sources = [("flight", w["p1_deg"], w["p2_deg"], w["q_dps"], w["nz_g"])]
     if config.replay:
         from .simulate import SimConfig, simulate_closed_loop
 
+        # the design model at this flight condition, the recorded stick about its trim, the
+        # simulator's default sensor noise (the ELS's instrumented sensors), still air by default
         t0 = time.perf_counter()
         seed = zlib.crc32(f"{flight.flight}:{seg.name}:{config.replay_seed}".encode())
         rp = simulate_closed_loop(aircraft, lin_sp, gear_down=seg.gear_down, stick=w["stick_pitch"] - seg.stick_trim,
@@ -232,7 +235,6 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, config:
                                            "H_nz": fmt.complex_array(fit.f_dense_hz, hn)}
         rows += _rows(seg, source, results, lin)
     f_dense = results[2].f_hz
-    lin_loop = broken_loop(aircraft, lin_sp, seg.gear_down)
     hq, hn = lin_loop.plant_freqresp(f_dense)
     detail["linear"]["beta"] = fmt.complex_array(f_dense, lin_loop.freqresp(f_dense))
     detail["linear"]["H_q"] = fmt.complex_array(f_dense, hq)
