@@ -16,6 +16,7 @@ from __future__ import annotations
 import base64
 import io
 import math
+import warnings
 from pathlib import Path
 
 import matplotlib
@@ -394,7 +395,8 @@ def fig_freq_response(seg: dict, source: str = "flight") -> Figure:
             _note(a_g, _why_missing(seg, source))
         elif not fitp and m3 is not None:
             _note(a_g, f"Method III: {m3.get('status', 'not available')}", loc="lower left")
-        a_g.legend(loc="upper right", fontsize=6.3)
+        if a_g.get_legend_handles_labels()[0]:
+            a_g.legend(loc="upper right", fontsize=6.3)
         a_p.set_ylim(-360, 0)
         a_p.set_yticks(np.arange(-360, 1, 90))
         a_p.set_xlim(0, 5.0)
@@ -510,6 +512,10 @@ def _workers(requested: int | None, n_jobs: int) -> int:
         return 1  # inside a worker (campaign pool, dask) the cores are already busy; no fork: stay serial
     return min(requested, n_jobs)
 
+
+# A figure of a segment without data draws an empty legend box at most: not worth a warning
+# on the engineer's terminal.
+warnings.filterwarnings("ignore", message="No artists with labels found to put in legend")
 
 def render_all(results: dict, out_dir, *, workers: int | None = None) -> dict[str, tuple[Path, str]]:
     """Draw and write every figure of one flight into ``out_dir``; ``{name: (path, data_uri)}``.

@@ -171,6 +171,8 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, config:
                     timings: dict[str, float]) -> SegmentOutcome:
     """Quality, Methods I-III on flight data and replay, linear-model margins for one segment."""
     bad = seg.problem or flight.span_is_clean(seg.win_start_s, seg.win_end_s)
+    if bad and bad.startswith(f"{flight.path}: "):  # the row is in this flight's file already
+        bad = bad[len(f"{flight.path}: "):]
     lin_sp = aircraft.model_at(seg.mach, seg.alt_ft, seg.gear_down)
     t0 = time.perf_counter()
     lin_loop = broken_loop(aircraft, lin_sp, seg.gear_down)

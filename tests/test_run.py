@@ -204,3 +204,19 @@ def test_estimated_margins_predict_the_stability_boundary_of_the_flown_aircraft(
     assert _growth(ac, sp, gd, mach, alt, 10 ** ((gm - 1.0) / 20), 30, 4) < 1
     assert _growth(ac, sp, gd, mach, alt, 10 ** ((gml - 1.0) / 20), 240, 80) > 3
     assert _growth(ac, sp, gd, mach, alt, 10 ** ((gml + 1.0) / 20), 240, 80) < 1
+
+
+def test_bad_segment_report_says_why_quietly(campaign_dir, tmp_path, capfd):
+    data = tmp_path / "data"
+    data.mkdir()
+    table = pq.read_table(campaign_dir / "flight_010.parquet")
+    df = table.to_pandas()
+    t = json.loads((campaign_dir / "flight_010.truth.json").read_text())["segments"][0]
+    df.loc[(df.time_s > t["start_s"] + 1) & (df.time_s < t["start_s"] + 1.4), "nz_g"] = np.nan
+    pq.write_table(pa.Table.from_pandas(df, preserve_index=False).replace_schema_metadata(table.schema.metadata),
+                   data / "flight_010.parquet")
+    assert main(["run", "--flight", "10", "--data", str(data), "--out", str(tmp_path / "o")]) == 1
+    cap = capfd.readouterr()
+    assert "Warning" not in cap.err and "Traceback" not in cap.err
+    html = (tmp_path / "o" / "flight_010" / "report.html").read_text()
+    assert "bad data: channel &#39;nz_g&#39;" in html or "bad data: channel 'nz_g'" in html
