@@ -48,6 +48,8 @@ ACT_HZ, ACT_ZETA = 10.0, 0.7
 FILT_HZ, FILT_ZETA = 4.0, 0.5
 GAINS = {"gear_up": dict(kq=0.20, knz=0.50, ki=0.50), "gear_down": dict(kq=0.24, knz=1.3, ki=1.2)}
 STICK = dict(gain=1.6, tau=0.1)  # deg of P1 per stick unit, first-order lag (s)
+MASS_KG, WING_M2, MAC_M, IYY_KGM2 = 8500.0, 38.4, 5.0, 50000.0  # mass, wing area, MAC, pitch inertia
+CMA_SCALE = 1.0  # scale of the static instability Cm_alpha(Mach)
 
 MACH_GRID = {"gear_up": [0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 1.0],
              "gear_down": [0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.45, 0.5]}
@@ -64,9 +66,9 @@ def physical(mach: float, alt_ft: float, gear_down: bool, s_ctl: float = 1.0, s_
     rho, a_s = atmosphere(alt_ft)
     V = mach * a_s
     qb = 0.5 * rho * V * V
-    m, S, c, Iyy = 8500.0, 38.4, 5.0, 50000.0
+    m, S, c, Iyy = MASS_KG, WING_M2, MAC_M, IYY_KGM2
     CLa = 3.5 + 0.8 * mach
-    Cma = 0.18 - 0.15 * mach  # unstable, less so as the aerodynamic centre moves aft
+    Cma = CMA_SCALE * (0.18 - 0.15 * mach)  # unstable, less so as the aerodynamic centre moves aft
     Cmq = -1.2
     CLd, Cmd = -0.6, 0.50
     if gear_down:
