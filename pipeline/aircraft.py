@@ -288,6 +288,16 @@ def _table(d: dict, where: str, path: Path) -> ModelTable:
     return ModelTable(mach, alt, values)
 
 
+def read_toml(p: Path, error: type[Exception], what: str) -> dict:
+    """The TOML file ``p`` as a dict; ``error`` (naming the file) if it is missing or invalid."""
+    if not p.is_file():
+        raise error(f"{p}: {what} not found")
+    try:
+        return tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{p}: not valid TOML: {exc}") from exc
+
+
 _TOP_KEYS = {"aircraft", "fcs", "sensor", "actuator", "controller", "stick_filter", "model",
              "bounds", "channels", "simulator", "methods"}
 
@@ -310,12 +320,7 @@ def load_aircraft(name_or_path: str | Path, aircraft_dir: str | Path = "configs/
     p = Path(name_or_path)
     if p.suffix != ".toml":
         p = Path(aircraft_dir) / f"{name_or_path}.toml"
-    if not p.is_file():
-        raise AircraftConfigError(f"{p}: aircraft definition not found")
-    try:
-        raw = tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise AircraftConfigError(f"{p}: not valid TOML: {exc}") from exc
+    raw = read_toml(p, AircraftConfigError, "aircraft definition")
     unknown = set(raw) - _TOP_KEYS
     if unknown:
         raise AircraftConfigError(

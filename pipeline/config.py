@@ -12,10 +12,10 @@ aircraft (its ``[bounds]`` table), since they come from its wind-tunnel data.
 from __future__ import annotations
 
 import dataclasses
-import tomllib
 import typing
 from pathlib import Path
 
+from .aircraft import read_toml
 from .margins import ExclusionZone
 from .methods import MethodConfig
 from .run import RunConfig
@@ -96,12 +96,7 @@ def load_run_config(path: str | Path | None = None) -> RunConfig:
             return RunConfig()
         path = DEFAULT_PATH
     p = Path(path)
-    if not p.is_file():
-        raise RunConfigError(f"{p}: settings file not found")
-    try:
-        raw = tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise RunConfigError(f"{p}: not valid TOML: {exc}") from exc
+    raw = read_toml(p, RunConfigError, "settings file")
     bad = sorted(set(raw) - {"run", "methods", "segments"})
     if bad:
         raise RunConfigError(f"{p}: unknown table(s) {', '.join(bad)} (known: run, methods, segments)")
