@@ -46,12 +46,12 @@ def _parser() -> argparse.ArgumentParser:
 
 def _run_one(flight: int, data: Path, out: Path, aircraft_dir: Path, report: bool,
              config_path: Path | None = None) -> tuple[int, str, int]:
-    from .aircraft import AircraftConfigError
-    from .config import load_run_config
-    from .ingest import FlightLogError
-    from .pdf import ReportError
+    from .model.aircraft import AircraftConfigError
+    from .settings import load_run_config
+    from .io.flightlog import FlightLogError
+    from .report.pdf import ReportError
     from .run import run_flight
-    from .segments import SegmentOverrideError
+    from .estimate.segments import SegmentOverrideError
 
     try:
         o = run_flight(flight, data_dir=data, out_dir=out, aircraft_dir=aircraft_dir, report=report,
@@ -71,8 +71,8 @@ def main(argv: list[str] | None = None) -> int:
     except SystemExit as exc:  # argparse: 0 for --help, 2 for usage errors
         return int(exc.code or 0)
     if args.command == "simulate":
-        from .aircraft import AircraftConfigError
-        from .simulate import write_campaign
+        from .model.aircraft import AircraftConfigError
+        from .sim.simulate import write_campaign
 
         try:
             paths = write_campaign(args.out, seed=args.seed, campaign_path=args.campaign,
@@ -88,12 +88,12 @@ def main(argv: list[str] | None = None) -> int:
         if not path.is_file():
             print(f"margins run: {path}: no such flight log", file=sys.stderr)
             return EXIT_USAGE
-        from .aircraft import AircraftConfigError
-        from .config import RunConfigError, load_run_config
-        from .ingest import FlightLogError
-        from .pdf import ReportError
+        from .model.aircraft import AircraftConfigError
+        from .settings import RunConfigError, load_run_config
+        from .io.flightlog import FlightLogError
+        from .report.pdf import ReportError
         from .run import run_flight
-        from .segments import SegmentOverrideError
+        from .estimate.segments import SegmentOverrideError
 
         try:
             config = load_run_config(args.config)
@@ -118,9 +118,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"  {s.segment.name}: {s.failed}", file=sys.stderr)
         return EXIT_PARTIAL if o.n_failed else EXIT_OK
     if args.command == "campaign":
-        from .campaign import run_campaign
+        from .batch.campaign import run_campaign
 
-        from .config import RunConfigError, load_run_config
+        from .settings import RunConfigError, load_run_config
 
         try:
             load_run_config(args.config)  # a bad settings file is a usage error, before any flight runs

@@ -20,14 +20,14 @@ from pathlib import Path
 
 import numpy as np
 
-from . import fmt
-from .aircraft import Aircraft, AircraftConfigError
-from .ingest import Flight, FlightLogError, read_flight
-from .loop import broken_loop
-from .margins import Margins, loop_margins
-from .methods import MethodConfig, MethodResult, SegmentSignals, Spectra, run_methods
-from .quality import grade_segment, rank_segments
-from .segments import Segment, SegmentConfig, SegmentOverrideError, find_segments
+from .results import fmt
+from .model.aircraft import Aircraft, AircraftConfigError
+from .io.flightlog import Flight, FlightLogError, read_flight
+from .model.loop import broken_loop
+from .estimate.margins import Margins, loop_margins
+from .estimate.methods import MethodConfig, MethodResult, SegmentSignals, Spectra, run_methods
+from .estimate.quality import grade_segment, rank_segments
+from .estimate.segments import Segment, SegmentConfig, SegmentOverrideError, find_segments
 
 #: margins.csv columns: DESIGN.md §5 first (the contract), then the product's own.
 CSV_COLUMNS = [
@@ -209,7 +209,7 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, config:
     # Nz is logged total (trim included): the de-biasing of SegmentSignals removes the trim
     sources = [("flight", w["p1_deg"], w["p2_deg"], w["q_dps"], w["nz_g"])]
     if config.replay:
-        from .simulate import SimConfig, simulate_closed_loop
+        from .sim.simulate import SimConfig, simulate_closed_loop
 
         # the design model at this flight condition, the recorded stick about its trim, the
         # simulator's default sensor noise (the ELS's instrumented sensors), still air by default
@@ -302,7 +302,7 @@ def run_flight(flight_no: int, *, data_dir: Path = Path("data"), out_dir: Path =
     outcome = FlightOutcome(flight_no, flight_dir, outcomes, timings, files=files, warnings=list(flight.warnings))
     if report:
         t0 = time.perf_counter()
-        from .report import write_report
+        from .report.html import write_report
 
         outcome.files += write_report(results, rows, flight_dir, aircraft=aircraft, flight=flight,
                                       timings=outcome.report_timings_s)

@@ -34,11 +34,11 @@ from scipy.optimize import brentq, fsolve
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from pipeline.aircraft import (PARAM_NAMES, Aircraft, Bounds, Controller, ModelTable,  # noqa: E402
+from pipeline.model.aircraft import (PARAM_NAMES, Aircraft, Bounds, Controller, ModelTable,  # noqa: E402
                                ShortPeriod, TransferFunction)
-from pipeline.loop import broken_loop  # noqa: E402
-from pipeline.margins import loop_margins  # noqa: E402
-from pipeline.simulate import isa as atmosphere  # noqa: E402
+from pipeline.model.loop import broken_loop  # noqa: E402
+from pipeline.estimate.margins import loop_margins  # noqa: E402
+from pipeline.sim.simulate import isa as atmosphere  # noqa: E402
 
 G = 9.80665
 FS = 80.0

@@ -9,11 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.aircraft import load_aircraft
-from pipeline.loop import broken_loop
-from pipeline.margins import loop_margins
+from pipeline.model.aircraft import load_aircraft
+from pipeline.model.loop import broken_loop
+from pipeline.estimate.margins import loop_margins
 from pipeline.run import run_flight
-from pipeline.simulate import write_campaign
+from pipeline.sim.simulate import write_campaign
 
 ROOT = Path(__file__).resolve().parents[1]
 

@@ -145,7 +145,7 @@ def test_campaign_goes_on_past_a_bad_flight(campaign_dir, tmp_path, capsys):
 
 
 def test_missing_pango_is_a_message_not_a_traceback(campaign_dir, tmp_path, capsys, monkeypatch):
-    import pipeline.report as report
+    import pipeline.report.html as report
 
     monkeypatch.setattr(report, "weasyprint_available", lambda: (False, "cannot load library 'libpango-1.0-0'"))
     rc = main(["run", "--flight", "10", "--data", str(campaign_dir), "--out", str(tmp_path)])
@@ -173,7 +173,7 @@ def test_settings_file_is_used(campaign_dir, tmp_path):
 def _growth(ac, sp, gear_down, mach, alt, gain, seconds, probe):
     """Ratio of the late to the early pitch-rate amplitude after a small stick pulse,
     noise-free, with the whole feedback scaled by ``gain``: > 1 grows, < 1 decays."""
-    from pipeline.simulate import simulate_closed_loop
+    from pipeline.sim.simulate import simulate_closed_loop
 
     n = int(seconds * ac.sample_rate_hz)
     st = np.zeros(n)
@@ -189,7 +189,7 @@ def test_estimated_margins_predict_the_stability_boundary_of_the_flown_aircraft(
     """Independent truth in the time domain: the simulated ("flight") aircraft, with its loop
     gain raised by Method III's *estimated* upper margin + 1 dB, diverges; at the estimate
     - 1 dB it does not; likewise at the estimated lower margin."""
-    from pipeline.aircraft import ShortPeriod, load_aircraft
+    from pipeline.model.aircraft import ShortPeriod, load_aircraft
 
     out, _ = runs
     row = next(r for r in _rows(out, 8) if r["segment"] == segment and r["source"] == "flight"

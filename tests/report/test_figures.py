@@ -11,17 +11,18 @@ import pytest
 from matplotlib.figure import Figure
 from matplotlib.text import Text
 
-from pipeline import figures, fmt
+from pipeline.report import figures
+from pipeline.results import fmt
 from pipeline.run import RunConfig, run_flight
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 REASON = "too few excited bins (q: 2, Nz: 1; need 4) above the -35/-20 dB cut-offs"
 
 
 def _data_dir(tmp_path_factory) -> Path:
     if (ROOT / "data" / "flight_008.parquet").exists():
         return ROOT / "data"
-    from pipeline.simulate import write_campaign
+    from pipeline.sim.simulate import write_campaign
 
     out = tmp_path_factory.mktemp("data8")
     write_campaign(out, seed=0, campaign_path=ROOT / "configs" / "campaign" / "default.toml",
@@ -32,7 +33,7 @@ def _data_dir(tmp_path_factory) -> Path:
 @pytest.fixture(scope="module")
 def results(tmp_path_factory):
     """Flight 8's results as run_flight hands them to the report (numpy arrays)."""
-    import pipeline.report as rep
+    import pipeline.report.html as rep
 
     captured = {}
 

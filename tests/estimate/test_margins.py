@@ -6,11 +6,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.aircraft import load_aircraft
-from pipeline.loop import broken_loop
-from pipeline.margins import ExclusionZone, frd_margins, loop_margins, model_margins
+from pipeline.model.aircraft import load_aircraft
+from pipeline.model.loop import broken_loop
+from pipeline.estimate.margins import ExclusionZone, frd_margins, loop_margins, model_margins
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def beta_type1(K):

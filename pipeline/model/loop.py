@@ -25,7 +25,7 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.signal import tf2ss
 
-from .aircraft import G0, Aircraft, Controller, ShortPeriod, TransferFunction
+from ..model.aircraft import G0, Aircraft, Controller, ShortPeriod, TransferFunction
 
 #: deg -> rad
 D2R = math.pi / 180.0

@@ -9,9 +9,9 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
-from pipeline.ingest import CHANNELS, FlightLogError, read_flight, write_flight
+from pipeline.io.flightlog import CHANNELS, FlightLogError, read_flight, write_flight
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ADIR = ROOT / "configs" / "aircraft"
 FS = 80.0
 

@@ -81,7 +81,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.optimize import minimize
 
-from .spectra import SpectrumConfig, db_rel_peak, debias, spectrum
+from ..estimate.spectra import SpectrumConfig, db_rel_peak, debias, spectrum
 
 #: switching instants of the unit 3-2-1-1, in units of T from its start
 _EDGES_T = np.array([0.0, 3.0, 5.0, 6.0, 7.0])

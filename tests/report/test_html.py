@@ -10,11 +10,11 @@ from pathlib import Path
 
 import pytest
 
-from pipeline import fmt
-from pipeline.report import render_html, status_words
+from pipeline.results import fmt
+from pipeline.report.html import render_html, status_words
 from pipeline.run import RunConfig, run_flight
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 NUMBER_COLUMNS = ("gm_db", "pm_deg", "linear_gm_db", "linear_pm_deg")
 
 
@@ -54,7 +54,7 @@ def _has_number(text: str, s: str) -> bool:
 def run8(tmp_path_factory):
     data = ROOT / "data"
     if not (data / "flight_008.parquet").exists():
-        from pipeline.simulate import write_campaign
+        from pipeline.sim.simulate import write_campaign
 
         data = tmp_path_factory.mktemp("data8")
         write_campaign(data, seed=0, campaign_path=ROOT / "configs" / "campaign" / "default.toml",

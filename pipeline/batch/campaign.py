@@ -12,7 +12,7 @@ import re
 import sys
 from pathlib import Path
 
-from . import __version__
+from .. import __version__
 
 _NAME = re.compile(r"flight_(\d{3})\.parquet$")
 
@@ -21,7 +21,7 @@ def _stamp(log: Path, aircraft_dir: Path, report: bool, overrides_dir: Path = Pa
            config_path: Path | None = None) -> str:
     """Hash of everything a flight's results depend on: its log, the aircraft
     definitions, its segment override file, the run settings, the software."""
-    from .config import DEFAULT_PATH
+    from ..settings import DEFAULT_PATH
 
     h = hashlib.sha256()
     h.update(log.read_bytes())
@@ -49,7 +49,7 @@ def flights_in(data: Path) -> list[int]:
 def run_campaign(data: Path, out: Path, *, aircraft_dir: Path, workers: int = 1, executor: str = "local",
                  scheduler: str | None = None, report: bool = True, config_path: Path | None = None) -> int:
     """Run every flight of ``data`` that changed; print one log row per flight; exit code."""
-    from .cli import EXIT_OK, EXIT_PARTIAL, EXIT_USAGE, _run_one
+    from ..cli import EXIT_OK, EXIT_PARTIAL, EXIT_USAGE, _run_one
 
     flights = flights_in(data)
     if not flights:

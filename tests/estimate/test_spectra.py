@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from pipeline.spectra import SpectrumConfig, db_rel_peak, debias, spectrum
+from pipeline.estimate.spectra import SpectrumConfig, db_rel_peak, debias, spectrum
 
 
 def _direct(x, fs, f):

@@ -26,11 +26,13 @@ from pathlib import Path
 
 from jinja2 import Environment, FileSystemLoader, Undefined, select_autoescape
 
-from . import __version__, fmt
-from .pdf import ReportError, weasyprint_available, write_pdf
+from .. import __version__
 
-TEMPLATES = Path(__file__).resolve().parents[1] / "templates"
-REPO = Path(__file__).resolve().parents[1]
+from ..results import fmt
+from ..report.pdf import ReportError, weasyprint_available, write_pdf
+
+TEMPLATES = Path(__file__).resolve().parents[2] / "templates"
+REPO = Path(__file__).resolve().parents[2]
 
 #: rows of the margin tables (Tables 2-5): (label, key in margins dict, fmt column name)
 MARGIN_ROWS = [
@@ -259,7 +261,7 @@ def write_report(results: dict, rows: list[dict], out_dir: Path, *, aircraft, fl
     """
     import time
 
-    from .figures import render_all
+    from ..report.figures import render_all
 
     timings = {} if timings is None else timings
     out_dir = Path(out_dir)

@@ -42,7 +42,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from .ingest import Flight
+from ..io.flightlog import Flight
 
 log = logging.getLogger(__name__)
 

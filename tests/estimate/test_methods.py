@@ -5,13 +5,13 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.aircraft import load_aircraft
-from pipeline.loop import broken_loop
-from pipeline.margins import loop_margins
-from pipeline.methods import MethodConfig, SegmentSignals, method_i, method_ii, method_iii, segment_spectra
-from pipeline.simulate import pilot_3211, simulate_closed_loop
+from pipeline.model.aircraft import load_aircraft
+from pipeline.model.loop import broken_loop
+from pipeline.estimate.margins import loop_margins
+from pipeline.estimate.methods import MethodConfig, SegmentSignals, method_i, method_ii, method_iii, segment_spectra
+from pipeline.sim.simulate import pilot_3211, simulate_closed_loop
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 AC = load_aircraft("lca-like", ROOT / "configs" / "aircraft")
 
 # (mach, alt_ft, gear_down): F8_seg4, F6_seg2 and F8_seg5 of the default campaign

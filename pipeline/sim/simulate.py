@@ -44,9 +44,9 @@ import numpy as np
 from scipy.linalg import solve_discrete_lyapunov
 from scipy.signal import cont2discrete, lfilter, tf2ss
 
-from .aircraft import Aircraft, ShortPeriod, TransferFunction, load_aircraft
-from .loop import airframe_ss, broken_loop, series, tf_ss, zoh_integrals
-from .margins import loop_margins
+from ..model.aircraft import Aircraft, ShortPeriod, TransferFunction, load_aircraft
+from ..model.loop import airframe_ss, broken_loop, series, tf_ss, zoh_integrals
+from ..estimate.margins import loop_margins
 
 __all__ = [
     "SimConfig", "simulate_closed_loop", "flight_aircraft", "physical_derivatives",

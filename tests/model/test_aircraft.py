@@ -3,9 +3,9 @@ from pathlib import Path
 
 import pytest
 
-from pipeline.aircraft import AircraftConfigError, load_aircraft
+from pipeline.model.aircraft import AircraftConfigError, load_aircraft
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ADIR = ROOT / "configs" / "aircraft"
 
 

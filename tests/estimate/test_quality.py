@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 from scipy.signal import bilinear, lfilter
 
-from pipeline.quality import (
+from pipeline.estimate.quality import (
     QualityConfig,
     _Profiler,
     _template,
@@ -17,7 +17,7 @@ from pipeline.quality import (
     rank_segments,
     synthetic_3211,
 )
-from pipeline.spectra import db_rel_peak, spectrum
+from pipeline.estimate.spectra import db_rel_peak, spectrum
 
 FS = 80.0
 

@@ -5,8 +5,8 @@ import control as ct
 import numpy as np
 import pytest
 
-from pipeline.aircraft import ShortPeriod, TransferFunction
-from pipeline.loop import airframe_ss, discretize_delayed, StateSpace
+from pipeline.model.aircraft import ShortPeriod, TransferFunction
+from pipeline.model.loop import airframe_ss, discretize_delayed, StateSpace
 
 
 def test_airframe_realisation_matches_eqs_2_to_4():

@@ -15,12 +15,12 @@ import dataclasses
 import typing
 from pathlib import Path
 
-from .aircraft import read_toml
-from .margins import ExclusionZone
-from .methods import MethodConfig
+from .model.aircraft import read_toml
+from .estimate.margins import ExclusionZone
+from .estimate.methods import MethodConfig
 from .run import RunConfig
-from .segments import SegmentConfig
-from .spectra import SpectrumConfig
+from .estimate.segments import SegmentConfig
+from .estimate.spectra import SpectrumConfig
 
 #: The default settings file, used when it exists and no other is given.
 DEFAULT_PATH = Path("configs/methods.toml")

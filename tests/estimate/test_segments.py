@@ -7,10 +7,10 @@ import pandas as pd
 import pytest
 from scipy.signal import lfilter
 
-from pipeline.ingest import read_flight, write_flight
-from pipeline.segments import SegmentConfig, SegmentOverrideError, find_segments
+from pipeline.io.flightlog import read_flight, write_flight
+from pipeline.estimate.segments import SegmentConfig, SegmentOverrideError, find_segments
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ADIR = ROOT / "configs" / "aircraft"
 FS = 80.0
 
@@ -282,7 +282,7 @@ def campaign_dir(tmp_path_factory):
     if sorted(data.glob("flight_*.parquet")) and sorted(data.glob("flight_*.truth.json")):
         return data
     try:
-        from pipeline.simulate import write_campaign
+        from pipeline.sim.simulate import write_campaign
     except ImportError:
         pytest.skip("no data/ and no pipeline.simulate.write_campaign")
     out = tmp_path_factory.mktemp("campaign")

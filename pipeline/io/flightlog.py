@@ -32,7 +32,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from .aircraft import AircraftConfigError, load_aircraft
+from ..model.aircraft import AircraftConfigError, load_aircraft
 
 #: Contract columns (DESIGN.md §5), in order.
 FLOAT_CHANNELS: tuple[str, ...] = ("time_s", "stick_pitch", "p1_deg", "p2_deg", "q_dps", "nz_g",

@@ -3,7 +3,7 @@ from pathlib import Path
 
 import pytest
 
-from pipeline.config import RunConfigError, load_run_config
+from pipeline.settings import RunConfigError, load_run_config
 from pipeline.run import RunConfig
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -20,10 +20,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize import least_squares
 
-from .aircraft import PARAM_NAMES, Aircraft, ShortPeriod
-from .loop import airframe_ss, broken_loop, discretize_delayed, series, tf_ss
-from .margins import ExclusionZone, Margins, frd_margins, loop_margins
-from .spectra import SpectrumConfig, db_rel_peak, debias, spectrum
+from ..model.aircraft import PARAM_NAMES, Aircraft, ShortPeriod
+from ..model.loop import airframe_ss, broken_loop, discretize_delayed, series, tf_ss
+from ..estimate.margins import ExclusionZone, Margins, frd_margins, loop_margins
+from ..estimate.spectra import SpectrumConfig, db_rel_peak, debias, spectrum
 
 
 @dataclass(frozen=True)

@@ -11,13 +11,13 @@ import pyarrow.parquet as pq
 import pytest
 from scipy.signal import lsim
 
-from pipeline.aircraft import G0, load_aircraft
-from pipeline.loop import broken_loop
-from pipeline.margins import loop_margins
-from pipeline.simulate import (SimConfig, flight_aircraft, pilot_3211, pilot_doublet, physical_derivatives,
+from pipeline.model.aircraft import G0, load_aircraft
+from pipeline.model.loop import broken_loop
+from pipeline.estimate.margins import loop_margins
+from pipeline.sim.simulate import (SimConfig, flight_aircraft, pilot_3211, pilot_doublet, physical_derivatives,
                                short_period_from_derivatives, simulate_closed_loop, write_campaign)
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CAMPAIGN = ROOT / "configs" / "campaign" / "default.toml"
 AC_DIR = ROOT / "configs" / "aircraft"
 COLUMNS = ["time_s", "stick_pitch", "p1_deg", "p2_deg", "q_dps", "nz_g", "mach", "alt_ft", "gear_down"]
@@ -331,7 +331,7 @@ def _t3(name):
 
 
 def test_simulator_table_of_the_campaign_file():
-    from pipeline.simulate import SimConfig, sim_config_from
+    from pipeline.sim.simulate import SimConfig, sim_config_from
 
     assert sim_config_from({}) == SimConfig()
     c = sim_config_from({"q_noise_dps": 0.2, "substeps": 4})
@@ -340,5 +340,5 @@ def test_simulator_table_of_the_campaign_file():
         sim_config_from({"q_noise": 0.2}, where="camp.toml")
     # the committed campaign states the defaults explicitly
     import tomllib
-    camp = tomllib.loads((Path(__file__).resolve().parents[1] / "configs/campaign/default.toml").read_text())
+    camp = tomllib.loads((Path(__file__).resolve().parents[2] / "configs/campaign/default.toml").read_text())
     assert sim_config_from(camp["simulator"]) == SimConfig()

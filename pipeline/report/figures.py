@@ -26,7 +26,7 @@ matplotlib.use("Agg")
 import numpy as np  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
-from .margins import ExclusionZone  # noqa: E402
+from ..estimate.margins import ExclusionZone  # noqa: E402
 
 DPI = 110
 RC = {"font.size": 8, "axes.titlesize": 8.5, "axes.labelsize": 8, "legend.fontsize": 6.8,
@@ -241,7 +241,7 @@ def fig_input_quality(seg: dict) -> Figure:
     ax_t.plot(t - t0, _a(w.get("stick")), color=C_FLIGHT, lw=1.0, label="pilot stick")
     sf = q.get("stick_fit") or {}
     if sf and all(sf.get(k) is not None for k in ("start_s", "pulse_s", "amplitude")):
-        from .quality import ideal_3211
+        from ..estimate.quality import ideal_3211
 
         ideal = _num(sf.get("offset", 0.0) or 0.0) + ideal_3211(
             t, start_s=float(sf["start_s"]), pulse_s=float(sf["pulse_s"]), amplitude=float(sf["amplitude"]))
