@@ -21,13 +21,12 @@ from .estimate.methods import MethodConfig
 from .run import RunConfig
 from .estimate.segments import SegmentConfig
 from .estimate.spectra import SpectrumConfig
+from .errors import SettingsError as RunConfigError
 
 #: The default settings file, used when it exists and no other is given.
 DEFAULT_PATH = Path("configs/methods.toml")
 
 
-class RunConfigError(ValueError):
-    """A settings file that cannot be used; the message names file and key."""
 
 
 def _coerce(value, typ, where: str, path: Path):

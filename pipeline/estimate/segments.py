@@ -43,6 +43,7 @@ import numpy as np
 import pandas as pd
 
 from ..io.flightlog import Flight
+from ..errors import SegmentOverrideError
 
 log = logging.getLogger(__name__)
 
@@ -50,8 +51,6 @@ log = logging.getLogger(__name__)
 PATTERN: tuple[int, ...] = (3, 2, 1, 1)
 
 
-class SegmentOverrideError(ValueError):
-    """An invalid manual override file; the message names the file and the key."""
 
 
 @dataclass(frozen=True)

@@ -33,6 +33,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 
 from ..model.aircraft import AircraftConfigError, load_aircraft
+from ..errors import FlightLogError
 
 #: Contract columns (DESIGN.md §5), in order.
 FLOAT_CHANNELS: tuple[str, ...] = ("time_s", "stick_pitch", "p1_deg", "p2_deg", "q_dps", "nz_g",
@@ -49,8 +50,6 @@ RATE_TOL = 0.01
 GAP_FACTOR = 1.5
 
 
-class FlightLogError(Exception):
-    """A flight log that breaks the contract; the message names file, channel and time."""
 
 
 @dataclass

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from ..errors import AircraftConfigError
 
 #: Names of the short-period parameters, in the order of the paper's X vector
 #: (eqs. 2-3).  The TOML model tables use exactly these keys.
@@ -21,8 +22,6 @@ PARAM_NAMES: tuple[str, ...] = ("K_q", "z_th2", "a", "b", "K_nz", "z_h2", "z_h3"
 G0 = 9.80665
 
 
-class AircraftConfigError(ValueError):
-    """An aircraft TOML that breaks the contract; the message names file and key."""
 
 
 @dataclass(frozen=True)

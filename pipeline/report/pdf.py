@@ -2,10 +2,9 @@
 from __future__ import annotations
 
 import sys
+from ..errors import ReportError
 
 
-class ReportError(RuntimeError):
-    """The report could not be completed (e.g. no PDF without Pango); the message says why."""
 
 
 def weasyprint_available() -> tuple[bool, str]:
