@@ -25,7 +25,7 @@ PAPER = ROOT / "tests" / "data" / "paper_tables.csv"
 
 def _one_seed(seed: int) -> list[dict]:
     from pipeline.run import run_flight
-    from pipeline.sim.simulate import write_campaign
+    from pipeline.sim import write_campaign
 
     out = []
     with tempfile.TemporaryDirectory() as d:

@@ -13,7 +13,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def run_speed(results_dir: Path, *, repeats: int = 5) -> str:
     from pipeline.run import STAGES, run_flight
-    from pipeline.sim.simulate import write_campaign
+    from pipeline.sim import write_campaign
 
     lines = ["# Speed", ""]
     with tempfile.TemporaryDirectory() as d:

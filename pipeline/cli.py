@@ -72,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
         return int(exc.code or 0)
     if args.command == "simulate":
         from .model.aircraft import AircraftConfigError
-        from .sim.simulate import write_campaign
+        from .sim import write_campaign
 
         try:
             paths = write_campaign(args.out, seed=args.seed, campaign_path=args.campaign,

@@ -209,7 +209,7 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, config:
     # Nz is logged total (trim included): the de-biasing of SegmentSignals removes the trim
     sources = [("flight", w["p1_deg"], w["p2_deg"], w["q_dps"], w["nz_g"])]
     if config.replay:
-        from .sim.simulate import SimConfig, simulate_closed_loop
+        from .sim import SimConfig, simulate_closed_loop
 
         # the design model at this flight condition, the recorded stick about its trim, the
         # simulator's default sensor noise (the ELS's instrumented sensors), still air by default

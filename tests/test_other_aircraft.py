@@ -13,7 +13,7 @@ from pipeline.model.aircraft import load_aircraft
 from pipeline.model.loop import broken_loop
 from pipeline.estimate.margins import loop_margins
 from pipeline.run import run_flight
-from pipeline.sim.simulate import write_campaign
+from pipeline.sim import write_campaign
 
 ROOT = Path(__file__).resolve().parents[1]
 

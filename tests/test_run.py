@@ -173,7 +173,7 @@ def test_settings_file_is_used(campaign_dir, tmp_path):
 def _growth(ac, sp, gear_down, mach, alt, gain, seconds, probe):
     """Ratio of the late to the early pitch-rate amplitude after a small stick pulse,
     noise-free, with the whole feedback scaled by ``gain``: > 1 grows, < 1 decays."""
-    from pipeline.sim.simulate import simulate_closed_loop
+    from pipeline.sim import simulate_closed_loop
 
     n = int(seconds * ac.sample_rate_hz)
     st = np.zeros(n)

@@ -9,7 +9,7 @@ from pipeline.model.aircraft import load_aircraft
 from pipeline.model.loop import broken_loop
 from pipeline.estimate.margins import loop_margins
 from pipeline.estimate.methods import MethodConfig, SegmentSignals, method_i, method_ii, method_iii, segment_spectra
-from pipeline.sim.simulate import pilot_3211, simulate_closed_loop
+from pipeline.sim import pilot_3211, simulate_closed_loop
 
 ROOT = Path(__file__).resolve().parents[2]
 AC = load_aircraft("lca-like", ROOT / "configs" / "aircraft")

@@ -282,7 +282,7 @@ def campaign_dir(tmp_path_factory):
     if sorted(data.glob("flight_*.parquet")) and sorted(data.glob("flight_*.truth.json")):
         return data
     try:
-        from pipeline.sim.simulate import write_campaign
+        from pipeline.sim import write_campaign
     except ImportError:
         pytest.skip("no data/ and no pipeline.simulate.write_campaign")
     out = tmp_path_factory.mktemp("campaign")

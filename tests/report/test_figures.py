@@ -22,7 +22,7 @@ REASON = "too few excited bins (q: 2, Nz: 1; need 4) above the -35/-20 dB cut-of
 def _data_dir(tmp_path_factory) -> Path:
     if (ROOT / "data" / "flight_008.parquet").exists():
         return ROOT / "data"
-    from pipeline.sim.simulate import write_campaign
+    from pipeline.sim import write_campaign
 
     out = tmp_path_factory.mktemp("data8")
     write_campaign(out, seed=0, campaign_path=ROOT / "configs" / "campaign" / "default.toml",

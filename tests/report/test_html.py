@@ -54,7 +54,7 @@ def _has_number(text: str, s: str) -> bool:
 def run8(tmp_path_factory):
     data = ROOT / "data"
     if not (data / "flight_008.parquet").exists():
-        from pipeline.sim.simulate import write_campaign
+        from pipeline.sim import write_campaign
 
         data = tmp_path_factory.mktemp("data8")
         write_campaign(data, seed=0, campaign_path=ROOT / "configs" / "campaign" / "default.toml",
