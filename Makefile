@@ -7,8 +7,11 @@ DATA   ?= data
 OUT    ?= reports
 FLIGHT ?= 8
 SEED   ?= 0
+# The repository's configuration, passed explicitly: the installed command never reads the
+# current directory on its own (without these it uses its packaged copies, and no overrides).
+CONFIGS := --config configs/methods.toml --aircraft-dir configs/aircraft --overrides-dir configs/segments
 
-.PHONY: setup data reports campaign test bench clean check-pango
+.PHONY: setup data reports campaign test test-fast bench clean check-pango
 
 setup: $(STAMP)
 
@@ -21,15 +24,17 @@ $(STAMP): pyproject.toml
 
 # WeasyPrint needs Pango from the system; say what to install instead of a stack trace.
 check-pango: $(STAMP)
-	@$(PY) -m pipeline.pdf --check || { \
+	@$(PY) -m pipeline.report.pdf --check || { \
 	  echo "PDF output needs the Pango library: on Debian/Ubuntu 'apt-get install libpango-1.0-0 libpangoft2-1.0-0'"; \
 	  echo "(on macOS: brew install pango), then run make again."; exit 1; }
 
 # The synthetic campaign is (re)made only in the default data/ directory, and again
 # whenever the simulator or its configuration changes; DATA=/your/logs is never written to.
-SIM_DEPS := pipeline/simulate.py configs/campaign/default.toml configs/aircraft/lca-like.toml
+SIM_DEPS := $(wildcard pipeline/sim/*.py) pipeline/model/loop.py pipeline/io/flightlog.py \
+            configs/campaign/default.toml configs/aircraft/lca-like.toml
 data/.campaign: $(STAMP) $(SIM_DEPS)
-	$(VENV)/bin/margins simulate --out data --seed $(SEED)
+	$(VENV)/bin/margins simulate --out data --seed $(SEED) --campaign configs/campaign/default.toml \
+	  --aircraft-dir configs/aircraft
 	@touch $@
 
 data: data/.campaign
@@ -37,18 +42,21 @@ data: data/.campaign
 LOGS := $(if $(filter data data/,$(DATA)),data/.campaign)
 
 reports: $(LOGS) check-pango
-	$(VENV)/bin/margins run --flight $(FLIGHT) --data $(DATA) --out $(OUT)
+	$(VENV)/bin/margins run --flight $(FLIGHT) --data $(DATA) --out $(OUT) $(CONFIGS)
 
 campaign: $(LOGS) check-pango
-	$(VENV)/bin/margins campaign --data $(DATA) --out $(OUT)
+	$(VENV)/bin/margins campaign --data $(DATA) --out $(OUT) $(CONFIGS)
 
-
-
+# everything, slow tests included (wheel install, PDFs): what CI runs
 test: $(STAMP)
 	$(PY) -m pytest -q
+
+# the development loop: the tests not marked slow
+test-fast: $(STAMP)
+	$(PY) -m pytest -q -m "not slow"
 
 bench: $(STAMP)
 	$(PY) -m benchmarks
 
 clean:
-	rm -rf $(VENV) $(DATA) $(OUT) benchmarks/results build *.egg-info
+	rm -rf $(VENV) data reports benchmarks/results build *.egg-info   # never DATA=/your/logs or OUT=...

@@ -24,6 +24,7 @@ PAPER = ROOT / "tests" / "data" / "paper_tables.csv"
 
 
 def _one_seed(seed: int) -> list[dict]:
+    from pipeline.results.table import rows as margin_rows
     from pipeline.run import run_flight
     from pipeline.sim import write_campaign
 
@@ -37,19 +38,19 @@ def _one_seed(seed: int) -> list[dict]:
             o = run_flight(n, data_dir=d / "data", out_dir=d / "out", aircraft_dir=ROOT / "configs" / "aircraft",
                            report=False)
             names = {s.segment.name for s in o.segments}
+            nan = lambda v: math.nan if v is None else v  # noqa: E731 - the model's missing number
             for name in truth:
                 if name not in names:
                     out.append({"seed": seed, "segment": name, "source": "-", "method": "-",
                                 "status": "not labelled"})
-            for s in o.segments:
-                t = truth.get(s.segment.name)
-                for r in s.rows:
-                    ref_true = t["true_margins"] if (t and r["source"] == "flight") else (t["linear_margins"] if t else None)
-                    out.append({"seed": seed, "segment": r["segment"], "source": r["source"], "method": r["method"],
-                                "status": r["status"], "gm_db": r["gm_db"], "pm_deg": r["pm_deg"],
-                                "true_gm_db": ref_true["gm_db"] if ref_true else math.nan,
-                                "true_pm_deg": ref_true["pm_deg"] if ref_true else math.nan,
-                                "linear_gm_db": r["linear_gm_db"], "linear_pm_deg": r["linear_pm_deg"]})
+            for r in margin_rows(o.results):
+                t = truth.get(r["segment"])
+                ref_true = t["true_margins"] if (t and r["source"] == "flight") else (t["linear_margins"] if t else None)
+                out.append({"seed": seed, "segment": r["segment"], "source": r["source"], "method": r["method"],
+                            "status": r["status"], "gm_db": nan(r["gm_db"]), "pm_deg": nan(r["pm_deg"]),
+                            "true_gm_db": ref_true["gm_db"] if ref_true else math.nan,
+                            "true_pm_deg": ref_true["pm_deg"] if ref_true else math.nan,
+                            "linear_gm_db": nan(r["linear_gm_db"]), "linear_pm_deg": nan(r["linear_pm_deg"])})
     return out
 
 

@@ -41,7 +41,8 @@ def run_speed(results_dir: Path, *, repeats: int = 5) -> str:
         for _ in range(3):
             t0 = time.perf_counter()
             subprocess.run([sys.executable, "-m", "pipeline", "run", "--flight", "8", "--data", str(d / "data"),
-                            "--out", str(d / "rep"), "--aircraft-dir", str(ROOT / "configs" / "aircraft")],
+                            "--out", str(d / "rep"), "--aircraft-dir", str(ROOT / "configs" / "aircraft"),
+                            "--config", str(ROOT / "configs" / "methods.toml")],
                            check=True, capture_output=True, cwd=ROOT)
             walls.append(time.perf_counter() - t0)
         o = run_flight(8, data_dir=d / "data", out_dir=d / "rep2", aircraft_dir=ROOT / "configs" / "aircraft",

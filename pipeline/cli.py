@@ -1,136 +1,209 @@
-"""Command line: ``margins`` (also ``python -m pipeline``), DESIGN.md §5.
+"""Command line: ``margins`` (also ``python -m pipeline``); documented in ``docs/cli.md``.
 
-Exit codes: 0 success; 1 some flight or segment failed (the rest was still
-produced); 2 usage or configuration error.
+Every command takes ``--version``, ``--quiet``, ``--verbose`` and ``--debug``.
+Errors are one message naming the file (and key, channel, time), never a
+traceback, unless ``--debug`` (or ``MARGINS_DEBUG=1``) asks for one.  Exit codes
+follow the one rule of :mod:`pipeline.errors`.
 """
 from __future__ import annotations
 
 import argparse
-import os
+import logging
 import sys
+import traceback
 from pathlib import Path
 
-EXIT_OK, EXIT_PARTIAL, EXIT_USAGE = 0, 1, 2
+from . import __version__
+from .errors import EXIT_FAILED, EXIT_OK, EXIT_USAGE, MarginsError, UsageError, debug_enabled, exit_code
+
+log = logging.getLogger("pipeline")
+
+EXIT_TEXT = """exit codes:
+  0  everything was produced
+  1  something failed and the rest was produced: a flight log that breaks the contract, a segment,
+     the report (e.g. no PDF without Pango), an output, an internal error
+  2  usage or configuration error: the command line, the settings file, the aircraft file or the
+     segment overrides ('campaign': only its own command line or settings file, before any flight
+     runs; a flight that fails for any reason is recorded and gives 1)
+
+Configuration is never read from the current directory unless named: without --config the packaged
+settings (the paper's) are used, without --aircraft-dir the packaged aircraft, and segment overrides
+only from --overrides-dir or the settings' [run] overrides_dir.  --debug (or MARGINS_DEBUG=1) shows
+the traceback of an internal error instead of a one-line message."""
 
 
-def _parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="margins", description="Stability margins from piloted 3-2-1-1 inputs "
-                                "(Methods I-III of Patel, Deodhare & Chetty, AIAA 2002-5820).")
-    sub = p.add_subparsers(dest="command", required=True)
-    s = sub.add_parser("simulate", help="write the default synthetic campaign (flight logs + truth sidecars)")
-    s.add_argument("--out", type=Path, default=Path("data"), help="output directory (default: data/)")
-    s.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
-    s.add_argument("--campaign", type=Path, default=Path("configs/campaign/default.toml"),
-                   help="campaign definition (default: configs/campaign/default.toml)")
-    s.add_argument("--aircraft-dir", type=Path, default=Path("configs/aircraft"))
-    r = sub.add_parser("run", help="one flight: segments, quality, Methods I-III, margins, replay, report")
-    r.add_argument("--flight", type=int, required=True, help="flight number N (reads flight_<NNN>.parquet)")
-    r.add_argument("--data", type=Path, default=Path("data"), help="directory of flight logs (default: data/)")
-    r.add_argument("--out", type=Path, default=Path("reports"), help="output directory (default: reports/)")
-    r.add_argument("--aircraft-dir", type=Path, default=Path("configs/aircraft"),
-                   help="aircraft definitions (default: configs/aircraft/)")
-    r.add_argument("--no-report", action="store_true", help="write margins.csv and results.json only")
-    r.add_argument("--config", type=Path, default=None,
-                   help="run settings TOML (default: configs/methods.toml if present, else the paper's)")
-    c = sub.add_parser("campaign", help="every flight in DIR, incrementally")
-    c.add_argument("--data", type=Path, default=Path("data"))
-    c.add_argument("--out", type=Path, default=Path("reports"))
-    c.add_argument("--aircraft-dir", type=Path, default=Path("configs/aircraft"))
-    c.add_argument("--workers", type=int, default=1, help="parallel flights (local executor)")
-    c.add_argument("--executor", choices=("local", "dask"), default="local")
-    c.add_argument("--scheduler", default=None, help="dask scheduler address (with --executor dask)")
-    c.add_argument("--no-report", action="store_true")
-    c.add_argument("--config", type=Path, default=None, help="run settings TOML (as for run)")
+def _common(default) -> argparse.ArgumentParser:
+    # the sub-commands' copies default to SUPPRESS, so that `margins -q run` keeps the -q
+    c = argparse.ArgumentParser(add_help=False, allow_abbrev=False)
+    g = c.add_argument_group("output and diagnostics")
+    g.add_argument("-q", "--quiet", action="store_true", default=default, help="print errors only")
+    g.add_argument("-v", "--verbose", action="store_true", default=default,
+                   help="also print the details of every stage")
+    g.add_argument("--debug", action="store_true", default=default,
+                   help="show the traceback of an internal error instead of a one-line message (or MARGINS_DEBUG=1)")
+    g.add_argument("--version", action="version", version=f"%(prog)s (stability-margins) {__version__}",
+                   help="print the software version and exit")
+    return c
+
+
+def _inputs(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--data", type=Path, default=Path("data"), metavar="DIR",
+                   help="directory of flight logs flight_<NNN>.parquet (default: data/)")
+    p.add_argument("--out", type=Path, default=Path("reports"), metavar="DIR",
+                   help="output directory; each flight writes OUT/flight_<NNN>/ (default: reports/)")
+    p.add_argument("--aircraft-dir", type=Path, default=None, metavar="DIR",
+                   help="aircraft definitions <name>.toml (default: the packaged aircraft)")
+    p.add_argument("--config", type=Path, default=None, metavar="FILE",
+                   help="run settings TOML (default: the packaged configs/methods.toml, the paper's settings)")
+    p.add_argument("--overrides-dir", type=Path, default=None, metavar="DIR",
+                   help="manual segment overrides flight_<NNN>.toml (default: the settings' [run] overrides_dir; "
+                        "unset: none)")
+    p.add_argument("--no-report", action="store_true",
+                   help="write margins.csv and results.json only (no HTML, PDF or figures)")
+
+
+def parser() -> argparse.ArgumentParser:
+    """The ``margins`` argument parser (abbreviated options refused)."""
+    p = argparse.ArgumentParser(
+        prog="margins", allow_abbrev=False, parents=[_common(False)], epilog=EXIT_TEXT,
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        description="Stability margins of an unstable fly-by-wire aircraft from piloted 3-2-1-1 inputs "
+                    "(Methods I-III of Patel, Deodhare & Chetty, AIAA 2002-5820).")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    kw = dict(parents=[_common(argparse.SUPPRESS)], allow_abbrev=False, epilog=EXIT_TEXT, formatter_class=argparse.RawDescriptionHelpFormatter)
+    s = sub.add_parser("simulate", help="write the default synthetic campaign (flight logs + truth sidecars)",
+                       description="Simulate a flight-test campaign (default: the paper's Table 1, flights 6, 7, 8 "
+                                   "and 10) into flight logs and truth sidecars.", **kw)
+    s.add_argument("--out", type=Path, default=Path("data"), metavar="DIR", help="output directory (default: data/)")
+    s.add_argument("--seed", type=int, default=0, help="random seed (default: 0); the same seed gives identical files")
+    s.add_argument("--campaign", type=Path, default=None, metavar="FILE",
+                   help="campaign definition TOML (default: the packaged configs/campaign/default.toml)")
+    s.add_argument("--aircraft-dir", type=Path, default=None, metavar="DIR",
+                   help="aircraft definitions (default: the packaged aircraft)")
+    r = sub.add_parser("run", help="one flight: segments, quality, Methods I-III, margins, replay, report",
+                       description="Process one flight log: label the 3-2-1-1 segments, grade the inputs, run "
+                                   "Methods I-III on the flight data and on a replay, and write margins.csv, "
+                                   "results.json and the HTML/PDF report into OUT/flight_<NNN>/.", **kw)
+    r.add_argument("--flight", type=int, required=True, metavar="N", help="flight number N (reads flight_<NNN>.parquet)")
+    _inputs(r)
+    c = sub.add_parser("campaign", help="every flight in DIR, incrementally",
+                       description="Process every flight_<NNN>.parquet of DIR whose results are out of date (its "
+                                   "log, aircraft file, settings, segment overrides or the software changed); a "
+                                   "flight that fails is recorded and the others go on.", **kw)
+    _inputs(c)
+    c.add_argument("--workers", type=int, default=1, metavar="N", help="flights run in parallel (default: 1)")
+    c.add_argument("--executor", choices=("local", "dask"), default="local",
+                   help="local processes or dask.distributed (default: local)")
+    c.add_argument("--scheduler", default=None, metavar="ADDR",
+                   help="dask scheduler address (with --executor dask; default: a local cluster)")
     return p
 
 
-def _run_one(flight: int, data: Path, out: Path, aircraft_dir: Path, report: bool,
-             config_path: Path | None = None) -> tuple[int, str, int]:
-    from .model.aircraft import AircraftConfigError
-    from .settings import load_run_config
-    from .io.flightlog import FlightLogError
-    from .report.pdf import ReportError
-    from .run import run_flight
-    from .estimate.segments import SegmentOverrideError
+class _Format(logging.Formatter):
+    def format(self, record: logging.LogRecord) -> str:
+        msg = record.getMessage()
+        return msg if record.levelno < logging.WARNING else f"{record.levelname.lower()}: {msg}"
 
-    try:
-        o = run_flight(flight, data_dir=data, out_dir=out, aircraft_dir=aircraft_dir, report=report,
-                       config=load_run_config(config_path))
-    except (FlightLogError, AircraftConfigError, SegmentOverrideError, ReportError) as exc:
-        return flight, f"flight {flight:3d}: FAILED: {exc}", EXIT_PARTIAL
-    except Exception as exc:  # noqa: BLE001 - one flight's bug must not stop a nightly campaign
-        if os.environ.get("MARGINS_DEBUG"):
-            raise
-        return flight, f"flight {flight:3d}: FAILED: internal error {type(exc).__name__}: {exc}", EXIT_PARTIAL
-    return flight, o.log_row(), EXIT_PARTIAL if o.n_failed else EXIT_OK
+
+def _logging(args) -> None:
+    level = logging.ERROR if args.quiet else (logging.DEBUG if args.verbose else logging.INFO)
+    log.handlers[:] = []
+    h = logging.StreamHandler(sys.stderr)
+    h.setFormatter(_Format())
+    log.addHandler(h)
+    log.setLevel(level)
+    log.propagate = False
+
+
+def _say(args, text: str) -> None:
+    if not args.quiet:
+        print(text, flush=True)
+
+
+def _simulate(args) -> int:
+    from .resources import default_aircraft_dir, default_campaign_path
+    from .sim import write_campaign
+    from .threads import single_blas_thread
+
+    camp = args.campaign or default_campaign_path()
+    adir = args.aircraft_dir or default_aircraft_dir()
+    log.info("campaign: %s; aircraft: %s", camp, adir)
+    with single_blas_thread():  # tiny matrices: one BLAS thread (pipeline.threads)
+        paths = write_campaign(args.out, seed=args.seed, campaign_path=camp, aircraft_dir=adir)
+    for p in paths:
+        _say(args, str(p))
+    return EXIT_OK
+
+
+def _settings(args):
+    from .settings import load_settings, settings_source, with_overrides_dir
+
+    src = settings_source(args.config)
+    s = with_overrides_dir(load_settings(src), args.overrides_dir)
+    od = s.run.overrides_dir
+    log.info("settings: %s", src)
+    log.info("aircraft: %s", args.aircraft_dir or "the packaged aircraft")
+    log.info("segment overrides: %s", od if od is not None else "none (no --overrides-dir, no [run] overrides_dir)")
+    return s, src
+
+
+def _run(args) -> int:
+    from .run import flight_log_path, run_flight
+
+    path = flight_log_path(args.data, args.flight)
+    if not path.is_file():
+        raise UsageError(f"{path}: no such flight log", file=path)
+    settings, src = _settings(args)
+    o = run_flight(args.flight, data_dir=args.data, out_dir=args.out, aircraft_dir=args.aircraft_dir,
+                   settings=settings, settings_file=src, report=not args.no_report, debug=args.debug)
+    ov = o.inputs.get("overrides")
+    log.info("aircraft file: %s; overrides file: %s", o.inputs.get("aircraft"), ov or "none")
+    for w in o.warnings:
+        log.warning("%s", w)
+    for s in o.segments:
+        if s.failed:
+            log.error("%s: %s", s.segment.name, s.result.estimates[0].status if s.result.estimates else s.failed)
+    _say(args, o.log_row())
+    return EXIT_FAILED if o.n_failed else EXIT_OK
+
+
+def _campaign(args) -> int:
+    from .batch.campaign import run_campaign
+
+    settings, src = _settings(args)  # a bad settings file is a usage error, before any flight runs
+    if args.workers < 1:
+        raise UsageError(f"--workers must be at least 1, got {args.workers}")
+    return run_campaign(args.data, args.out, aircraft_dir=args.aircraft_dir, settings=settings, settings_file=src,
+                        workers=args.workers, executor=args.executor, scheduler=args.scheduler,
+                        report=not args.no_report, debug=args.debug, quiet=args.quiet)
 
 
 def main(argv: list[str] | None = None) -> int:
+    """Run the command line; the exit code."""
     try:
-        args = _parser().parse_args(argv)
-    except SystemExit as exc:  # argparse: 0 for --help, 2 for usage errors
+        args = parser().parse_args(argv)
+    except SystemExit as exc:  # argparse: 0 for --help / --version, 2 for usage errors
         return int(exc.code or 0)
-    if args.command == "simulate":
-        from .model.aircraft import AircraftConfigError
-        from .sim import write_campaign
+    args.debug = debug_enabled(args.debug)
+    _logging(args)
+    try:
+        return {"simulate": _simulate, "run": _run, "campaign": _campaign}[args.command](args)
+    except MarginsError as exc:
+        print(f"margins {args.command}: {exc}", file=sys.stderr)
+        return exit_code(exc)
+    except KeyboardInterrupt:
+        print(f"margins {args.command}: interrupted", file=sys.stderr)
+        return EXIT_FAILED
+    except Exception as exc:  # a bug: one line, or the traceback with --debug
+        if args.debug:
+            traceback.print_exc()
+        else:
+            print(f"margins {args.command}: internal error: {type(exc).__name__}: {exc} "
+                  "(run with --debug for the traceback)", file=sys.stderr)
+        return EXIT_FAILED
 
-        try:
-            paths = write_campaign(args.out, seed=args.seed, campaign_path=args.campaign,
-                                   aircraft_dir=args.aircraft_dir)
-        except (AircraftConfigError, FileNotFoundError, ValueError) as exc:
-            print(f"margins simulate: {exc}", file=sys.stderr)
-            return EXIT_USAGE
-        for p in paths:
-            print(p)
-        return EXIT_OK
-    if args.command == "run":
-        path = args.data / f"flight_{args.flight:03d}.parquet"
-        if not path.is_file():
-            print(f"margins run: {path}: no such flight log", file=sys.stderr)
-            return EXIT_USAGE
-        from .model.aircraft import AircraftConfigError
-        from .settings import RunConfigError, load_run_config
-        from .io.flightlog import FlightLogError
-        from .report.pdf import ReportError
-        from .run import run_flight
-        from .estimate.segments import SegmentOverrideError
 
-        try:
-            config = load_run_config(args.config)
-            o = run_flight(args.flight, data_dir=args.data, out_dir=args.out, aircraft_dir=args.aircraft_dir,
-                           report=not args.no_report, config=config)
-        except (AircraftConfigError, SegmentOverrideError, RunConfigError) as exc:
-            print(f"margins run: {exc}", file=sys.stderr)
-            return EXIT_USAGE
-        except (FlightLogError, ReportError) as exc:
-            print(f"margins run: {exc}", file=sys.stderr)
-            return EXIT_PARTIAL
-        except Exception as exc:  # noqa: BLE001 - a message, not a traceback (MARGINS_DEBUG=1 for one)
-            if os.environ.get("MARGINS_DEBUG"):
-                raise
-            print(f"margins run: flight {args.flight}: internal error {type(exc).__name__}: {exc}", file=sys.stderr)
-            return EXIT_PARTIAL
-        print(o.log_row())
-        for w in o.warnings:
-            print(f"  warning: {w}", file=sys.stderr)
-        for s in o.segments:
-            if s.failed:
-                print(f"  {s.segment.name}: {s.failed}", file=sys.stderr)
-        return EXIT_PARTIAL if o.n_failed else EXIT_OK
-    if args.command == "campaign":
-        from .batch.campaign import run_campaign
-
-        from .settings import RunConfigError, load_run_config
-
-        try:
-            load_run_config(args.config)  # a bad settings file is a usage error, before any flight runs
-        except RunConfigError as exc:
-            print(f"margins campaign: {exc}", file=sys.stderr)
-            return EXIT_USAGE
-        return run_campaign(args.data, args.out, aircraft_dir=args.aircraft_dir, workers=args.workers,
-                            executor=args.executor, scheduler=args.scheduler, report=not args.no_report,
-                            config_path=args.config)
-    return EXIT_USAGE
+__all__ = ["main", "parser", "EXIT_OK", "EXIT_FAILED", "EXIT_USAGE"]
 
 
 if __name__ == "__main__":

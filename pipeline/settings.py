@@ -1,121 +1,163 @@
-"""Run settings from a TOML file (``configs/methods.toml`` by default).
+"""The run settings: one typed object, read from one TOML file by one validator.
 
-The file mirrors :class:`pipeline.run.RunConfig`: a ``[run]`` table (replay
-options), ``[methods]`` (cut-offs, cost, evaluation budget) with its
-``[methods.spectrum]`` (band, transform, de-biasing) and ``[methods.zone]``
-(the Nichols requirement), and ``[segments]`` (labelling thresholds and
-windows).  Every key is optional: a missing key keeps the default (the
-paper's settings); an unknown key or a value of the wrong type is an error
-naming the file and the key.  The Method III bound rules belong to the
-aircraft (its ``[bounds]`` table), since they come from its wind-tunnel data.
+The file (``configs/methods.toml`` is the packaged default, with the paper's
+values) has one table per part of the run; every key is optional (a missing key
+keeps its default), an unknown key is an error with a "did you mean" hint, and a
+wrong type or an out-of-range value is an error naming the file and the key::
+
+    [run]               replay options, segment overrides directory
+    [segments]          3-2-1-1 labelling thresholds and analysis windows
+    [quality]           input-quality grading (Appendix A)
+    [methods]           Methods I-III: cut-offs, cost, evaluation budget
+    [methods.spectrum]  band, transform, de-biasing (used by the quality grading too)
+    [methods.zone]      the Nichols requirement
+    [report]            report output
+
+Every stage reads its part of the one :class:`Settings`; in particular the
+input-quality grading and Method III use the same spectrum settings and the
+same cut-offs (``[methods]``), so the bins the report counts are the bins the
+fit uses.  The Method III bound rules belong to the aircraft (its ``[bounds]``
+table), since they come from its wind-tunnel data.
+
+A relative ``overrides_dir`` is taken relative to the settings file's directory.
+Nothing is read from the current directory: without ``--config`` the packaged
+defaults are used, and without ``overrides_dir`` (or ``--overrides-dir``) no
+override file is read.
 """
 from __future__ import annotations
 
-import dataclasses
-import typing
+import hashlib
 from pathlib import Path
 
-from .model.aircraft import read_toml
-from .estimate.margins import ExclusionZone
+from pydantic import Field
+
+from .errors import SettingsError
 from .estimate.methods import MethodConfig
-from .run import RunConfig
+from .estimate.quality import QualityConfig
 from .estimate.segments import SegmentConfig
-from .estimate.spectra import SpectrumConfig
-from .errors import SettingsError as RunConfigError
-
-#: The default settings file, used when it exists and no other is given.
-DEFAULT_PATH = Path("configs/methods.toml")
+from .io.toml import Section, load_toml_model
+from .resources import default_settings_path
 
 
+class RunSettings(Section):
+    """The ``[run]`` table: replay and segment overrides."""
+
+    replay: bool = True
+    """Re-inject each segment's recorded stick into the design model (the paper's ELS replay)."""
+    replay_noise: bool = True
+    """Sensor noise in the replay (the ELS had instrumented sensors)."""
+    replay_turbulence: bool = False
+    """Turbulence in the replay (the ELS flies in still air)."""
+    replay_seed: int = Field(0, ge=0)
+    """Base seed of the replay noise (each segment derives its own from it)."""
+    overrides_dir: Path | None = None
+    """Directory of manual segment overrides ``flight_<NNN>.toml``; relative to the settings file; unset: none."""
 
 
-def _coerce(value, typ, where: str, path: Path):
-    origin = typing.get_origin(typ)
-    if typ is bool:
-        if not isinstance(value, bool):
-            raise RunConfigError(f"{path}: '{where}' must be true or false, got {value!r}")
-        return value
-    if typ is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise RunConfigError(f"{path}: '{where}' must be an integer, got {value!r}")
-        return value
-    if typ is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise RunConfigError(f"{path}: '{where}' must be a number, got {value!r}")
-        return float(value)
-    if typ is str:
-        if not isinstance(value, str):
-            raise RunConfigError(f"{path}: '{where}' must be a string, got {value!r}")
-        return value
-    if typ is Path:
-        return Path(_coerce(value, str, where, path))
-    if origin is tuple:
-        args = typing.get_args(typ)
-        if not isinstance(value, list) or len(value) != len(args):
-            raise RunConfigError(f"{path}: '{where}' must be a list of {len(args)} values, got {value!r}")
-        return tuple(_coerce(v, a, f"{where}[{i}]", path) for i, (v, a) in enumerate(zip(value, args)))
-    if typing.get_origin(typ) is typing.Union or str(origin) == "types.UnionType":
-        args = [a for a in typing.get_args(typ) if a is not type(None)]
-        return _coerce(value, args[0], where, path)
-    raise RunConfigError(f"{path}: '{where}' cannot be set from a file")
+class ReportSettings(Section):
+    """The ``[report]`` table."""
+
+    pdf: bool = True
+    """Also write ``report.pdf`` (the same HTML through WeasyPrint); false: HTML only."""
+    figure_dpi: int = Field(110, ge=50, le=600)
+    """Resolution of the report's figures, dots per inch."""
 
 
-def _build(cls, table: dict, where: str, path: Path, nested: dict[str, type] | None = None):
-    if not isinstance(table, dict):
-        raise RunConfigError(f"{path}: '{where}' must be a table")
-    nested = nested or {}
-    hints = typing.get_type_hints(cls)
-    names = {f.name for f in dataclasses.fields(cls)}
-    bad = sorted(set(table) - names)
-    if bad:
-        raise RunConfigError(f"{path}: unknown key(s) in [{where}]: {', '.join(bad)} "
-                             f"(known: {', '.join(sorted(names))})")
-    kw = {}
-    for k, v in table.items():
-        if k in nested:
-            kw[k] = _build(nested[k], v, f"{where}.{k}", path)
-        else:
-            kw[k] = _coerce(v, hints[k], f"{where}.{k}", path)
-    try:
-        return cls(**kw)
-    except (TypeError, ValueError) as exc:
-        raise RunConfigError(f"{path}: [{where}]: {exc}") from exc
+class Settings(Section):
+    """Every setting of a run (typed defaults: the paper's)."""
+
+    run: RunSettings = RunSettings()
+    """Replay and overrides (``[run]``)."""
+    segments: SegmentConfig = SegmentConfig()
+    """3-2-1-1 labelling (``[segments]``)."""
+    quality: QualityConfig = QualityConfig()
+    """Input-quality grading (``[quality]``)."""
+    methods: MethodConfig = MethodConfig()
+    """Methods I-III, their spectra and the Nichols requirement (``[methods]``)."""
+    report: ReportSettings = ReportSettings()
+    """Report output (``[report]``)."""
 
 
-def load_run_config(path: str | Path | None = None) -> RunConfig:
-    """Settings from ``path`` (or from :data:`DEFAULT_PATH` if it exists; else the defaults).
+def load_settings(path: str | Path | None = None) -> Settings:
+    """The settings of ``path``, or of the packaged defaults when ``path`` is None.
 
     Raises
     ------
-    RunConfigError
-        For a missing explicit file, invalid TOML, an unknown key or a wrong type.
+    SettingsError
+        For a missing file, invalid TOML, an unknown key, a wrong type or an
+        out-of-range value (file and key named).
     """
-    if path is None:
-        if not DEFAULT_PATH.is_file():
-            return RunConfig()
-        path = DEFAULT_PATH
-    p = Path(path)
-    raw = read_toml(p, RunConfigError, "settings file")
-    bad = sorted(set(raw) - {"run", "methods", "segments"})
-    if bad:
-        raise RunConfigError(f"{p}: unknown table(s) {', '.join(bad)} (known: run, methods, segments)")
-    methods = _build(MethodConfig, raw.get("methods", {}), "methods", p,
-                     nested={"spectrum": SpectrumConfig, "zone": ExclusionZone})
-    if methods.zone.shape not in ("diamond", "ellipse", "rectangle"):
-        raise RunConfigError(f"{p}: 'methods.zone.shape' must be diamond, ellipse or rectangle, "
-                             f"got {methods.zone.shape!r}")
-    if methods.spectrum.method not in ("fft", "czt"):
-        raise RunConfigError(f"{p}: 'methods.spectrum.method' must be fft or czt, got {methods.spectrum.method!r}")
-    lo, hi = methods.spectrum.band_hz
-    if not 0 < lo < hi:
-        raise RunConfigError(f"{p}: 'methods.spectrum.band_hz' must be [low, high] with 0 < low < high")
-    segments = _build(SegmentConfig, raw.get("segments", {}), "segments", p)
-    run = raw.get("run", {})
-    if not isinstance(run, dict):
-        raise RunConfigError(f"{p}: 'run' must be a table")
-    known_run = {"replay", "replay_noise", "replay_turbulence", "replay_seed", "overrides_dir"}
-    bad = sorted(set(run) - known_run)
-    if bad:
-        raise RunConfigError(f"{p}: unknown key(s) in [run]: {', '.join(bad)} (known: {', '.join(sorted(known_run))})")
-    cfg = _build(RunConfig, run, "run", p)
-    return dataclasses.replace(cfg, methods=methods, segments=segments)
+    p = Path(path) if path is not None else default_settings_path()
+    s = load_toml_model(p, Settings, error=SettingsError, what="settings file")
+    od = s.run.overrides_dir
+    if od is not None and not od.is_absolute():
+        s = s.model_copy(update={"run": s.run.model_copy(update={"overrides_dir": p.parent / od})})
+    return s
+
+
+def with_overrides_dir(settings: Settings, overrides_dir: Path | None) -> Settings:
+    """``settings`` with ``[run] overrides_dir`` replaced (the ``--overrides-dir`` option)."""
+    if overrides_dir is None:
+        return settings
+    return settings.model_copy(update={"run": settings.run.model_copy(update={"overrides_dir": Path(overrides_dir)})})
+
+
+def settings_source(path: str | Path | None) -> Path:
+    """The file the settings of ``path`` come from (the packaged default when None)."""
+    return Path(path) if path is not None else default_settings_path()
+
+
+def sha256_file(path: Path) -> str:
+    """SHA-256 of a file's bytes, hex."""
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+__all__ = ["Settings", "RunSettings", "ReportSettings", "load_settings", "with_overrides_dir", "settings_source",
+           "sha256_file"]
+
+
+def _toml_value(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, (int, float)):
+        return repr(v)
+    if isinstance(v, (tuple, list)):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return '"' + str(v).replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+def _table_lines(model, name: str) -> list[str]:
+    from pydantic import BaseModel
+
+    lines = [f"[{name}]"]
+    nested = []
+    for key, f in type(model).model_fields.items():
+        v = getattr(model, key)
+        if isinstance(v, BaseModel):
+            nested.append((v, f"{name}.{key}"))
+            continue
+        doc = " ".join((f.description or "").split())
+        lines.append(f"# {doc}")
+        lines.append(f"{key} = {_toml_value(v)}" if v is not None else f"# {key} = ...  (unset)")
+    out = lines + [""]
+    for v, n in nested:
+        out += _table_lines(v, n)
+    return out
+
+
+def default_toml() -> str:
+    """The default settings as a commented TOML file (``configs/methods.toml`` is exactly this)."""
+    head = ["# Run settings: one table per part of the run.  Every key is optional (a missing key keeps the",
+            "# default: the paper's settings); an unknown key or a wrong type is an error naming file and key.",
+            "# Used by `margins run` / `margins campaign` (the packaged copy of this file when no --config is given).",
+            "# Method III's bound rules are the aircraft's ([bounds] in configs/aircraft/<name>.toml).",
+            "# Generated from pipeline/settings.py (python -m pipeline.settings > configs/methods.toml).", ""]
+    s = Settings()
+    body = []
+    for key in type(s).model_fields:
+        body += _table_lines(getattr(s, key), key)
+    return "\n".join(head + body).rstrip() + "\n"
+
+
+if __name__ == "__main__":
+    print(default_toml(), end="")

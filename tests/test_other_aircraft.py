@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.model.aircraft import load_aircraft
+from pipeline.io.aircraft_file import load_aircraft
 from pipeline.model.loop import broken_loop
 from pipeline.estimate.margins import loop_margins
 from pipeline.run import run_flight
@@ -84,6 +84,6 @@ def test_other_aircraft_labelling_and_method_iii(other):
     tt = {t["name"]: t for t in truth}
     for r in rows:
         ref = tt[r["segment"]]["true_margins" if r["source"] == "flight" else "linear_margins"]
-        assert r["status"] == "ok"
+        assert r["status"].startswith(("ok", "on bound", "extrapolated")), r  # usable (DESIGN.md §5)
         assert abs(float(r["gm_db"]) - ref["gm_db"]) <= 1.5
         assert abs(float(r["pm_deg"]) - ref["pm_deg"]) <= 4.0

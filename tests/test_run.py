@@ -72,7 +72,7 @@ def test_method_iii_flight_margins_within_paper_accuracy_of_truth(runs, campaign
             if r["method"] != "III":
                 continue
             t = truth[r["segment"]]["true_margins" if r["source"] == "flight" else "linear_margins"]
-            assert r["status"] == "ok", r
+            assert r["status"].startswith(("ok", "on bound", "extrapolated")), r  # usable (DESIGN.md §5)
             dgm, dpm = float(r["gm_db"]) - t["gm_db"], float(r["pm_deg"]) - t["pm_deg"]
             assert abs(dgm) <= 1.5 and abs(dpm) <= 4.0, (r["segment"], r["source"], dgm, dpm)
             worst_gm, worst_pm = max(worst_gm, abs(dgm)), max(worst_pm, abs(dpm))
@@ -145,9 +145,9 @@ def test_campaign_goes_on_past_a_bad_flight(campaign_dir, tmp_path, capsys):
 
 
 def test_missing_pango_is_a_message_not_a_traceback(campaign_dir, tmp_path, capsys, monkeypatch):
-    import pipeline.report.html as report
+    import pipeline.report.pdf as pdf
 
-    monkeypatch.setattr(report, "weasyprint_available", lambda: (False, "cannot load library 'libpango-1.0-0'"))
+    monkeypatch.setattr(pdf, "weasyprint_available", lambda: (False, "cannot load library 'libpango-1.0-0'"))
     rc = main(["run", "--flight", "10", "--data", str(campaign_dir), "--out", str(tmp_path)])
     err = capsys.readouterr().err
     assert rc == 1 and "Pango" in err and "apt-get install libpango" in err and "Traceback" not in err
@@ -163,7 +163,8 @@ def test_settings_file_is_used(campaign_dir, tmp_path):
     rows = list(csv.DictReader(open(tmp_path / "flight_010" / "margins.csv")))
     assert {r["source"] for r in rows} == {"flight"}
     res = json.loads((tmp_path / "flight_010" / "results.json").read_text())
-    assert res["config"]["methods"]["zone"] == {"gain_db": 12.0, "phase_deg": 45.0, "shape": "rectangle"}
+    assert res["settings"]["methods"]["zone"] == {"gain_db": 12.0, "phase_deg": 45.0, "shape": "rectangle"}
+    assert res["provenance"]["settings_file"]["path"] == str(cfg)
     bad = tmp_path / "bad.toml"
     bad.write_text("[methods]\nq_cutof_db = 1\n")
     assert main(["run", "--flight", "10", "--data", str(campaign_dir), "--out", str(tmp_path), "--config", str(bad)]) == 2
@@ -189,7 +190,8 @@ def test_estimated_margins_predict_the_stability_boundary_of_the_flown_aircraft(
     """Independent truth in the time domain: the simulated ("flight") aircraft, with its loop
     gain raised by Method III's *estimated* upper margin + 1 dB, diverges; at the estimate
     - 1 dB it does not; likewise at the estimated lower margin."""
-    from pipeline.model.aircraft import ShortPeriod, load_aircraft
+    from pipeline.io.aircraft_file import load_aircraft
+    from pipeline.model.aircraft import ShortPeriod
 
     out, _ = runs
     row = next(r for r in _rows(out, 8) if r["segment"] == segment and r["source"] == "flight"
@@ -220,3 +222,73 @@ def test_bad_segment_report_says_why_quietly(campaign_dir, tmp_path, capfd):
     assert "Warning" not in cap.err and "Traceback" not in cap.err
     html = (tmp_path / "o" / "flight_010" / "report.html").read_text()
     assert "bad data: channel &#39;nz_g&#39;" in html or "bad data: channel 'nz_g'" in html
+
+
+def _bad_aircraft_dir(tmp_path):
+    adir = tmp_path / "aircraft"
+    adir.mkdir()
+    src = (ADIR / "lca-like.toml").read_text().replace("delay_s = 0.008", "delay_ms = 8")
+    (adir / "lca-like.toml").write_text(src)
+    return adir
+
+
+def test_bad_aircraft_file_same_message_run_exits_2_campaign_records_it_and_exits_1(campaign_dir, tmp_path, capsys):
+    adir = _bad_aircraft_dir(tmp_path)
+    shutil.copy(ADIR / "lca-like.toml", adir / "good.toml")
+    data = tmp_path / "data"
+    data.mkdir()
+    shutil.copy(campaign_dir / "flight_010.parquet", data)
+    t = pq.read_table(campaign_dir / "flight_006.parquet")  # flight 6 flies the good aircraft file
+    pq.write_table(t.replace_schema_metadata({**t.schema.metadata, b"aircraft": b"good"}), data / "flight_006.parquet")
+    rc = main(["run", "--flight", "10", "--data", str(data), "--out", str(tmp_path / "r"), "--no-report",
+               "--aircraft-dir", str(adir)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "Traceback" not in err
+    message = err[err.index("margins run: ") + len("margins run: "):].strip()
+    assert f"{adir / 'lca-like.toml'}: unknown key 'fcs.delay_ms' (did you mean 'fcs.delay_s'?)" in message
+    assert f"{adir / 'lca-like.toml'}: missing key 'fcs.delay_s'" in message
+    assert not (tmp_path / "r" / "flight_010").exists()
+    # the campaign: the same message for that flight (stage and reason), the other flights finish, exit 1
+    rc = main(["campaign", "--data", str(data), "--out", str(tmp_path / "c"), "--no-report", "--aircraft-dir", str(adir)])
+    out = capsys.readouterr().out
+    assert rc == 1
+    assert "flight   6: 2 segments" in out
+    assert f"flight  10: FAILED at ingest: {message}" in out  # the same message
+    assert (tmp_path / "c" / "flight_006" / "margins.csv").is_file()
+    assert not (tmp_path / "c" / "flight_010").exists()
+
+
+def test_a_bug_inside_a_segment_is_an_internal_error_and_debug_shows_the_traceback(campaign_dir, tmp_path, capsys,
+                                                                                     monkeypatch):
+    import pipeline.analyse as analyse
+
+    def boom(*a, **k):
+        raise ZeroDivisionError("a bug")
+
+    monkeypatch.setattr(analyse, "grade_segment", boom)
+    rc = main(["run", "--flight", "10", "--data", str(campaign_dir), "--out", str(tmp_path / "o"), "--no-report"])
+    err = capsys.readouterr().err
+    assert rc == 1 and "Traceback" not in err and "internal error" in err and "ZeroDivisionError: a bug" in err
+    rows = list(csv.DictReader(open(tmp_path / "o" / "flight_010" / "margins.csv")))
+    assert rows and all(r["status"].startswith("internal error: ZeroDivisionError: a bug") and r["gm_db"] == "NaN"
+                        for r in rows)
+    rc = main(["run", "--flight", "10", "--data", str(campaign_dir), "--out", str(tmp_path / "d"), "--no-report",
+               "--debug"])
+    err = capsys.readouterr().err
+    assert rc == 1 and "Traceback" in err and "ZeroDivisionError: a bug" in err
+
+
+def test_version_help_and_no_abbreviations(capsys):
+    import pipeline
+
+    assert main(["--version"]) == 0
+    assert pipeline.__version__ in capsys.readouterr().out
+    for cmd in ("simulate", "run", "campaign"):
+        assert main([cmd, "--help"]) == 0
+        out = capsys.readouterr().out
+        assert "exit codes" in out and "--debug" in out and "--quiet" in out
+        for line in out.splitlines():  # every option has a help text
+            if line.strip().startswith("--") and "  " not in line.strip():
+                nxt = out.splitlines()[out.splitlines().index(line) + 1]
+                assert nxt.startswith(" " * 10), line
+    assert main(["run", "--fli", "8"]) == 2  # abbreviations are refused

@@ -20,10 +20,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Callable
+from typing import Callable, Literal
 
 import numpy as np
+from pydantic import Field
 from scipy.optimize import brentq
+
+from ..io.toml import Section
+from .status import Issue, Status, status_text
 
 
 @dataclass(frozen=True)
@@ -36,9 +40,8 @@ class Crossing:
     phase_deg: float  #: unwrapped phase of beta, deg
 
 
-@dataclass(frozen=True)
-class ExclusionZone:
-    """Nichols exclusion template about (-180 deg, 0 dB) (MIL-F-9490D / SAE AS94900 style).
+class ExclusionZone(Section):
+    """Nichols exclusion template (the ``[methods.zone]`` settings table) about (-180 deg, 0 dB) (MIL-F-9490D / SAE AS94900 style).
 
     ``shape`` is ``"diamond"`` (the default: vertices at +-gain_db on the
     -180 deg line and +-phase_deg on the 0 dB line; normalised distances summing
@@ -49,9 +52,12 @@ class ExclusionZone:
     reading some programmes use).
     """
 
-    gain_db: float = 6.0  #: half-height of the zone, dB
-    phase_deg: float = 45.0  #: half-width of the zone, deg
-    shape: str = "diamond"  #: "diamond" | "ellipse" | "rectangle"
+    gain_db: float = Field(6.0, gt=0.0)
+    """Half-height of the zone, dB."""
+    phase_deg: float = Field(45.0, gt=0.0)
+    """Half-width of the zone, deg."""
+    shape: Literal["diamond", "ellipse", "rectangle"] = "diamond"
+    """``"diamond"`` | ``"ellipse"`` | ``"rectangle"``."""
 
     def metric(self, gain_db, phase_deg) -> np.ndarray:
         """Normalised distance to the zone boundary (< 1 inside the zone)."""
@@ -102,15 +108,13 @@ class Margins:
     wgc_hz: float  #: gain crossover of pm_deg, Hz
     crossings: tuple[Crossing, ...] = field(default=())  #: every crossing found, in frequency order
     zone: ZoneCheck | None = None  #: exclusion-zone check
-    status: str = "ok"  #: "ok" or a short reason
+    issues: tuple[Issue, ...] = ()  #: what qualifies or prevents these margins (empty: ok)
+    closed_loop_stable: bool | None = None  #: nominal closed loop stable (None: not determined)
 
     @property
-    def n_gain_crossings(self) -> int:
-        return sum(c.kind == "gain" for c in self.crossings)
-
-    @property
-    def n_phase_crossings(self) -> int:
-        return sum(c.kind == "phase" for c in self.crossings)
+    def status(self) -> str:
+        """The status words (:func:`pipeline.estimate.status.status_text`)."""
+        return status_text(self.issues)
 
 
 def _wrap180(x):
@@ -118,7 +122,7 @@ def _wrap180(x):
     return 180.0 - np.mod(180.0 - np.asarray(x, dtype=float), 360.0)
 
 
-def _classify(crossings: list[Crossing]) -> tuple[float, float, float, float, float, float, str]:
+def _classify(crossings: list[Crossing]) -> tuple[float, float, float, float, float, float, list[Issue]]:
     gains = [c for c in crossings if c.kind == "gain"]
     phases = [c for c in crossings if c.kind == "phase"]
     status = []
@@ -133,7 +137,7 @@ def _classify(crossings: list[Crossing]) -> tuple[float, float, float, float, fl
     else:
         pm = wgc = math.nan
         w_split_hi = w_split_lo = math.nan
-        status.append("no gain crossover")
+        status.append(Issue(Status.NO_GAIN_CROSSOVER))
     up = [c for c in phases if gains and c.f_hz > w_split_hi]
     lo = [c for c in phases if gains and c.f_hz < w_split_lo]
     if up:
@@ -142,13 +146,13 @@ def _classify(crossings: list[Crossing]) -> tuple[float, float, float, float, fl
     else:
         gm = wpc = math.nan
         if gains:
-            status.append("no phase crossover above the gain crossover")
+            status.append(Issue(Status.NO_PHASE_CROSSOVER, "none above the gain crossover"))
     if lo:
         c = min(lo, key=lambda c: abs(c.gain_db))
         gml, wpcl = -c.gain_db, c.f_hz
     else:
         gml = wpcl = math.nan
-    return gm, wpc, gml, wpcl, pm, wgc, "; ".join(status) or "ok"
+    return gm, wpc, gml, wpcl, pm, wgc, status
 
 
 def _zone_check(f, beta, zone: ExclusionZone | None) -> ZoneCheck | None:
@@ -160,6 +164,48 @@ def _zone_check(f, beta, zone: ExclusionZone | None) -> ZoneCheck | None:
     i = int(np.argmin(m))
     return ZoneCheck(bool(m[i] >= 1.0), float(m[i]), float(f[i]), float(gdb[i]),
                      float(np.mod(ph[i], -360.0) if ph[i] != 0 else 0.0))
+
+
+def _model_crossings(beta: Callable[[np.ndarray], np.ndarray], f: np.ndarray, b: np.ndarray) -> list[Crossing]:
+    """Every gain and phase crossing of a model on the grid ``f`` (response ``b``), refined by Brent's method."""
+    ph = np.unwrap(np.angle(b))
+    # put the low-frequency phase in (-360, 0] so that PM = 180 + phase reads naturally
+    ph = ph - 2 * np.pi * np.ceil(ph[0] / (2 * np.pi))
+    crossings: list[Crossing] = []
+
+    def refine(g: Callable[[float], float], i: int) -> float:
+        try:
+            return brentq(g, f[i], f[i + 1], xtol=1e-12, rtol=1e-12)
+        except ValueError:
+            return 0.5 * (f[i] + f[i + 1])
+
+    def at(fx: float) -> tuple[float, float]:
+        bx = complex(beta(np.array([fx]))[0])
+        # unwrapped phase continuous with the grid
+        j = min(np.searchsorted(f, fx), len(f) - 1)
+        p = np.angle(bx)
+        p += 2 * np.pi * np.round((ph[j] - p) / (2 * np.pi))
+        return 20 * math.log10(abs(bx)), math.degrees(p)
+
+    lg = np.log(np.abs(b))
+    for i in np.nonzero(np.sign(lg[:-1]) * np.sign(lg[1:]) < 0)[0]:
+        fx = refine(lambda x: math.log(abs(complex(beta(np.array([x]))[0]))), i)
+        crossings.append(Crossing("gain", fx, *at(fx)))
+    # phase crossover: angle = -180 mod 360  <=>  (phase + 180) / 360 integer
+    k = (ph + np.pi) / (2 * np.pi)
+    for i in np.nonzero(np.floor(k[:-1]) != np.floor(k[1:]))[0]:
+        target = np.pi * (2 * max(np.floor(k[i]), np.floor(k[i + 1])) - 1)
+
+        def g(x, i=i, target=target):
+            bx = complex(beta(np.array([x]))[0])
+            p = np.angle(bx)
+            p += 2 * np.pi * np.round((0.5 * (ph[i] + ph[i + 1]) - p) / (2 * np.pi))
+            return p - target
+
+        fx = refine(g, i)
+        crossings.append(Crossing("phase", fx, *at(fx)))
+    crossings.sort(key=lambda c: c.f_hz)
+    return crossings
 
 
 def model_margins(beta: Callable[[np.ndarray], np.ndarray], *, f_min_hz: float = 0.005,
@@ -182,51 +228,14 @@ def model_margins(beta: Callable[[np.ndarray], np.ndarray], *, f_min_hz: float =
     """
     f = np.geomspace(f_min_hz, f_max_hz, n_grid)
     b = beta(f)
-    mag = np.abs(b)
-    ph = np.unwrap(np.angle(b))
-    # put the low-frequency phase in (-360, 0] so that PM = 180 + phase reads naturally
-    ph = ph - 2 * np.pi * np.ceil(ph[0] / (2 * np.pi))
-    crossings: list[Crossing] = []
-
-    def refine(g: Callable[[float], float], i: int) -> float:
-        try:
-            return brentq(g, f[i], f[i + 1], xtol=1e-12, rtol=1e-12)
-        except ValueError:
-            return 0.5 * (f[i] + f[i + 1])
-
-    def at(fx: float) -> tuple[float, float]:
-        bx = complex(beta(np.array([fx]))[0])
-        # unwrapped phase continuous with the grid
-        j = min(np.searchsorted(f, fx), len(f) - 1)
-        p = np.angle(bx)
-        p += 2 * np.pi * np.round((ph[j] - p) / (2 * np.pi))
-        return 20 * math.log10(abs(bx)), math.degrees(p)
-
-    lg = np.log(mag)
-    for i in np.nonzero(np.sign(lg[:-1]) * np.sign(lg[1:]) < 0)[0]:
-        fx = refine(lambda x: math.log(abs(complex(beta(np.array([x]))[0]))), i)
-        crossings.append(Crossing("gain", fx, *at(fx)))
-    # phase crossover: angle = -180 mod 360  <=>  (phase + 180) / 360 integer
-    k = (ph + np.pi) / (2 * np.pi)
-    for i in np.nonzero(np.floor(k[:-1]) != np.floor(k[1:]))[0]:
-        target = np.pi * (2 * max(np.floor(k[i]), np.floor(k[i + 1])) - 1)
-
-        def g(x, i=i, target=target):
-            bx = complex(beta(np.array([x]))[0])
-            p = np.angle(bx)
-            p += 2 * np.pi * np.round((0.5 * (ph[i] + ph[i + 1]) - p) / (2 * np.pi))
-            return p - target
-
-        fx = refine(g, i)
-        crossings.append(Crossing("phase", fx, *at(fx)))
-    crossings.sort(key=lambda c: c.f_hz)
-    gm, wpc, gml, wpcl, pm, wgc, status = _classify(crossings)
+    crossings = _model_crossings(beta, f, b)
+    gm, wpc, gml, wpcl, pm, wgc, issues = _classify(crossings)
     if zone_band_hz is None:
         zf, zb = f, b
     else:
         sel = (f >= zone_band_hz[0]) & (f <= zone_band_hz[1])
         zf, zb = f[sel], b[sel]
-    return Margins(gm, wpc, gml, wpcl, pm, wgc, tuple(crossings), _zone_check(zf, zb, zone), status)
+    return Margins(gm, wpc, gml, wpcl, pm, wgc, tuple(crossings), _zone_check(zf, zb, zone), tuple(issues))
 
 
 def frd_margins(f_hz, beta, *, zone: ExclusionZone | None = ExclusionZone(),
@@ -244,7 +253,7 @@ def frd_margins(f_hz, beta, *, zone: ExclusionZone | None = ExclusionZone(),
     ok = np.isfinite(b) & (np.abs(b) > 0)
     f, b = f[ok], b[ok]
     if len(f) < 2:
-        return Margins(*(math.nan,) * 6, (), None, "no usable frequency bins")
+        return Margins(*(math.nan,) * 6, (), None, (Issue(Status.TOO_SHORT, "no usable frequency bins"),))
     gdb = 20 * np.log10(np.abs(b))
     ph = np.degrees(np.unwrap(np.angle(b)))
     ph = ph - 360.0 * np.ceil(ph[0] / 360.0)
@@ -261,13 +270,12 @@ def frd_margins(f_hz, beta, *, zone: ExclusionZone | None = ExclusionZone(),
         crossings.append(Crossing("phase", float(np.exp(lf[i] + t * (lf[i + 1] - lf[i]))),
                                   float(gdb[i] + t * (gdb[i + 1] - gdb[i])), float(target)))
     crossings.sort(key=lambda c: c.f_hz)
-    gm, wpc, gml, wpcl, pm, wgc, status = _classify(crossings)
+    gm, wpc, gml, wpcl, pm, wgc, issues = _classify(crossings)
     ng = sum(c.kind == "gain" for c in crossings)
     npc = sum(c.kind == "phase" for c in crossings)
     if ng > max_crossings or npc > max_crossings:
-        note = f"noisy: {ng} gain and {npc} phase crossings"
-        status = note if status == "ok" else f"{note}; {status}"
-    return Margins(gm, wpc, gml, wpcl, pm, wgc, tuple(crossings), _zone_check(f, b, zone), status)
+        issues.append(Issue(Status.NOISY, f"{ng} gain and {npc} phase crossings"))
+    return Margins(gm, wpc, gml, wpcl, pm, wgc, tuple(crossings), _zone_check(f, b, zone), tuple(issues))
 
 
 def loop_margins(loop, *, zone: ExclusionZone | None = ExclusionZone(), f_min_hz: float = 0.005,

@@ -14,29 +14,47 @@ margin says why in ``status`` and its margins are NaN.  No plotting here.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
+from pydantic import Field
 from scipy.optimize import least_squares
 
 from ..model.aircraft import PARAM_NAMES, Aircraft, ShortPeriod
 from ..model.loop import airframe_ss, broken_loop, discretize_delayed, series, tf_ss
-from ..estimate.margins import ExclusionZone, Margins, frd_margins, loop_margins
-from ..estimate.spectra import SpectrumConfig, db_rel_peak, debias, spectrum
+from ..io.toml import Section
+from .margins import ExclusionZone, Margins, frd_margins, loop_margins
+from .status import Issue, Status, status_text, usable
+from .spectra import SpectrumConfig, cutoff_masks, db_rel_peak, debias, spectrum
 
 
-@dataclass(frozen=True)
-class MethodConfig:
-    """Settings of Methods I-III; the paper's by default."""
+#: The paper's methods, in order (the rows of margins.csv per source).
+METHODS: tuple[str, ...] = ("I", "II", "III")
 
-    spectrum: SpectrumConfig = field(default_factory=SpectrumConfig)  #: band, transform, de-biasing
-    q_cutoff_db: float = -35.0  #: P2 level (dB re its band peak) above which a bin is used for q
-    nz_cutoff_db: float = -20.0  #: P2 level (dB re its band peak) above which a bin is used for Nz
-    min_bins: int = 4  #: fewer usable bins than this: Method III reports NaN
-    weighted: bool = False  #: False: the paper's RSS cost; True: each channel normalised by its mean |H|
-    max_nfev: int = 200  #: least-squares evaluation budget
-    zone: ExclusionZone = field(default_factory=ExclusionZone)  #: Nichols requirement
+
+class MethodConfig(Section):
+    """Settings of Methods I-III (the ``[methods]`` settings table); the paper's by default.
+
+    The cut-offs are the only ones of the product: the input-quality grading
+    reports the bins these settings select (:func:`pipeline.estimate.spectra.cutoff_masks`).
+    """
+
+    spectrum: SpectrumConfig = SpectrumConfig()
+    """Band, transform, de-biasing (``[methods.spectrum]``)."""
+    q_cutoff_db: float = -35.0
+    """P2 level (dB re its band peak) above which a bin is used for q."""
+    nz_cutoff_db: float = -20.0
+    """P2 level (dB re its band peak) above which a bin is used for Nz."""
+    min_bins: int = Field(4, ge=1)
+    """Fewer usable bins than this: Method III reports NaN (status ``too short``)."""
+    weighted: bool = False
+    """False: the paper's RSS cost; True: each channel normalised by its mean |H|."""
+    max_nfev: int = Field(200, ge=1)
+    """Least-squares evaluation budget."""
+    zone: ExclusionZone = ExclusionZone()
+    """The Nichols requirement (``[methods.zone]``)."""
 
 
 @dataclass(frozen=True)
@@ -87,8 +105,18 @@ class MethodResult:
     margins: Margins  #: margins of beta (NaN where none)
     f_hz: np.ndarray  #: frequencies of beta, Hz
     beta: np.ndarray  #: broken-loop response at f_hz
-    status: str  #: "ok" or a short reason
+    issues: tuple[Issue, ...]  #: status issues (empty: ok)
     fit: "FitResult | None" = None  #: Method III only
+
+    @property
+    def status(self) -> str:
+        """The status words (:func:`pipeline.estimate.status.status_text`)."""
+        return status_text(self.issues)
+
+    @property
+    def usable(self) -> bool:
+        """True when nothing worse than a qualifier applies."""
+        return usable(self.issues)
 
 
 @dataclass(frozen=True)
@@ -120,7 +148,8 @@ def segment_spectra(sig: SegmentSignals, config: MethodConfig = MethodConfig()) 
     _, Q = spectrum(sig.q, fs=sig.fs, config=c)
     _, NZ = spectrum(sig.nz, fs=sig.fs, config=c)
     lvl = db_rel_peak(P2)
-    return Spectra(f, P1, P2, Q, NZ, lvl, lvl > config.q_cutoff_db, lvl > config.nz_cutoff_db)
+    return Spectra(f, P1, P2, Q, NZ, lvl, *cutoff_masks(lvl, q_cutoff_db=config.q_cutoff_db,
+                                                        nz_cutoff_db=config.nz_cutoff_db))
 
 
 def method_i(sp: Spectra, config: MethodConfig = MethodConfig()) -> MethodResult:
@@ -128,7 +157,7 @@ def method_i(sp: Spectra, config: MethodConfig = MethodConfig()) -> MethodResult
     with np.errstate(divide="ignore", invalid="ignore"):
         beta = sp.P1 / sp.P2 - 1.0
     m = frd_margins(sp.f_hz, beta, zone=config.zone)
-    return MethodResult("I", m, sp.f_hz, beta, m.status)
+    return MethodResult("I", m, sp.f_hz, beta, m.issues)
 
 
 def method_ii(sp: Spectra, aircraft: Aircraft, gear_down: bool, config: MethodConfig = MethodConfig()) -> MethodResult:
@@ -138,7 +167,7 @@ def method_ii(sp: Spectra, aircraft: Aircraft, gear_down: bool, config: MethodCo
     cq, cn = ctl.q.discrete(dt), ctl.nz.discrete(dt)
     beta = cq.freqresp(sp.f_hz, dt) * sp.H_q + cn.freqresp(sp.f_hz, dt) * sp.H_nz
     m = frd_margins(sp.f_hz, beta, zone=config.zone)
-    return MethodResult("II", m, sp.f_hz, beta, m.status)
+    return MethodResult("II", m, sp.f_hz, beta, m.issues)
 
 
 class _PlantModel:
@@ -154,6 +183,50 @@ class _PlantModel:
         d = discretize_delayed(series(self.actuator, af), self.aircraft.dt, self.aircraft.delay_s)
         H = d.freqresp(f_hz)
         return H[0, 0], H[1, 0]
+
+
+def _residuals(sp: Spectra, model: _PlantModel, iq: np.ndarray, inz: np.ndarray, weighted: bool):
+    """The residual vector of J(X) (DESIGN.md §3) over the q and Nz bins, as a function of X."""
+    fq, fn = sp.f_hz[iq], sp.f_hz[inz]
+    Hq_m, Hn_m = sp.H_q[iq], sp.H_nz[inz]
+    f_all = np.concatenate([fq, fn])
+    if weighted:
+        wq, wn = 1.0 / np.mean(np.abs(Hq_m)), 1.0 / np.mean(np.abs(Hn_m))
+    else:
+        wq = wn = 1.0
+
+    def resid(x):
+        Hq, Hn = model(x, f_all)
+        eq = (Hq_m - Hq[: len(fq)]) * wq
+        en = (Hn_m - Hn[len(fq):]) * wn
+        return np.concatenate([eq.real, eq.imag, en.real, en.imag])
+    return resid
+
+
+def _fitted(sol, sp: Spectra, aircraft: Aircraft, x0: ShortPeriod, lo, hi, xs, resid, model, n_bins, gear_down,
+            config: MethodConfig, f_dense_hz) -> MethodResult:
+    """Method III's result from the optimum: margins of the fitted loop, bound models, status."""
+    x = ShortPeriod.from_vector(sol.x)
+    on_bound = tuple(n for n, v, a, b in zip(PARAM_NAMES, sol.x, lo, hi)
+                     if min(v - a, b - v) <= 1e-3 * (b - a))
+    loop = broken_loop(aircraft, x, gear_down)
+    m = loop_margins(loop, zone=config.zone)
+    beta = loop.freqresp(f_dense_hz)
+    beta_lo = broken_loop(aircraft, ShortPeriod.from_vector(lo), gear_down).freqresp(f_dense_hz)
+    beta_hi = broken_loop(aircraft, ShortPeriod.from_vector(hi), gear_down).freqresp(f_dense_hz)
+    Hq_fit, Hn_fit = model(sol.x, sp.f_hz)
+    cost = float(np.sqrt(np.sum(resid(sol.x) ** 2)))
+    cost0 = float(np.sqrt(np.sum(resid(xs) ** 2)))
+    fit = FitResult(x, x0, lo, hi, cost, cost0, n_bins[0], n_bins[1], on_bound, int(sol.nfev),
+                    Hq_fit, Hn_fit, beta_lo, beta_hi, f_dense_hz)
+    radius = loop.spectral_radius()
+    issues = list(m.issues)
+    if not radius < 1.0:
+        issues.append(Issue(Status.CLOSED_LOOP_UNSTABLE, f"the fitted model's closed loop has a pole at |z| = {radius:.4f}"))
+    if on_bound:
+        issues.append(Issue(Status.ON_BOUND, ", ".join(on_bound)))
+    m = dataclasses.replace(m, issues=tuple(issues), closed_loop_stable=bool(radius < 1.0))
+    return MethodResult("III", m, f_dense_hz, beta, m.issues, fit)
 
 
 def method_iii(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool,
@@ -172,53 +245,25 @@ def method_iii(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: b
     if f_dense_hz is None:
         f_dense_hz = np.geomspace(0.05, 0.999 * nyq, 600)
     lo, hi = aircraft.bounds.around(x0)
-    nan_m = Margins(*(math.nan,) * 6, (), None, "")
+    nan_m = Margins(*(math.nan,) * 6, (), None)
+    nan_beta = np.full(len(f_dense_hz), np.nan + 0j)
     iq, inz = np.nonzero(sp.q_bins)[0], np.nonzero(sp.nz_bins)[0]
     if len(iq) < config.min_bins or len(inz) < config.min_bins:
         why = (f"too few excited bins (q: {len(iq)}, Nz: {len(inz)}; need {config.min_bins}) "
                f"above the {config.q_cutoff_db:g}/{config.nz_cutoff_db:g} dB cut-offs")
-        return MethodResult("III", nan_m, f_dense_hz, np.full(len(f_dense_hz), np.nan + 0j), why)
+        return MethodResult("III", nan_m, f_dense_hz, nan_beta, (Issue(Status.TOO_SHORT, why),))
     model = _PlantModel(aircraft)
-    fq, fn = sp.f_hz[iq], sp.f_hz[inz]
-    Hq_m, Hn_m = sp.H_q[iq], sp.H_nz[inz]
-    f_all = np.concatenate([fq, fn])
-    if config.weighted:
-        wq, wn = 1.0 / np.mean(np.abs(Hq_m)), 1.0 / np.mean(np.abs(Hn_m))
-    else:
-        wq = wn = 1.0
-
-    def resid(x):
-        Hq, Hn = model(x, f_all)
-        eq = (Hq_m - Hq[: len(fq)]) * wq
-        en = (Hn_m - Hn[len(fq):]) * wn
-        return np.concatenate([eq.real, eq.imag, en.real, en.imag])
-
+    resid = _residuals(sp, model, iq, inz, config.weighted)
     # scale by the bound widths so every parameter moves on the same footing
     xs = np.clip(x0.as_vector(), lo, hi)
-    scale = hi - lo
     try:
-        sol = least_squares(resid, xs, bounds=(lo, hi), x_scale=scale, method="trf",
+        sol = least_squares(resid, xs, bounds=(lo, hi), x_scale=hi - lo, method="trf",
                             max_nfev=config.max_nfev, xtol=1e-8, ftol=1e-8)
-    except (ValueError, np.linalg.LinAlgError) as exc:
-        return MethodResult("III", nan_m, f_dense_hz, np.full(len(f_dense_hz), np.nan + 0j),
-                            f"fit failed: {exc}")
-    x = ShortPeriod.from_vector(sol.x)
-    on_bound = tuple(n for n, v, a, b in zip(PARAM_NAMES, sol.x, lo, hi)
-                     if min(v - a, b - v) <= 1e-3 * (b - a))
-    loop = broken_loop(aircraft, x, gear_down)
-    m = loop_margins(loop, zone=config.zone)
-    beta = loop.freqresp(f_dense_hz)
-    beta_lo = broken_loop(aircraft, ShortPeriod.from_vector(lo), gear_down).freqresp(f_dense_hz)
-    beta_hi = broken_loop(aircraft, ShortPeriod.from_vector(hi), gear_down).freqresp(f_dense_hz)
-    Hq_fit, Hn_fit = model(sol.x, sp.f_hz)
-    cost = float(np.sqrt(np.sum(resid(sol.x) ** 2)))
-    cost0 = float(np.sqrt(np.sum(resid(xs) ** 2)))
-    fit = FitResult(x, x0, lo, hi, cost, cost0, len(iq), len(inz), on_bound, int(sol.nfev),
-                    Hq_fit, Hn_fit, beta_lo, beta_hi, f_dense_hz)
-    status = m.status
-    if not loop.spectral_radius() < 1.0:
-        status = "fitted model gives an unstable closed loop"
-    return MethodResult("III", m, f_dense_hz, beta, status, fit)
+    except (ValueError, np.linalg.LinAlgError) as exc:  # e.g. X without a physical (alpha, q) realisation
+        return MethodResult("III", nan_m, f_dense_hz, nan_beta,
+                            (Issue(Status.INTERNAL_ERROR, f"Method III fit failed: {exc}"),))
+    return _fitted(sol, sp, aircraft, x0, lo, hi, xs, resid, model, (len(iq), len(inz)), gear_down, config,
+                   f_dense_hz)
 
 
 def run_methods(sig: SegmentSignals, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool,

@@ -17,19 +17,32 @@ Conventions, used by Methods I-III, the quality grading and the reports alike:
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
+from pydantic import Field, model_validator
+
+from ..io.toml import Section
 
 
-@dataclass(frozen=True)
-class SpectrumConfig:
-    """How segment spectra are taken."""
+class SpectrumConfig(Section):
+    """How segment spectra are taken (the ``[methods.spectrum]`` settings table)."""
 
-    band_hz: tuple[float, float] = (0.1, 5.0)  #: analysis band, Hz (paper: up to ~4.5-5 Hz)
-    method: str = "fft"  #: "fft" (bins of the whole segment) or "czt" (zoom transform over the band)
-    n_freq: int = 200  #: number of frequencies for method="czt"
-    trim_s: float = 1.5  #: seconds of trim before the input used to de-bias (0: segment mean)
+    band_hz: tuple[float, float] = (0.1, 5.0)
+    """Analysis band [low, high], Hz (paper: up to ~4.5-5 Hz); 0 < low < high."""
+    method: Literal["fft", "czt"] = "fft"
+    """``"fft"`` (bins of the whole segment) or ``"czt"`` (zoom transform over the band)."""
+    n_freq: int = Field(200, ge=2)
+    """Number of frequencies for ``method = "czt"``."""
+    trim_s: float = Field(1.5, ge=0.0)
+    """Seconds of trim before the input used to de-bias (0: the segment mean)."""
+
+    @model_validator(mode="after")
+    def _band(self):
+        lo, hi = self.band_hz
+        if not 0 < lo < hi:
+            raise ValueError(f"band_hz must be [low, high] with 0 < low < high, got {list(self.band_hz)}")
+        return self
 
 
 def debias(x: np.ndarray, *, fs: float, trim_end_s: float | None, trim_s: float) -> np.ndarray:
@@ -92,3 +105,14 @@ def db_rel_peak(X: np.ndarray) -> np.ndarray:
     peak = m.max() if m.size else 1.0
     with np.errstate(divide="ignore"):
         return 20.0 * np.log10(m / peak)
+
+
+def cutoff_masks(p2_db: np.ndarray, *, q_cutoff_db: float, nz_cutoff_db: float) -> tuple[np.ndarray, np.ndarray]:
+    """The bins Method III fits: ``(q_bins, nz_bins)``, P2's level (dB re its band peak) above each cut-off.
+
+    The one definition of "a bin above the cut-off": Method III fits these bins and the
+    input-quality grading reports them (DESIGN.md §3).
+    """
+    lvl = np.asarray(p2_db, dtype=float)
+    with np.errstate(invalid="ignore"):
+        return lvl > q_cutoff_db, lvl > nz_cutoff_db

@@ -1,4 +1,4 @@
-"""Flight-log ingest: read one ``flight_<NNN>.parquet`` and check it against the contract.
+"""Flight-log ingest: read one ``flight_<NNN>.parquet``, check it against the contract (and write one).
 
 The contract is DESIGN.md §5.  :func:`read_flight` returns a :class:`Flight` or raises
 :class:`FlightLogError`, whose message always names the file, and where it applies the
@@ -32,8 +32,11 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from ..model.aircraft import AircraftConfigError, load_aircraft
+from ..errors import AircraftConfigError
+from .aircraft_file import aircraft_path, load_aircraft
 from ..errors import FlightLogError
+from ..model.sigproc import mask_runs
+from .atomic import atomic_write
 
 #: Contract columns (DESIGN.md §5), in order.
 FLOAT_CHANNELS: tuple[str, ...] = ("time_s", "stick_pitch", "p1_deg", "p2_deg", "q_dps", "nz_g",
@@ -48,8 +51,6 @@ METADATA_KEYS: tuple[str, ...] = ("flight", "aircraft", "sample_rate_hz")
 RATE_TOL = 0.01
 #: A time step longer than this many nominal frames is a gap.
 GAP_FACTOR = 1.5
-
-
 
 
 @dataclass
@@ -76,10 +77,6 @@ class Flight:
     def name(self) -> str:
         """``flight_<NNN>``."""
         return f"flight_{self.flight:03d}"
-
-    @property
-    def time(self) -> np.ndarray:
-        return self.data["time_s"].to_numpy()
 
     @property
     def t_start(self) -> float:
@@ -110,17 +107,6 @@ class Flight:
 
 
 # --------------------------------------------------------------------------- helpers
-
-
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    """Inclusive index ranges ``(i0, i1)`` of the True runs of ``mask``."""
-    if not mask.any():
-        return []
-    m = np.concatenate(([False], mask, [False])).astype(np.int8)
-    d = np.diff(m)
-    starts = np.flatnonzero(d == 1)
-    ends = np.flatnonzero(d == -1) - 1
-    return list(zip(starts.tolist(), ends.tolist()))
 
 
 def _metadata(schema: pa.Schema, path: Path) -> dict[str, str]:
@@ -180,31 +166,11 @@ def _apply_channel_map(df: pd.DataFrame, cmap: dict[str, str], path: Path) -> pd
     return df.rename(columns=rename)
 
 
-def _fmt_t(t) -> str:
-    return f"t={float(t):.3f} s"
-
-
 # --------------------------------------------------------------------------- reading
 
 
-def read_flight(path, *, aircraft_dir="configs/aircraft", channel_map: dict[str, str] | None = None) -> Flight:
-    """Read and check a flight log (DESIGN.md §5).
-
-    Parameters
-    ----------
-    path
-        ``flight_<NNN>.parquet``.
-    aircraft_dir
-        Where the aircraft named in the metadata is looked up (``<aircraft_dir>/<name>.toml``).
-    channel_map
-        ``{raw name: contract name}``; replaces the aircraft's ``[channels]`` map when given.
-
-    Raises
-    ------
-    FlightLogError
-        For a fatal contract violation (see the module docstring).
-    """
-    path = Path(path)
+def _read_table(path: Path) -> tuple[pa.Table, str]:
+    """The file's Parquet table and the SHA-256 of its bytes."""
     try:
         blob = path.read_bytes()
     except OSError as exc:
@@ -216,16 +182,11 @@ def read_flight(path, *, aircraft_dir="configs/aircraft", channel_map: dict[str,
         table = pq.read_table(io.BytesIO(blob))
     except Exception as exc:  # pyarrow raises several types for a bad file
         raise FlightLogError(f"{path}: not a readable Parquet file: {exc}") from exc
+    return table, sha
 
-    md = _metadata(table.schema, path)
-    flight, aircraft_name, fs = _parse_metadata(md, path)
 
-    try:
-        ac = load_aircraft(aircraft_name, aircraft_dir)
-    except AircraftConfigError as exc:
-        raise FlightLogError(f"{path}: aircraft '{aircraft_name}' (schema metadata) cannot be loaded: {exc}") from exc
-    cmap = dict(ac.channel_map if channel_map is None else channel_map)
-
+def _frame(table: pa.Table, cmap: dict[str, str], path: Path) -> pd.DataFrame:
+    """The table as a DataFrame with the contract channel names; every contract channel present."""
     if table.num_rows == 0:
         raise FlightLogError(f"{path}: log has no samples")
     try:
@@ -235,17 +196,16 @@ def read_flight(path, *, aircraft_dir="configs/aircraft", channel_map: dict[str,
     df = df.reset_index(drop=True)
     df.columns = [str(c) for c in df.columns]
     df = _apply_channel_map(df, cmap, path)
-
     missing = [c for c in CHANNELS if c not in df.columns]
     if missing:
         raise FlightLogError(
             f"{path}: missing channel(s) {', '.join(repr(c) for c in missing)} "
             f"(found: {', '.join(df.columns)}; channel map: {cmap or 'none'})")
+    return df
 
-    warnings: list[str] = []
-    bad: list[tuple[float, float, str, str]] = []
 
-    # ---- dtypes: floats must be real numbers; integers / float32 are converted (and said so)
+def _check_float_dtypes(df: pd.DataFrame, path: Path, warnings: list[str]) -> None:
+    """Floats must be real numbers; integers / float32 are converted in place (and said so)."""
     for c in FLOAT_CHANNELS:
         s = df[c]
         dt = s.dtype
@@ -257,11 +217,13 @@ def read_flight(path, *, aircraft_dir="configs/aircraft", channel_map: dict[str,
     if len(df) < 2:
         raise FlightLogError(f"{path}: channel 'time_s': only {len(df)} sample(s)")
 
-    t = df["time_s"].to_numpy()
+
+def _check_time(t: np.ndarray, path: Path) -> np.ndarray:
+    """Time stamps finite and strictly increasing; returns the sample intervals."""
     fin = np.isfinite(t)
     if not fin.all():
         i = int(np.flatnonzero(~fin)[0])
-        where = f"after {_fmt_t(t[i - 1])}" if i > 0 and np.isfinite(t[i - 1]) else "at the start of the log"
+        where = f"after t={float(t[i - 1]):.3f} s" if i > 0 and np.isfinite(t[i - 1]) else "at the start of the log"
         raise FlightLogError(f"{path}: channel 'time_s': non-finite time stamp (sample {i}, {where})")
     dts = np.diff(t)
     back = np.flatnonzero(dts <= 0)
@@ -269,14 +231,18 @@ def read_flight(path, *, aircraft_dir="configs/aircraft", channel_map: dict[str,
         i = int(back[0])
         what = "repeats" if dts[i] == 0 else "goes backwards"
         raise FlightLogError(
-            f"{path}: channel 'time_s': time {what} at {_fmt_t(t[i])} (next sample t={t[i + 1]:.3f} s, "
+            f"{path}: channel 'time_s': time {what} at t={float(t[i]):.3f} s (next sample t={t[i + 1]:.3f} s, "
             f"sample {i + 1}); it must be strictly increasing")
+    return dts
 
-    # ---- gear_down: bool; 0/1 integers accepted with a warning; nulls are a bad span
+
+def _check_gear(df: pd.DataFrame, t: np.ndarray, path: Path, warnings: list[str],
+                bad: list[tuple[float, float, str, str]]) -> None:
+    """gear_down to bool in place: 0/1 integers accepted with a warning; nulls are a bad span."""
     g = df["gear_down"]
     gnull = g.isna().to_numpy()
     if gnull.any():
-        for i0, i1 in _runs(gnull):
+        for i0, i1 in mask_runs(gnull):
             n = i1 - i0 + 1
             bad.append((float(t[i0]), float(t[i1]), "gear_down", f"{n} null samples"))
         g = g.ffill().bfill()
@@ -296,7 +262,9 @@ def read_flight(path, *, aircraft_dir="configs/aircraft", channel_map: dict[str,
         g = pd.Series(vals != 0.0, index=df.index)
     df["gear_down"] = g.astype(bool)
 
-    # ---- sample rate: median dt vs metadata vs aircraft FCS rate
+
+def _check_sample_rate(t: np.ndarray, dts: np.ndarray, fs: float, ac, path: Path) -> None:
+    """Median sample interval vs the metadata's rate vs the aircraft's FCS rate (1 %)."""
     med = float(np.median(dts))
     fs_log = 1.0 / med
     if abs(fs_log / fs - 1.0) > RATE_TOL:
@@ -308,47 +276,117 @@ def read_flight(path, *, aircraft_dir="configs/aircraft", channel_map: dict[str,
             f"{path}: channel 'time_s': sample_rate_hz={fs:g} (schema metadata, from t={t[0]:.3f} s) is not the "
             f"FCS rate {ac.sample_rate_hz:g} Hz of aircraft '{ac.name}' ({ac.path}) within 1 %")
 
-    # ---- gaps
+
+def _gaps(t: np.ndarray, dts: np.ndarray, fs: float) -> list[tuple[float, float, str, str]]:
+    """Bad spans of the time steps longer than ``GAP_FACTOR`` nominal frames."""
     nominal = 1.0 / fs
+    out = []
     for i in np.flatnonzero(dts > GAP_FACTOR * nominal).tolist():
         missing_n = int(round(dts[i] / nominal)) - 1
-        bad.append((float(t[i]), float(t[i + 1]), "time_s",
+        out.append((float(t[i]), float(t[i + 1]), "time_s",
                     f"gap of {dts[i]:.3f} s (~{missing_n} missing samples)"))
+    return out
 
-    # ---- NaN / infinite runs in the contract channels
+
+def _nonfinite_runs(df: pd.DataFrame, t: np.ndarray) -> list[tuple[float, float, str, str]]:
+    """Bad spans of the NaN / infinite runs in the contract float channels (time excepted)."""
+    out = []
     for c in FLOAT_CHANNELS[1:]:
         v = df[c].to_numpy()
         nonfin = ~np.isfinite(v)
-        for i0, i1 in _runs(nonfin):
+        for i0, i1 in mask_runs(nonfin):
             n = i1 - i0 + 1
             seg = v[i0:i1 + 1]
             kind = "NaN" if np.isnan(seg).all() else ("infinite" if np.isinf(seg).all() else "NaN/infinite")
-            bad.append((float(t[i0]), float(t[i1]), c, f"{n} {kind} samples"))
+            out.append((float(t[i0]), float(t[i1]), c, f"{n} {kind} samples"))
+    return out
 
+
+def read_flight(path, *, aircraft_dir=None, channel_map: dict[str, str] | None = None) -> Flight:
+    """Read and check a flight log (DESIGN.md §5).
+
+    Parameters
+    ----------
+    path
+        ``flight_<NNN>.parquet``.
+    aircraft_dir
+        Where the aircraft named in the metadata is looked up (default: the packaged aircraft).
+    channel_map
+        ``{raw name: contract name}``; replaces the aircraft's ``[channels]`` map when given.
+
+    Returns
+    -------
+    Flight
+        The data as recorded (contract dtypes); local defects in ``bad_spans`` and ``warnings``.
+
+    Raises
+    ------
+    FlightLogError
+        For a fatal contract violation (see the module docstring).
+    """
+    path = Path(path)
+    table, sha = _read_table(path)
+    md = _metadata(table.schema, path)
+    flight, aircraft_name, fs = _parse_metadata(md, path)
+    try:
+        ac = load_aircraft(aircraft_path(aircraft_name, aircraft_dir, name_only=True))
+    except AircraftConfigError as exc:  # a configuration fault (exit 2 for `run`), naming the log too
+        raise AircraftConfigError(f"{exc} (aircraft '{aircraft_name}', named by the schema metadata of {path})",
+                                  file=exc.file, key=exc.key) from None
+    cmap = dict(ac.channel_map if channel_map is None else channel_map)
+    df = _frame(table, cmap, path)
+    warnings: list[str] = []
+    bad: list[tuple[float, float, str, str]] = []
+    _check_float_dtypes(df, path, warnings)
+    t = df["time_s"].to_numpy()
+    dts = _check_time(t, path)
+    _check_gear(df, t, path, warnings, bad)
+    _check_sample_rate(t, dts, fs, ac, path)
+    bad += _gaps(t, dts, fs)
+    bad += _nonfinite_runs(df, t)
     bad.sort(key=lambda s: (s[0], s[2]))
     for a, b, ch, why in bad:
         warnings.append(f"{path}: channel '{ch}': {why} from t={a:.3f} s to t={b:.3f} s")
-
     return Flight(path=path, flight=flight, aircraft=aircraft_name, sample_rate_hz=fs, data=df, sha256=sha,
                   warnings=warnings, bad_spans=bad, metadata=md, aircraft_def=ac)
 
 
-def write_flight(df: pd.DataFrame, path, *, flight: int, aircraft: str, sample_rate_hz: float,
-                 extra_metadata: dict[str, str] | None = None) -> Path:
-    """Write ``df`` as a contract flight log (schema metadata included); returns the path.
+# --------------------------------------------------------------------------- writing
 
-    The inverse of :func:`read_flight`, for the simulator and tests.  Written to a temporary
-    file first and renamed, so a reader never sees half a file.
+
+def write_flight(df: pd.DataFrame, path, *, flight: int, aircraft: str, sample_rate_hz: float,
+                 extra_metadata: dict[str, str] | None = None, contract_types: bool = False) -> Path:
+    """Write ``df`` as a flight log with the contract's schema metadata; the inverse of :func:`read_flight`.
+
+    Parameters
+    ----------
+    df : DataFrame
+        The samples.
+    path : str or path-like
+        ``flight_<NNN>.parquet``, written atomically (:func:`pipeline.io.atomic.atomic_write`).
+    flight, aircraft, sample_rate_hz
+        The schema metadata (stored as ``str(int)``, ``str``, ``repr(float)``).
+    extra_metadata : dict, optional
+        More schema-metadata keys (values stored as ``str``), after those three.
+    contract_types : bool
+        ``True`` (the simulator): exactly the contract channels in contract order as
+        float64 / bool and no other schema metadata (no pandas metadata), so the bytes
+        depend on the values only.  ``False`` (default, for tests): ``df`` as it is (extra
+        columns, float32 / integer dtypes, NaN, pandas metadata), to write off-contract logs.
+
+    Returns
+    -------
+    Path
+        ``path``.
     """
-    path = Path(path)
-    table = pa.Table.from_pandas(df, preserve_index=False)
-    md = dict(table.schema.metadata or {})
     meta = {"flight": str(int(flight)), "aircraft": str(aircraft), "sample_rate_hz": repr(float(sample_rate_hz))}
     meta.update(extra_metadata or {})
-    md.update({k.encode(): str(v).encode() for k, v in meta.items()})
-    table = table.replace_schema_metadata(md)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_name(path.name + ".tmp")
-    pq.write_table(table, tmp)
-    tmp.replace(path)
-    return path
+    md = {k.encode(): str(v).encode() for k, v in meta.items()}
+    if contract_types:
+        fields = [pa.field(c, pa.float64()) for c in FLOAT_CHANNELS] + [pa.field(c, pa.bool_()) for c in BOOL_CHANNELS]
+        table = pa.Table.from_arrays([pa.array(df[fl.name].to_numpy(), type=fl.type) for fl in fields],
+                                     schema=pa.schema(fields, metadata=md))
+    else:  # as it is, pandas' own metadata kept
+        table = pa.Table.from_pandas(df, preserve_index=False)
+        table = table.replace_schema_metadata({**(table.schema.metadata or {}), **md})
+    return atomic_write(Path(path), lambda tmp: pq.write_table(table, tmp))

@@ -1,18 +1,17 @@
-"""Aircraft definition: load and validate ``configs/aircraft/<name>.toml``.
+"""Aircraft definition: the objects every numerical stage reads the aircraft through.
 
-The TOML contract is DESIGN.md §5.  Everything numerical downstream (the exact
-sampled-data loop, the simulator, Method III) reads the aircraft through the
-objects defined here, never through the raw TOML.
+Everything downstream (the exact sampled-data loop, the simulator, Method III)
+reads the aircraft through these objects, never through the TOML, which
+:func:`pipeline.io.aircraft_file.load_aircraft` reads and validates
+(the contract: DESIGN.md §5, ``docs/aircraft.md``).
 """
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from ..errors import AircraftConfigError
 
 #: Names of the short-period parameters, in the order of the paper's X vector
 #: (eqs. 2-3).  The TOML model tables use exactly these keys.
@@ -151,8 +150,6 @@ class ModelTable:
             out[n] = float(f(pt)[0])
         return ShortPeriod(**out)
 
-    def contains(self, mach: float, alt_ft: float) -> bool:
-        return bool(self.mach[0] <= mach <= self.mach[-1] and self.alt_ft[0] <= alt_ft <= self.alt_ft[-1])
 
 
 @dataclass(frozen=True)
@@ -219,152 +216,3 @@ class Aircraft:
     def model_at(self, mach: float, alt_ft: float, gear_down: bool) -> ShortPeriod:
         """Design-table short-period parameters at a flight condition."""
         return self.models[self.config(gear_down)].at(mach, alt_ft)
-
-
-# --------------------------------------------------------------------------- loading
-
-
-def _get(d: dict, key: str, where: str, path: Path):
-    if not isinstance(d, dict) or key not in d:
-        have = ", ".join(sorted(d)) if isinstance(d, dict) else "nothing"
-        raise AircraftConfigError(f"{path}: missing key '{where}{key}' (found: {have})")
-    return d[key]
-
-
-def _number(v, where: str, path: Path, positive: bool = False) -> float:
-    if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-        raise AircraftConfigError(f"{path}: '{where}' must be a finite number, got {v!r}")
-    if positive and v <= 0:
-        raise AircraftConfigError(f"{path}: '{where}' must be positive, got {v!r}")
-    return float(v)
-
-
-def _coeffs(v, where: str, path: Path) -> tuple[float, ...]:
-    if not isinstance(v, list) or not v:
-        raise AircraftConfigError(f"{path}: '{where}' must be a non-empty list of numbers")
-    out = tuple(_number(c, f"{where}[{i}]", path) for i, c in enumerate(v))
-    return out
-
-
-def _tf(d: dict, where: str, path: Path, default_domain: str | None = None) -> TransferFunction:
-    num = _coeffs(_get(d, "num", where + ".", path), where + ".num", path)
-    den = _coeffs(_get(d, "den", where + ".", path), where + ".den", path)
-    domain = d.get("domain", default_domain)
-    if domain not in ("s", "z"):
-        raise AircraftConfigError(f"{path}: '{where}.domain' must be \"s\" or \"z\", got {domain!r}")
-    if den[0] == 0:
-        raise AircraftConfigError(f"{path}: '{where}.den' leading coefficient is zero")
-    if len(num) > len(den):
-        raise AircraftConfigError(f"{path}: '{where}' is improper (num longer than den)")
-    return TransferFunction(num, den, domain)
-
-
-def _table(d: dict, where: str, path: Path) -> ModelTable:
-    mach = np.array(_coeffs(_get(d, "mach", where + ".", path), where + ".mach", path))
-    alt = np.array(_coeffs(_get(d, "alt_ft", where + ".", path), where + ".alt_ft", path))
-    for name, ax in (("mach", mach), ("alt_ft", alt)):
-        if len(ax) < 2 or np.any(np.diff(ax) <= 0):
-            raise AircraftConfigError(f"{path}: '{where}.{name}' must be strictly increasing with >= 2 points")
-    values = {}
-    for n in PARAM_NAMES:
-        rows = _get(d, n, where + ".", path)
-        try:
-            arr = np.array(rows, dtype=float)
-        except (TypeError, ValueError) as exc:
-            raise AircraftConfigError(f"{path}: '{where}.{n}' is not a numeric 2-D array") from exc
-        if arr.shape != (len(mach), len(alt)):
-            raise AircraftConfigError(
-                f"{path}: '{where}.{n}' has shape {arr.shape}, expected (len(mach), len(alt_ft)) = "
-                f"({len(mach)}, {len(alt)})")
-        if not np.all(np.isfinite(arr)):
-            raise AircraftConfigError(f"{path}: '{where}.{n}' has non-finite entries")
-        values[n] = arr
-    extra = set(d) - set(PARAM_NAMES) - {"mach", "alt_ft"}
-    if extra:
-        raise AircraftConfigError(
-            f"{path}: unknown key(s) in '{where}': {', '.join(sorted(extra))} "
-            f"(expected {', '.join(PARAM_NAMES)})")
-    return ModelTable(mach, alt, values)
-
-
-def read_toml(p: Path, error: type[Exception], what: str) -> dict:
-    """The TOML file ``p`` as a dict; ``error`` (naming the file) if it is missing or invalid."""
-    if not p.is_file():
-        raise error(f"{p}: {what} not found")
-    try:
-        return tomllib.loads(p.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise error(f"{p}: not valid TOML: {exc}") from exc
-
-
-_TOP_KEYS = {"aircraft", "fcs", "sensor", "actuator", "controller", "stick_filter", "model",
-             "bounds", "channels", "simulator", "methods"}
-
-
-def load_aircraft(name_or_path: str | Path, aircraft_dir: str | Path = "configs/aircraft") -> Aircraft:
-    """Read and validate an aircraft TOML.
-
-    Parameters
-    ----------
-    name_or_path
-        A name (``"lca-like"``, looked up as ``<aircraft_dir>/<name>.toml``) or a path.
-    aircraft_dir
-        Directory of aircraft definitions.
-
-    Raises
-    ------
-    AircraftConfigError
-        With the file and the offending key in the message.
-    """
-    p = Path(name_or_path)
-    if p.suffix != ".toml":
-        p = Path(aircraft_dir) / f"{name_or_path}.toml"
-    raw = read_toml(p, AircraftConfigError, "aircraft definition")
-    unknown = set(raw) - _TOP_KEYS
-    if unknown:
-        raise AircraftConfigError(
-            f"{p}: unknown top-level table(s) {', '.join(sorted(unknown))} "
-            f"(expected some of {', '.join(sorted(_TOP_KEYS))})")
-
-    fcs = _get(raw, "fcs", "", p)
-    fs = _number(_get(fcs, "sample_rate_hz", "fcs.", p), "fcs.sample_rate_hz", p, positive=True)
-    delay = _number(_get(fcs, "delay_s", "fcs.", p), "fcs.delay_s", p)
-    if delay < 0:
-        raise AircraftConfigError(f"{p}: 'fcs.delay_s' must be >= 0, got {delay}")
-    sensor = _get(raw, "sensor", "", p)
-    xs = _number(_get(sensor, "nz_offset_m", "sensor.", p), "sensor.nz_offset_m", p)
-    act = _tf(_get(raw, "actuator", "", p), "actuator", p, default_domain="s")
-    if act.domain != "s":
-        raise AircraftConfigError(f"{p}: 'actuator' must be continuous (domain \"s\")")
-
-    ctl_raw = _get(raw, "controller", "", p)
-    controllers = {}
-    for cfg in ("gear_up", "gear_down"):
-        c = _get(ctl_raw, cfg, "controller.", p)
-        controllers[cfg] = Controller(
-            q=_tf(_get(c, "q", f"controller.{cfg}.", p), f"controller.{cfg}.q", p),
-            nz=_tf(_get(c, "nz", f"controller.{cfg}.", p), f"controller.{cfg}.nz", p),
-        )
-    stick = _tf(_get(raw, "stick_filter", "", p), "stick_filter", p, default_domain="s")
-
-    model_raw = _get(raw, "model", "", p)
-    models = {cfg: _table(_get(model_raw, cfg, "model.", p), f"model.{cfg}", p)
-              for cfg in ("gear_up", "gear_down")}
-
-    b_raw = raw.get("bounds", {})
-    known_b = set(Bounds.__dataclass_fields__)
-    bad = set(b_raw) - known_b
-    if bad:
-        raise AircraftConfigError(
-            f"{p}: unknown key(s) in 'bounds': {', '.join(sorted(bad))} (expected {', '.join(sorted(known_b))})")
-    bounds = Bounds(**{k: _number(v, f"bounds.{k}", p) for k, v in b_raw.items()})
-
-    chan = raw.get("channels", {})
-    if not all(isinstance(k, str) and isinstance(v, str) for k, v in chan.items()):
-        raise AircraftConfigError(f"{p}: 'channels' must map raw channel names to contract names (strings)")
-
-    return Aircraft(
-        name=p.stem, path=p, sample_rate_hz=fs,
-        delay_s=delay, nz_offset_m=xs, actuator=act, controllers=controllers, stick_filter=stick,
-        models=models, bounds=bounds, channel_map=dict(chan), raw=raw,
-    )

@@ -25,7 +25,7 @@ import numpy as np
 from scipy.linalg import expm
 from scipy.signal import tf2ss
 
-from ..model.aircraft import G0, Aircraft, Controller, ShortPeriod, TransferFunction
+from .aircraft import G0, Aircraft, Controller, ShortPeriod, TransferFunction
 
 #: deg -> rad
 D2R = math.pi / 180.0
@@ -44,6 +44,40 @@ class StateSpace:
     D: np.ndarray
 
 
+def physical_derivatives(sp: ShortPeriod) -> dict[str, float]:
+    """The dimensional derivatives ``Z_a, Z_d, M_a, M_q, M_d`` realising ``sp``.
+
+    The short-period structure ``alpha' = Z_a alpha + q + Z_d d``,
+    ``q' = M_a alpha + M_q q + M_d d`` reproduces eqs. (2)-(4) exactly when
+    ``M_d = K_q``, ``M_q = -(z_h2 + z_h3)``, ``Z_a = -a - M_q``,
+    ``M_a = Z_a M_q - b`` and ``Z_d = (K_q z_th2 + Z_a M_d) / M_a``.  Used by
+    :func:`airframe_ss` and by the simulator's "flight" airframe.
+
+    Parameters
+    ----------
+    sp : ShortPeriod
+        Transfer-function parameters of the short-period airframe.
+
+    Returns
+    -------
+    dict
+        ``{"Z_a", "Z_d", "M_a", "M_q", "M_d"}`` (1/s, deg/s per deg, ...).
+
+    Raises
+    ------
+    ValueError
+        If ``sp`` has no physical (alpha, q) realisation (``M_a`` or ``M_d`` ~ 0).
+    """
+    Md = sp.K_q
+    Mq = -(sp.z_h2 + sp.z_h3)  # the Nz numerator's zeros sum to -M_q for a short-period model
+    Za = -sp.a - Mq
+    Ma = Za * Mq - sp.b
+    if abs(Ma) < 1e-9 or abs(Md) < 1e-12:
+        raise ValueError(f"short-period parameters {sp} have no physical (alpha, q) realisation")
+    Zd = (sp.K_q * sp.z_th2 + Za * Md) / Ma
+    return {"Z_a": Za, "Z_d": Zd, "M_a": Ma, "M_q": Mq, "M_d": Md}
+
+
 def airframe_ss(sp: ShortPeriod, nz_offset_m: float) -> tuple[StateSpace, np.ndarray]:
     """Short-period airframe as a 2-state system with a physical angle-of-attack state.
 
@@ -60,13 +94,8 @@ def airframe_ss(sp: ShortPeriod, nz_offset_m: float) -> tuple[StateSpace, np.nda
         aerodynamics see ``alpha + alpha_g`` (vertical gust ``w_g / V``).  Its
         direct effect on Nz is ``ss.C[1, 0] * alpha_g``.
     """
-    Md = sp.K_q
-    Mq = -(sp.z_h2 + sp.z_h3)  # the Nz numerator's zeros sum to -M_q for a short-period model
-    Za = -sp.a - Mq
-    Ma = Za * Mq - sp.b
-    if abs(Ma) < 1e-9 or abs(Md) < 1e-12:
-        raise ValueError(f"short-period parameters {sp} have no physical (alpha, q) realisation")
-    Zd = (sp.K_q * sp.z_th2 + Za * Md) / Ma
+    d = physical_derivatives(sp)
+    Za, Zd, Ma, Mq, Md = d["Z_a"], d["Z_d"], d["M_a"], d["M_q"], d["M_d"]
     A = np.array([[Za, 1.0], [Ma, Mq]])
     B = np.array([[Zd], [Md]])
     # Nz_cg = K_nz + K_nz[(z2+z3-a) s + (z2 z3 - b)]/den : solve the strictly proper part for C
@@ -164,12 +193,34 @@ class DelayedZOH:
         return H
 
 
-def discretize_delayed(ss: StateSpace, dt: float, delay_s: float) -> DelayedZOH:
-    """Exact ZOH discretisation with an input delay of ``delay_s`` (any value >= 0)."""
+def split_delay(delay_s: float, dt: float) -> tuple[int, float]:
+    """Split a computation delay into whole frames and a fraction: ``tau = N T + t_f``.
+
+    Parameters
+    ----------
+    delay_s : float
+        The delay ``tau``, s (>= 0).
+    dt : float
+        The frame time ``T``, s.
+
+    Returns
+    -------
+    N : int
+        Whole frames of delay.
+    frac_s : float
+        The fractional delay ``t_f``, s, ``0 <= t_f < T``; a remainder below
+        ``1e-12 T`` (floating-point residue of a whole number of frames) is 0.
+    """
     N = int(math.floor(delay_s / dt + 1e-12))
     tf = delay_s - N * dt
     if tf < 1e-12 * dt:
         tf = 0.0
+    return N, tf
+
+
+def discretize_delayed(ss: StateSpace, dt: float, delay_s: float) -> DelayedZOH:
+    """Exact ZOH discretisation with an input delay of ``delay_s`` (any value >= 0)."""
+    N, tf = split_delay(delay_s, dt)
     if tf == 0.0:
         Phi, G_all = zoh_integrals(ss.A, ss.B, dt)
         return DelayedZOH(Phi, G_all, np.zeros_like(G_all), ss.C, ss.D, N, 0.0, dt)
@@ -271,16 +322,3 @@ def broken_loop(aircraft: Aircraft, sp: ShortPeriod, gear_down: bool) -> BrokenL
     ctl: Controller = aircraft.controller(gear_down)
     plant = discretize_delayed(actuated_airframe(aircraft, sp), aircraft.dt, aircraft.delay_s)
     return BrokenLoop(plant, ctl.q.discrete(aircraft.dt), ctl.nz.discrete(aircraft.dt), aircraft.dt)
-
-
-def continuous_lags(aircraft: Aircraft, f_hz) -> np.ndarray:
-    """``D(jw) = hold * exp(-j w tau) * A(jw)``: the known lags of DESIGN.md §2 (continuous form).
-
-    For display and for checks only: the exact loop uses :func:`discretize_delayed`.
-    """
-    w = 2 * np.pi * np.asarray(f_hz, dtype=float)
-    T = aircraft.dt
-    s = 1j * w
-    with np.errstate(invalid="ignore", divide="ignore"):
-        hold = np.where(w == 0, 1.0, (1 - np.exp(-s * T)) / (s * T))
-    return hold * np.exp(-s * aircraft.delay_s) * aircraft.actuator.freqresp(w / (2 * np.pi))

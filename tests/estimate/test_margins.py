@@ -6,7 +6,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.model.aircraft import load_aircraft
+from pipeline.io.aircraft_file import load_aircraft
 from pipeline.model.loop import broken_loop
 from pipeline.estimate.margins import ExclusionZone, frd_margins, loop_margins, model_margins
 

@@ -5,7 +5,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.model.aircraft import load_aircraft
+from pipeline.io.aircraft_file import load_aircraft
 from pipeline.model.loop import broken_loop
 from pipeline.estimate.margins import loop_margins
 from pipeline.estimate.methods import MethodConfig, SegmentSignals, method_i, method_ii, method_iii, segment_spectra

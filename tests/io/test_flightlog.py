@@ -9,6 +9,8 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 import pytest
 
+from pipeline.errors import AircraftConfigError
+
 from pipeline.io.flightlog import CHANNELS, FlightLogError, read_flight, write_flight
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -70,6 +72,38 @@ def test_write_flight_roundtrip(tmp_path):
     assert f.flight == 3 and f.warnings == []
 
 
+def test_write_flight_keeps_an_off_contract_frame_as_it_is(tmp_path):
+    df = make_df()
+    df["q_dps"] = df["q_dps"].astype(np.float32)
+    df["gear_down"] = df["gear_down"].astype(np.int8)
+    p = write_flight(df, tmp_path / "flight_003.parquet", flight=3, aircraft="lca-like", sample_rate_hz=80,
+                     extra_metadata={"tail": "PV-1"})
+    schema = pq.read_schema(p)
+    assert schema.field("q_dps").type == pa.float32() and schema.field("gear_down").type == pa.int8()
+    assert "extra_temp_c" in schema.names and b"pandas" in schema.metadata
+    f = read(p)
+    assert f.metadata["tail"] == "PV-1"
+    assert any("'q_dps'" in w and "float32" in w for w in f.warnings)
+    assert not list(tmp_path.glob("*.tmp")) and not list(tmp_path.glob(".*"))
+
+
+def test_write_flight_contract_types(tmp_path):
+    df = make_df()
+    df["alt_ft"] = df["alt_ft"].astype(np.float32)
+    p = write_flight(df, tmp_path / "flight_003.parquet", flight=3, aircraft="lca-like", sample_rate_hz=80,
+                     contract_types=True)
+    schema = pq.read_schema(p)
+    assert schema.names == list(CHANNELS)
+    assert [str(t) for t in schema.types] == ["double"] * 8 + ["bool"]
+    assert schema.metadata == {b"flight": b"3", b"aircraft": b"lca-like", b"sample_rate_hz": b"80.0"}
+    f = read(p)
+    assert f.flight == 3 and f.warnings == [] and "extra_temp_c" not in f.data
+    # the bytes depend on the values only
+    q = write_flight(df, tmp_path / "again" / "flight_003.parquet", flight=3, aircraft="lca-like",
+                     sample_rate_hz=80.0, contract_types=True)
+    assert q.read_bytes() == p.read_bytes()
+
+
 @pytest.mark.parametrize("key", ["flight", "aircraft", "sample_rate_hz"])
 def test_metadata_missing(tmp_path, key):
     p = write(tmp_path / "flight_008.parquet", make_df(), drop=(key,))
@@ -85,9 +119,12 @@ def test_metadata_invalid(tmp_path, key, value):
 
 
 def test_unknown_aircraft(tmp_path):
+    """An aircraft the log names but the aircraft directory lacks: a configuration error (exit 2 for
+    `run`) naming the missing file and the log that names it."""
     p = write(tmp_path / "flight_008.parquet", make_df(), {"aircraft": "no-such-jet"})
-    with pytest.raises(FlightLogError, match=r"flight_008\.parquet.*no-such-jet"):
+    with pytest.raises(AircraftConfigError, match=r"no-such-jet\.toml: aircraft definition not found.*flight_008\.parquet") as exc:
         read(p)
+    assert exc.value.exit_code == 2
 
 
 def test_missing_channel_named(tmp_path):

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from pipeline.model.aircraft import ShortPeriod, TransferFunction
-from pipeline.model.loop import airframe_ss, discretize_delayed, StateSpace
+from pipeline.model.loop import StateSpace, airframe_ss, discretize_delayed, physical_derivatives, split_delay
 
 
 def test_airframe_realisation_matches_eqs_2_to_4():
@@ -92,3 +92,28 @@ def test_freqresp_modal_and_defective_paths_agree_with_direct_solve(A):
     z = np.exp(2j * np.pi * f * d.dt)
     ref = [(d.C @ np.linalg.solve(zi * np.eye(2) - d.Phi, d.Gamma0 + d.Gamma1 / zi))[0, 0] * zi ** -d.N for zi in z]
     np.testing.assert_allclose(d.freqresp(f)[0, 0], ref, rtol=1e-9)
+
+
+def test_airframe_uses_the_physical_derivatives():
+    sp = ShortPeriod(20.0, 1.3, 2.2, -3.5, -0.08, -11.0, 12.0)
+    d = physical_derivatives(sp)
+    ss, gust = airframe_ss(sp, 0.0)
+    assert d["M_d"] == sp.K_q and d["M_q"] == -(sp.z_h2 + sp.z_h3)
+    np.testing.assert_array_equal(ss.A, [[d["Z_a"], 1.0], [d["M_a"], d["M_q"]]])
+    np.testing.assert_array_equal(ss.B[:, 0], [d["Z_d"], d["M_d"]])
+    np.testing.assert_array_equal(gust, [d["Z_a"], d["M_a"]])
+    # alpha/d and q/d of the realisation: q/d = K_q (s + z_th2) / (s^2 + a s + b)
+    assert -(d["Z_a"] + d["M_q"]) == pytest.approx(sp.a) and d["Z_a"] * d["M_q"] - d["M_a"] == pytest.approx(sp.b)
+    assert (d["M_a"] * d["Z_d"] - d["Z_a"] * d["M_d"]) / d["M_d"] == pytest.approx(sp.z_th2)
+    with pytest.raises(ValueError, match="no physical"):
+        physical_derivatives(ShortPeriod(0.0, 1.3, 2.2, -3.5, -0.08, -11.0, 12.0))
+
+
+@pytest.mark.parametrize("delay,n,frac", [(0.0, 0, 0.0), (0.008, 0, 0.008), (0.0125, 1, 0.0), (0.02, 1, 0.0075),
+                                          (0.0375, 3, 0.0), (3 * 0.0125 * (1 - 1e-14), 3, 0.0)])
+def test_split_delay(delay, n, frac):
+    N, tf = split_delay(delay, 0.0125)
+    assert isinstance(N, int) and N == n
+    assert tf == pytest.approx(frac, abs=1e-15) and 0.0 <= tf < 0.0125
+    if frac == 0.0:
+        assert tf == 0.0

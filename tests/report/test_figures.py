@@ -1,117 +1,87 @@
-"""Figures of the flight report (pipeline.figures): every figure draws for the flight-8 results,
-from the in-memory results and from results.json alike, and a segment without Method III (or
-without data) gets its figures with the reason written on them instead of an exception."""
-import copy
-import json
-import math
-from pathlib import Path
+"""Figures of the flight report (pipeline.report.figures and the modules behind it): every figure
+draws for the flight-8 results, in memory and read back from results.json alike; a segment without
+Method III, without data or without a replay gets its figures with the reason written on them
+instead of an exception; drawing changes nothing in matplotlib or the warnings filters, forks
+nothing, and a figure drawn again on a reused layout is the same picture as a new one."""
+import base64
+import os
+import subprocess
+import sys
+import textwrap
+import warnings
 
+import matplotlib
 import numpy as np
 import pytest
 from matplotlib.figure import Figure
 from matplotlib.text import Text
+from PIL import Image
 
-from pipeline.report import figures
-from pipeline.results import fmt
-from pipeline.run import RunConfig, run_flight
+from pipeline.estimate.status import Issue, Status
+from pipeline.report import figures, render
+from report_cases import BAD, REASON, bad_data, with_segments, without_method_iii, without_replay
 
-ROOT = Path(__file__).resolve().parents[2]
-REASON = "too few excited bins (q: 2, Nz: 1; need 4) above the -35/-20 dB cut-offs"
-
-
-def _data_dir(tmp_path_factory) -> Path:
-    if (ROOT / "data" / "flight_008.parquet").exists():
-        return ROOT / "data"
-    from pipeline.sim import write_campaign
-
-    out = tmp_path_factory.mktemp("data8")
-    write_campaign(out, seed=0, campaign_path=ROOT / "configs" / "campaign" / "default.toml",
-                   aircraft_dir=ROOT / "configs" / "aircraft", flights=[8])
-    return out
-
-
-@pytest.fixture(scope="module")
-def results(tmp_path_factory):
-    """Flight 8's results as run_flight hands them to the report (numpy arrays)."""
-    import pipeline.report.html as rep
-
-    captured = {}
-
-    def capture(results, rows, out_dir, **kw):
-        captured["results"], captured["rows"] = results, rows
-        return []
-
-    mp = pytest.MonkeyPatch()
-    mp.setattr(rep, "write_report", capture)
-    try:
-        run_flight(8, data_dir=_data_dir(tmp_path_factory), out_dir=tmp_path_factory.mktemp("out8"),
-                   aircraft_dir=ROOT / "configs" / "aircraft",
-                   config=RunConfig(overrides_dir=ROOT / "configs" / "segments"), report=True)
-    finally:
-        mp.undo()
-    return captured["results"]
-
-
-@pytest.fixture(scope="module")
-def results_json(results):
-    """The same results read back from JSON (lists, None for NaN)."""
-    return json.loads(fmt.json_bytes(results))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 
 
 def _texts(fig: Figure) -> str:
-    return " ".join(t.get_text() for t in fig.findobj(Text))
+    return " ".join(t.get_text() for t in fig.findobj(Text)).replace("\n", " ")
 
 
-def _no_method_iii(seg: dict) -> dict:
-    """A segment whose Method III could not give margins (NaN, status with the reason)."""
-    s = copy.deepcopy(seg)
-    for src in ("flight", "replay"):
-        for m in s[src]["methods"]:
-            if m["method"] == "III":
-                m["margins"] = {k: math.nan for k in m["margins"]}
-                m["status"] = REASON
-                m["crossings"], m["zone"] = [], None
-                m["fit"] = None
-                n = len(np.asarray(m["beta"]["f_hz"]))
-                m["beta"] = {"f_hz": m["beta"]["f_hz"], "gain_db": [None] * n, "phase_deg": [None] * n}
-        s[src].pop("fit_plant", None)
-        s[src]["spectra"].pop("H_q_fit", None)
-        s[src]["spectra"].pop("H_nz_fit", None)
-    return s
+def _all(seg, settings) -> dict[str, Figure]:
+    return {kind: figures.draw(kind, seg, settings) for kind in figures.FIGURES}
 
 
-def _bad_data(seg: dict) -> dict:
-    """A segment that was not analysed (what run.py keeps for bad data)."""
-    return {"segment": copy.deepcopy(seg["segment"]), "linear": copy.deepcopy(seg["linear"]),
-            "failed": "NaN run in q_dps from 350.000 s to 351.000 s"}
+def _rc() -> dict:
+    return {k: matplotlib.rcParams._get(k) for k in matplotlib.rcParams}
 
 
-def _all(seg, res):
-    return {"input": figures.fig_input_quality(seg), "methods": figures.fig_methods_nichols(seg, res),
-            "spectra": figures.fig_spectra(seg, "flight", res), "freqresp": figures.fig_freq_response(seg, "flight"),
-            "nichols_replay": figures.fig_nichols(seg, "replay", res),
-            "nichols_flight": figures.fig_nichols(seg, "flight", res)}
+@pytest.fixture(params=["memory", "json"])
+def res(request, results8, results8_json):
+    return results8 if request.param == "memory" else results8_json
 
 
-@pytest.mark.parametrize("which", ["memory", "json"])
-def test_every_figure_draws_for_every_segment(results, results_json, which):
-    res = results if which == "memory" else results_json
+def test_every_figure_draws_for_every_segment(res):
     assert isinstance(figures.fig_envelope(res), Figure)
-    assert len(res["segments"]) == 5
-    for seg in res["segments"]:
-        for name, fig in _all(seg, res).items():
+    assert len(res.segments) == 5
+    for seg in res.segments:
+        for name, fig in _all(seg, res.settings).items():
             assert isinstance(fig, Figure), name
             fig.canvas.draw()  # drawing, not only building, must work
 
 
-def test_nichols_axes_in_degrees_and_db(results):
-    seg = next(s for s in results["segments"] if s["segment"]["name"] == "F8_seg4")
-    ax = figures.fig_nichols(seg, "flight", results).axes[0]
+def test_figure_functions_take_the_model(results8):
+    seg = results8.segments[3]
+    zone = results8.settings.methods.zone
+    for fig in (figures.fig_input_quality(seg), figures.fig_methods_nichols(seg, zone=zone),
+                figures.fig_freq_response(seg, "flight"), figures.fig_nichols(seg, "replay", zone=zone),
+                figures.fig_nichols(seg, "flight", zone=zone)):
+        assert isinstance(fig, Figure)
+        assert seg.segment.name in _texts(fig)
+        assert "not available" not in _texts(fig)
+    fig = figures.fig_spectra(seg, "flight", q_cutoff_db=-30.0, nz_cutoff_db=-25.0)
+    assert "cut-off -30 dB" in _texts(fig) and "cut-off -25 dB" in _texts(fig)
+
+
+def test_nichols_axes_in_degrees_and_db(results8):
+    seg = next(s for s in results8.segments if s.segment.name == "F8_seg4")
+    ax = figures.fig_nichols(seg, "flight", zone=results8.settings.methods.zone).axes[0]
     assert ax.get_xlim() == (-360.0, 0.0)
     assert "deg" in ax.get_xlabel() and "dB" in ax.get_ylabel()
     labels = [t.get_text() for t in ax.get_legend().get_texts()]
-    for want in ("Method III", "linear model", "XLB (lower bounds)", "XUB (upper bounds)", "exclusion zone"):
+    for want in ("Method III", "linear model", "XLB (lower bounds)", "XUB (upper bounds)", "exclusion zone",
+                 "Method III crossings", "linear-model crossings", "closest approach"):
         assert want in labels
+
+
+def test_exclusion_zone_from_the_settings(results8):
+    from pipeline.estimate.margins import ExclusionZone
+
+    seg = results8.segments[0]
+    ax = figures.fig_nichols(seg, "flight", zone=ExclusionZone(gain_db=12.0, phase_deg=30.0)).axes[0]
+    zone = next(p for p in ax.patches if p.get_label() == "exclusion zone")
+    xy = zone.get_xy()
+    assert np.isclose(xy[:, 1].max(), 12.0) and np.isclose(xy[:, 0].min(), -210.0)
 
 
 def test_wrap_phase():
@@ -120,31 +90,118 @@ def test_wrap_phase():
     assert np.isnan(figures.wrap_phase([None])[0])
 
 
-@pytest.mark.parametrize("which", ["memory", "json"])
-def test_method_iii_nan_shows_reason(results, results_json, which):
-    res = results if which == "memory" else results_json
-    seg = _no_method_iii(res["segments"][0])
-    figs = _all(seg, res)
+def test_method_iii_missing_shows_reason(res):
+    seg = without_method_iii(res.segments[0])
+    figs = _all(seg, res.settings)
     for name, fig in figs.items():
         assert isinstance(fig, Figure), name
         fig.canvas.draw()
     for name in ("nichols_flight", "nichols_replay", "freqresp"):
-        assert "too few excited bins" in _texts(figs[name]).replace("\n", " "), name
+        assert REASON in _texts(figs[name]), name
 
 
-def test_bad_data_segment_shows_reason(results_json):
-    seg = _bad_data(results_json["segments"][1])
-    for name, fig in _all(seg, results_json).items():
+def test_bad_data_segment_shows_reason(results8_json):
+    seg = bad_data(results8_json.segments[1])
+    for name, fig in _all(seg, results8_json.settings).items():
         assert isinstance(fig, Figure), name
         fig.canvas.draw()
-        assert "NaN run in q_dps" in _texts(fig).replace("\n", " "), name
+        assert BAD in _texts(fig), name
 
 
-def test_render_all_writes_png_files(results_json, tmp_path):
-    res = copy.deepcopy(results_json)
-    res["segments"] = res["segments"][:1] + [_bad_data(res["segments"][1])]
-    out = figures.render_all(res, tmp_path, workers=1)
-    assert set(out) == set(figures.figure_names(res))
+def test_segment_without_replay_says_so(results8):
+    seg = without_replay(results8.segments[2])
+    fig = figures.draw("nichols_replay", seg, results8.settings)
+    assert "no replay analysis" in _texts(fig)
+    assert "not available" not in _texts(figures.draw("nichols_flight", seg, results8.settings))
+
+
+def test_unusable_method_iii_drawn_with_its_status(results8):
+    seg = results8.segments[0]
+    e = seg.estimate("flight", "III")
+    bad = e.model_copy(update={"status": "closed loop unstable", "usable": False,
+                               "issues": [Issue(code=Status.CLOSED_LOOP_UNSTABLE)]})
+    seg = seg.model_copy(update={"estimates": [bad if x is e else x for x in seg.estimates]})
+    fig = figures.draw("nichols_flight", seg, results8.settings)
+    assert "Method III" in [t.get_text() for t in fig.axes[0].get_legend().get_texts()]  # the curve is drawn
+    assert "Method III: closed loop unstable" in _texts(fig)
+
+
+def test_envelope_without_segments_says_so(results8):
+    fig = figures.fig_envelope(with_segments(results8, []))
+    assert "no segments labelled" in _texts(fig)
+    assert fig.axes[0].get_legend() is None
+
+
+def test_render_all_writes_png_files(results8_json, tmp_path):
+    res = with_segments(results8_json, [results8_json.segments[0], bad_data(results8_json.segments[1])])
+    out = figures.render_all(res, tmp_path)
+    assert list(out) == figures.figure_names(res)
+    assert len(out) == 1 + 2 * len(figures.FIGURES)
     for name, (path, uri) in out.items():
-        assert path.exists() and path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n", name
-        assert uri.startswith("data:image/png;base64,")
+        assert path == tmp_path / f"{name}.png"
+        data = path.read_bytes()
+        assert data[:8] == b"\x89PNG\r\n\x1a\n", name
+        assert uri.startswith("data:image/png;base64,") and base64.b64decode(uri.split(",", 1)[1]) == data
+    assert not list(tmp_path.glob(".*")), "temporary files left"
+
+
+def test_reused_layouts_draw_the_same_figures_as_new_ones(results8, tmp_path):
+    """render_all lays out each kind of figure once and draws every segment on it: the PNGs must be
+    those of figures drawn from scratch, whatever the previous segment drew (a bad-data segment,
+    one without Method III, in between)."""
+    segs = results8.segments
+    res = with_segments(results8, [segs[0], bad_data(segs[1]), without_method_iii(segs[2]), segs[3]])
+    out = render.render_all(res, tmp_path, dpi=60)
+    for seg in res.segments:
+        for kind in figures.FIGURES:
+            fresh = render.png_bytes(render.draw(kind, seg, res.settings), 60)
+            assert out[f"{seg.segment.name}_{kind}"][0].read_bytes() == fresh, (seg.segment.name, kind)
+
+
+def test_figure_dpi_from_the_settings(results8, tmp_path):
+    report = results8.settings.report.model_copy(update={"figure_dpi": 60})
+    res = with_segments(results8.model_copy(update={"settings": results8.settings.model_copy(
+        update={"report": report})}), results8.segments[:1])
+    out = figures.render_all(res, tmp_path)
+    assert Image.open(out["F8_envelope"][0]).size == (round(5.6 * 60), round(3.3 * 60))
+    assert Image.open(out["F8_seg1_spectra"][0]).size == (round(7.2 * 60), round(4.0 * 60))
+
+
+def test_drawing_warns_nothing_forks_nothing_and_restores_rc(results8, tmp_path, monkeypatch):
+    """A segment without data used to draw empty legends (a warning per figure on the terminal);
+    drawing must be serial (no fork behind the caller's back) and leave rcParams as it found them."""
+    def no_fork():
+        raise AssertionError("render_all forked")
+
+    monkeypatch.setattr(os, "fork", no_fork)
+    rc = _rc()
+    res = with_segments(results8, [bad_data(results8.segments[0]), without_replay(results8.segments[1]),
+                                   without_method_iii(results8.segments[2])])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        figures.render_all(res, tmp_path)
+        figures.fig_envelope(with_segments(results8, [])).canvas.draw()
+    assert _rc() == rc
+
+
+def test_importing_the_figures_changes_nothing(tmp_path):
+    """No backend selected, no rcParams changed, no warnings filter installed, pyplot not imported
+    (run in a fresh interpreter, with a backend other than Agg chosen by the user)."""
+    code = textwrap.dedent("""
+        import sys, warnings, matplotlib
+        # the rest of the pipeline first (python-control installs warnings filters of its own)
+        import pipeline.results.model, pipeline.estimate.margins, pipeline.settings, pipeline.io.atomic
+        rc = lambda: {k: matplotlib.rcParams._get(k) for k in matplotlib.rcParams}
+        before, filters = rc(), list(warnings.filters)
+        import pipeline.report.figures, pipeline.report.render, pipeline.report.style
+        import pipeline.report.fig_nichols, pipeline.report.fig_signals, pipeline.report.html
+        assert rc() == before, "rcParams changed"
+        assert list(warnings.filters) == filters, "warnings filters changed"
+        assert "matplotlib.pyplot" not in sys.modules, "pyplot imported"
+        print(matplotlib.get_backend())
+    """)
+    env = dict(os.environ, MPLBACKEND="svg", PYTHONPATH=ROOT)
+    r = subprocess.run([sys.executable, "-c", code], env=env, cwd=tmp_path, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert r.stdout.strip().lower() == "svg"

@@ -1,21 +1,29 @@
-"""The flight report (pipeline.report): one self-contained HTML file and the same HTML as PDF,
-every Method III number of margins.csv verbatim in both, autoescaped, figures beside it."""
-import copy
+"""The flight report (pipeline.report.html): one self-contained HTML file and the same HTML as PDF,
+read from the typed results; every number of margins.csv verbatim in both, autoescaped, figures
+beside it, the input files with their hashes, statuses from the issue codes."""
 import csv
 import html.parser
-import json
-import math
 import re
-from pathlib import Path
 
 import pytest
 
+from pipeline.errors import ReportError
+from pipeline.estimate.status import Issue, Status
+from pipeline.report import html as report_html
+from pipeline.report import pdf as report_pdf
+from pipeline.report import render
+from pipeline.report.html import render_html, write_report
+from pipeline.report.view import status_words
 from pipeline.results import fmt
-from pipeline.report.html import render_html, status_words
-from pipeline.run import RunConfig, run_flight
+from pipeline.results.build import failed_estimate
+from pipeline.results.model import (FileRef, FlightResults, LinearModel, MarginSet, Provenance, SegmentInfo,
+                                    SegmentResult)
+from pipeline.results.table import CSV_COLUMNS, rows
+from pipeline.settings import Settings
+from report_cases import REASON, with_segments, without_method_iii
 
-ROOT = Path(__file__).resolve().parents[2]
 NUMBER_COLUMNS = ("gm_db", "pm_deg", "linear_gm_db", "linear_pm_deg")
+METHOD_COLUMNS = ("gm_db", "wpc_hz", "gm_lower_db", "pm_deg", "wgc_hz")
 
 
 class _Text(html.parser.HTMLParser):
@@ -50,87 +58,124 @@ def _has_number(text: str, s: str) -> bool:
     return re.search(r"(?<![\d.])" + re.escape(s) + r"(?![\d])", text) is not None
 
 
-@pytest.fixture(scope="module")
-def run8(tmp_path_factory):
-    data = ROOT / "data"
-    if not (data / "flight_008.parquet").exists():
-        from pipeline.sim import write_campaign
+def _with_settings(results, **report):
+    s = results.settings
+    return results.model_copy(update={"settings": s.model_copy(update={"report": s.report.model_copy(update=report)})})
 
-        data = tmp_path_factory.mktemp("data8")
-        write_campaign(data, seed=0, campaign_path=ROOT / "configs" / "campaign" / "default.toml",
-                       aircraft_dir=ROOT / "configs" / "aircraft", flights=[8])
-    out = tmp_path_factory.mktemp("reports")
-    o = run_flight(8, data_dir=data, out_dir=out, aircraft_dir=ROOT / "configs" / "aircraft",
-                   config=RunConfig(overrides_dir=ROOT / "configs" / "segments"), report=True)
-    d = out / "flight_008"
-    with open(d / "margins.csv", newline="") as fh:
-        rows = list(csv.DictReader(fh))
+
+def _csv_rows(run8) -> list[dict]:
+    with open(run8.out_dir / "margins.csv", newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+@pytest.fixture(scope="module")
+def html_run(results8, aircraft8, run8, tmp_path_factory):
+    """The report of flight 8 written without its PDF (``[report] pdf = false``)."""
+    out = tmp_path_factory.mktemp("report8")
+    timings = {}
+    paths = write_report(_with_settings(results8, pdf=False), out, aircraft=aircraft8, timings=timings)
+    return {"dir": out, "paths": paths, "timings": timings, "rows": _csv_rows(run8),
+            "html": (out / "report.html").read_text(encoding="utf-8")}
+
+
+@pytest.fixture(scope="module")
+def pdf_run(results8, aircraft8, tmp_path_factory):
+    """The report of flight 8 with its PDF, and the PDF's text page by page."""
     from pypdf import PdfReader
 
-    reader = PdfReader(str(d / "report.pdf"))
-    pages = [_norm(p.extract_text() or "") for p in reader.pages]
-    return {"outcome": o, "dir": d, "rows": rows, "html": (d / "report.html").read_text(encoding="utf-8"),
-            "pages": pages, "results": json.loads((d / "results.json").read_text())}
+    out = tmp_path_factory.mktemp("report8pdf")
+    timings = {}
+    paths = write_report(results8, out, aircraft=aircraft8, timings=timings)
+    pages = [_norm(p.extract_text() or "") for p in PdfReader(str(out / "report.pdf")).pages]
+    return {"dir": out, "paths": paths, "timings": timings, "pages": pages}
 
 
-def test_files_written(run8):
-    d, files = run8["dir"], run8["outcome"].files
-    for name in ("report.html", "report.pdf", "margins.csv", "results.json"):
-        assert d / name in files and (d / name).stat().st_size > 0
+def test_files_written_without_pdf(html_run, results8):
+    d, paths = html_run["dir"], html_run["paths"]
+    assert paths[0] == d / "report.html" and d / "report.pdf" not in paths and not (d / "report.pdf").exists()
     figs = sorted((d / "figures").glob("*.png"))
     assert len(figs) == 1 + 6 * 5  # envelope + six per segment
-    assert set(figs) <= set(files)
+    assert sorted(paths[1:]) == figs
+    assert [p.stem for p in paths[1:]] == render.figure_names(results8)
     for p in figs:
         assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert (d / "figures" / "F8_seg4_nichols_flight.png").exists()
-    assert run8["pages"] and len(run8["pages"]) > 5
+    assert set(html_run["timings"]) == {"figures", "html", "pdf"} and html_run["timings"]["pdf"] == 0.0
+    assert html_run["timings"]["figures"] > 0 and html_run["timings"]["html"] > 0
+    assert not list(d.rglob(".*")), "temporary files left"
 
 
-def test_method_iii_numbers_verbatim_in_html_and_pdf(run8):
-    text = _html_text(run8["html"])
-    pdf = " ".join(run8["pages"])
-    rows = [r for r in run8["rows"] if r["method"] == "III"]
-    assert {r["source"] for r in rows} == {"flight", "replay"} and len(rows) == 10
-    missing_html, missing_pdf = [], []
-    for r in rows:
+@pytest.mark.slow
+def test_files_written_with_pdf(pdf_run):
+    d, paths = pdf_run["dir"], pdf_run["paths"]
+    assert paths[:2] == [d / "report.html", d / "report.pdf"]
+    assert (d / "report.pdf").read_bytes()[:5] == b"%PDF-"
+    assert len(paths) == 2 + 31 and all(p.exists() for p in paths)
+    assert pdf_run["timings"]["pdf"] > 0
+    assert pdf_run["pages"] and len(pdf_run["pages"]) > 5
+    assert not list(d.rglob(".*")), "temporary files left"
+
+
+def test_method_iii_numbers_verbatim_in_html(html_run):
+    text = _html_text(html_run["html"])
+    rows_iii = [r for r in html_run["rows"] if r["method"] == "III"]
+    assert {r["source"] for r in rows_iii} == {"flight", "replay"} and len(rows_iii) == 10
+    missing = []
+    for r in rows_iii:
         for c in NUMBER_COLUMNS:
             s = r[c]
             assert s and s != "NaN", (r["segment"], r["source"], c)
             if not _has_number(text, s):
-                missing_html.append((r["segment"], r["source"], c, s))
-            if not _has_number(pdf, s):
-                missing_pdf.append((r["segment"], r["source"], c, s))
-    assert not missing_html
-    assert not missing_pdf
+                missing.append((r["segment"], r["source"], c, s))
+    assert not missing
 
 
-def test_summary_rows_as_in_csv(run8):
+@pytest.mark.slow
+def test_method_iii_numbers_verbatim_in_pdf(html_run, pdf_run):
+    pdf = " ".join(pdf_run["pages"])
+    missing = [(r["segment"], r["source"], c, r[c]) for r in html_run["rows"] if r["method"] == "III"
+               for c in NUMBER_COLUMNS if not _has_number(pdf, r[c])]
+    assert not missing
+
+
+def test_every_margins_csv_row_in_the_methods_tables(html_run, results8):
+    """Each row of margins.csv is a row of its segment's methods table, numbers in CSV order."""
+    text = _html_text(html_run["html"])
+    assert [r for r in html_run["rows"]] and list(html_run["rows"][0]) == CSV_COLUMNS
+    assert len(html_run["rows"]) == len(rows(results8)) == 30
+    for r in html_run["rows"]:
+        seq = f"{r['source']} {r['method']} " + " ".join(r[c] for c in METHOD_COLUMNS)
+        assert seq in text, (r["segment"], r["source"], r["method"])
+
+
+def test_summary_rows_as_in_csv(html_run):
     """Each Method III row of margins.csv is one row of Table 3 / 5, numbers in CSV order."""
-    text = _html_text(run8["html"])
-    for r in run8["rows"]:
+    text = _html_text(html_run["html"])
+    for r in html_run["rows"]:
         if r["method"] == "III":
-            seq = " ".join([r["gm_db"], r["linear_gm_db"]])
+            seq = " ".join([r["segment"], r["mach"], r["alt_ft"], "DN" if r["gear_down"] == "true" else "UP",
+                            r["gm_db"], r["linear_gm_db"]])
             assert seq in text, (r["segment"], r["source"])
 
 
-def test_html_self_contained(run8):
-    h = run8["html"]
+def test_html_self_contained(html_run):
+    h = html_run["html"]
     assert "http:" not in h and "https:" not in h and "file:" not in h
     for attr in re.findall(r"""(?:src|href)\s*=\s*["']([^"']*)["']""", h, flags=re.I):
         assert attr.startswith("data:") or attr.startswith("#"), attr
     assert "<link" not in h and "@import" not in h and "@font-face" not in h
     assert re.findall(r"url\(", h) == []
     assert h.count('src="data:image/png;base64,') == 31
+    assert "figure not drawn" not in h
 
 
-def test_title_block_and_content(run8):
-    text = _html_text(run8["html"])
-    res = run8["results"]
-    assert res["input_sha256"] in text
+def test_title_block_and_content(html_run, results8):
+    text = _html_text(html_run["html"])
+    prov = results8.provenance
+    assert f"input SHA-256 {prov.input.sha256}" in text
+    assert prov.aircraft_file.sha256 in text and prov.aircraft_file.path in text
+    assert "settings built-in defaults" in text and "segment overrides none" in text
     assert "date of the log not recorded" in text
-    import pipeline
-
-    assert pipeline.__version__ in text and "commit" in text
+    assert f"{prov.software} {prov.version}, commit {prov.commit}" in text
     for want in ("Table 1", "Fig. 1", "Fig. A1", "Figs. 4, 5", "Figs. 6, 7", "Fig. 8", "Fig. 9", "Fig. 10",
                  "Table 2", "Table 3", "Table 4", "Table 5", "exclusion zone", "-gm_db", "PASS"):
         assert want in text, want
@@ -138,65 +183,138 @@ def test_title_block_and_content(run8):
     order = [text.index(w) for w in ("Table 1.", "Fig. A1.", "Figs. 4, 5.", "Figs. 6, 7.", "Fig. 8.", "Fig. 9.",
                                      "Fig. 10.", "Table 3.")]
     assert order == sorted(order)
-    for seg in res["segments"]:
-        assert seg["segment"]["name"] in text
+    for seg in results8.segments:
+        assert seg.segment.name in text
+    assert "-35.00 / -20.00 dB cut-off lines" in text  # the cut-offs used, from the settings
 
 
-def test_pdf_header_and_page_numbers(run8):
-    pages = run8["pages"]
+def test_files_used_from_the_provenance(results8, aircraft8):
+    prov = results8.provenance.model_copy(update={
+        "settings_file": FileRef(path="/cfg/methods<x>.toml", sha256="a" * 64),
+        "overrides_file": FileRef(path="/cfg/flight_008.toml", sha256="b" * 64)})
+    text = _html_text(render_html(results8.model_copy(update={"provenance": prov}), aircraft=aircraft8))
+    assert f"settings /cfg/methods<x>.toml {'a' * 64}" in text
+    assert f"segment overrides /cfg/flight_008.toml {'b' * 64}" in text
+
+
+@pytest.mark.slow
+def test_pdf_header_and_page_numbers(pdf_run):
+    pages = pdf_run["pages"]
     n = len(pages)
     for i, p in enumerate(pages, 1):
         assert f"page {i} of {n}" in p
         assert "Flight 8" in p and "lca-like" in p
 
 
-def _small_results(flag: str) -> dict:
-    nan = math.nan
-    m = {"gm_db": nan, "wpc_hz": nan, "gm_lower_db": nan, "wpc_lower_hz": nan, "pm_deg": nan, "wgc_hz": nan}
-    seg = {"name": "S<1>", "start_s": 10.0, "end_s": 17.0, "win_start_s": 7.0, "win_end_s": 26.0, "mach": 0.5,
-           "alt_ft": 10000.0, "gear_down": False, "pulse_s": 1.0, "flags": [flag], "origin": "detected"}
-    lin = dict(m, gm_db=9.35, pm_deg=64.89)
-    return {"flight": 99, "aircraft": "test<craft>", "input_file": "f.parquet", "input_sha256": "abc",
-            "sample_rate_hz": 80.0, "warnings": ["<b>warn</b>"],
-            "config": {"methods": {"zone": {"gain_db": 6.0, "phase_deg": 45.0, "shape": "diamond"}}},
-            "segments": [{"segment": seg, "linear": {"margins": lin, "crossings": [], "zone": None},
-                          "failed": "bad data: <img src=x onerror=alert(1)>"}],
-            "ranking": []}
+def _small_results(flag: str) -> FlightResults:
+    seg = SegmentInfo(name="S<1>", start_s=10.0, end_s=17.0, win_start_s=7.0, win_end_s=26.0, pulse_s=1.0,
+                      amplitude=0.5, mach=0.5, alt_ft=10000.0, gear_down=False, origin="detected", sign=1, pulses=[],
+                      stick_trim=0.0, flags=[flag])
+    none = dict(wpc_hz=None, gm_lower_db=None, wpc_lower_hz=None, wgc_hz=None)
+    lin = LinearModel(params={}, margins=MarginSet(gm_db=9.35, pm_deg=64.89, **none))
+    issue = Issue(Status.BAD_DATA, "<i>x</i>")
+    ests = [failed_estimate(s, m, issue) for s in ("flight", "replay") for m in ("I", "II", "III")]
+    prov = Provenance(version="0.1.0", commit="abc1234", input=FileRef(path="f<1>.parquet", sha256="abc"),
+                      aircraft_file=FileRef(path="a.toml", sha256="def"))
+    return FlightResults(flight=99, aircraft="test<craft>", sample_rate_hz=80.0, provenance=prov, settings=Settings(),
+                         warnings=["<b>warn</b>"],
+                         segments=[SegmentResult(segment=seg, failed="bad data: <img src=x onerror=alert(1)>",
+                                                 linear=lin, estimates=ests)])
 
 
 def test_autoescape():
-    res = _small_results("<script>alert('x')</script>")
-    rows = [{"segment": "S<1>", "source": "flight", "method": "III", "gm_db": math.nan, "pm_deg": math.nan,
-             "linear_gm_db": 9.35, "linear_pm_deg": 64.89, "status": "bad data: <i>x</i>", "gear_down": False,
-             "mach": 0.5, "alt_ft": 10000.0, "zone_pass": "", "n_gain_crossings": 0, "n_phase_crossings": 0}]
-    h = render_html(res, rows, aircraft="test<craft>", flight=99, figures={}, commit="abc1234")
+    h = render_html(_small_results("<script>alert('x')</script>"), aircraft=None, figures={})
     assert "<script>" not in h and "&lt;script&gt;" in h
     assert "<img src=x" not in h and "<i>x</i>" not in h and "<b>warn</b>" not in h
-    assert "test&lt;craft&gt;" in h and "S&lt;1&gt;" in h
+    assert "test&lt;craft&gt;" in h and "S&lt;1&gt;" in h and "f&lt;1&gt;.parquet" in h
     assert "figure not drawn" in h  # figures missing: said, not crashed
     text = _html_text(h)
     assert "9.35" in text and "64.89" in text and "NaN" in text
+    assert "bad data: <i>x</i>" in text
 
 
-def test_method_iii_nan_reason_in_report(run8):
-    res = copy.deepcopy(run8["results"])
-    why = "too few excited bins (q: 2, Nz: 1; need 4) above the -35/-20 dB cut-offs"
-    for src in ("flight", "replay"):
-        m3 = res["segments"][0][src]["methods"][2]
-        m3["margins"] = {k: None for k in m3["margins"]}
-        m3["status"], m3["fit"], m3["zone"], m3["crossings"] = why, None, None, []
-    rows = copy.deepcopy(run8["rows"])
-    for r in rows:
-        if r["segment"] == res["segments"][0]["segment"]["name"] and r["method"] == "III":
-            r.update(gm_db="NaN", pm_deg="NaN", status=why)
-    h = render_html(res, rows, aircraft="lca-like", flight=8, figures={}, commit="x")
-    text = _html_text(h)
-    assert text.count(why) >= 4  # both margin tables and both summary tables
+def test_method_iii_missing_reason_in_report(results8, aircraft8):
+    res = with_segments(results8, [without_method_iii(results8.segments[0])] + list(results8.segments[1:]))
+    text = _html_text(render_html(res, aircraft=aircraft8, figures={}))
+    assert text.count(REASON) >= 5  # both margin tables, both summary tables, the methods table
     assert "not checked" in text
 
 
-def test_status_words():
-    assert status_words("ok", "III").startswith("ok")
-    assert status_words("noisy: 3 gain and 5 phase crossings", "I").startswith("noisy: 3 gain")
+def test_margin_flags_and_closed_loop_stability(results8, aircraft8):
+    seg = results8.segments[0]
+    e = seg.estimate("flight", "III")
+    flag = "extrapolated: gm_db at 5.210 Hz outside 0.100-5.000 Hz"
+    e2 = e.model_copy(update={"margins": e.margins.model_copy(update={"gm_flag": flag, "pm_flag": "",
+                                                                       "closed_loop_stable": False})})
+    lin = seg.linear.model_copy(update={"margins": seg.linear.margins.model_copy(update={"closed_loop_stable": True})})
+    seg2 = seg.model_copy(update={"estimates": [e2 if x is e else x for x in seg.estimates], "linear": lin})
+    text = _html_text(render_html(with_segments(results8, [seg2]), aircraft=aircraft8))
+    assert text.count(f"gm_db: {flag}") >= 3  # Table 4, the methods table, Table 5
+    assert "pm_deg: " not in text
+    table4 = text[text.index("Table 4. Gain"):]
+    assert table4.index("nominal closed loop unstable stable") < table4.index("requirement:")
+    # stability not determined anywhere: no such row
+    none = [x.model_copy(update={"margins": x.margins.model_copy(update={"closed_loop_stable": None})})
+            for x in seg.estimates]
+    lin0 = seg.linear.model_copy(update={"margins": seg.linear.margins.model_copy(update={"closed_loop_stable": None})})
+    text = _html_text(render_html(with_segments(results8, [seg.model_copy(update={"estimates": none,
+                                                                                    "linear": lin0})]),
+                                  aircraft=aircraft8))
+    assert "nominal closed loop" not in text
+
+
+def test_status_words_from_the_issue_codes(results8):
+    e = results8.segments[0].estimate("flight", "III")
+    ok = e.model_copy(update={"status": "ok", "issues": []})
+    assert status_words(ok) == "ok: margins of the fitted short-period model"
+    assert status_words(ok.model_copy(update={"method": "I"})) == "ok: one crossing of each kind"
+    # the codes decide, not the words (which are only ever shown)
+    noisy = e.model_copy(update={"status": "no phase crossover: x; noisy: 3 gain and 5 phase crossings",
+                                 "issues": [Issue(Status.NO_PHASE_CROSSOVER, "x"), Issue(Status.NOISY, "y")]})
+    assert status_words(noisy).startswith(noisy.status) and "indicative only" in status_words(noisy)
+    words_only = e.model_copy(update={"status": "noisy: looks noisy", "issues": [Issue(Status.BAD_DATA, "z")]})
+    assert status_words(words_only) == "noisy: looks noisy"
+    on_bound = e.model_copy(update={"status": "on bound: z_h2", "issues": [Issue(Status.ON_BOUND, "z_h2")]})
+    assert status_words(on_bound) == "on bound: z_h2"
     assert status_words(None) == "not run"
-    assert fmt.number(float("nan"), "gm_db") == "NaN"
+    assert fmt.number(None, "gm_db") == "NaN"
+
+
+def test_missing_pango_is_a_report_error_after_the_html(results8, aircraft8, tmp_path, monkeypatch):
+    monkeypatch.setattr(report_pdf, "weasyprint_available", lambda: (False, "cannot load library 'libpango-1.0-0'"))
+    monkeypatch.setattr(report_html, "render_all", lambda results, out_dir: {})
+    with pytest.raises(ReportError) as exc:
+        write_report(results8, tmp_path, aircraft=aircraft8)
+    msg = str(exc.value)
+    assert msg.startswith(f"{tmp_path / 'report.html'}: written, but no PDF: WeasyPrint cannot load")
+    assert "install Pango (Debian: apt-get install libpango-1.0-0 libpangoft2-1.0-0) and run again" in msg
+    assert (tmp_path / "report.html").is_file() and not (tmp_path / "report.pdf").exists()
+
+
+def test_every_file_through_the_atomic_writer(results8, aircraft8, tmp_path, monkeypatch):
+    written = []
+
+    def spy(real):
+        def write(path, data):
+            written.append(path)
+            return real(path, data)
+        return write
+
+    monkeypatch.setattr(report_html, "atomic_write", spy(report_html.atomic_write))
+    monkeypatch.setattr(render, "atomic_write", spy(render.atomic_write))
+    res = _with_settings(with_segments(results8, results8.segments[:1]), pdf=False, figure_dpi=50)
+    paths = write_report(res, tmp_path, aircraft=aircraft8)
+    assert sorted(written) == sorted(paths) and len(paths) == 1 + 1 + 6
+    assert sorted(p for p in tmp_path.rglob("*") if p.is_file()) == sorted(paths)
+
+
+def test_templates_are_package_data(results8, tmp_path, monkeypatch):
+    """The templates and the stylesheet come from the package (importlib.resources), not the
+    current directory: the report renders from anywhere."""
+    from pipeline.resources import templates_dir
+
+    monkeypatch.chdir(tmp_path)
+    h = render_html(with_segments(results8, results8.segments[:1]), aircraft=None)
+    assert report_html._env().loader.searchpath == [str(templates_dir())]
+    css = (templates_dir() / "report.css").read_text(encoding="utf-8")
+    assert css.strip() in h and "Table 5." in h

@@ -3,7 +3,8 @@ from pathlib import Path
 
 import pytest
 
-from pipeline.model.aircraft import AircraftConfigError, load_aircraft
+from pipeline.errors import AircraftConfigError
+from pipeline.io.aircraft_file import load_aircraft
 
 ROOT = Path(__file__).resolve().parents[2]
 ADIR = ROOT / "configs" / "aircraft"
@@ -15,9 +16,10 @@ def test_lca_like_loads_and_is_unstable():
     assert len(ac.actuator.den) >= 3  # at least second order
     for gd in (False, True):
         t = ac.models[ac.config(gd)]
-        for m in t.mach:
-            for h in t.alt_ft:
+        for i, m in enumerate(t.mach):  # bilinear interpolation returns the table entries at its nodes
+            for j, h in enumerate(t.alt_ft):
                 sp = t.at(m, h)
+                assert sp.as_vector() == pytest.approx([t.values[n][i, j] for n in sp.as_dict()], rel=1e-12)
         sp = ac.model_at(0.5, 10000.0, gd) if not gd else ac.model_at(0.4, 5000.0, gd)
         assert sp.b < 0
         assert 0.3 <= sp.time_to_double_s <= 0.8
@@ -53,3 +55,22 @@ def test_bad_table_shape_is_named(tmp_path):
 def test_not_found():
     with pytest.raises(AircraftConfigError, match="not found"):
         load_aircraft("no-such-aircraft", ADIR)
+
+
+def test_packaged_aircraft_is_the_default_directory():
+    ac = load_aircraft("lca-like")
+    assert ac.path.name == "lca-like.toml" and ac.path.read_bytes() == (ADIR / "lca-like.toml").read_bytes()
+
+
+@pytest.mark.parametrize("old,new,match", [
+    ("delay_s = 0.008", "delay_s = 0.008\ndelay_ms = 8", r"unknown key 'fcs\.delay_ms' \(did you mean 'fcs\.delay_s'\?\)"),
+    ("nz_offset_m = 3.485", "nz_offset_m = true", r"'sensor\.nz_offset_m': .*number.*True"),
+    ("delay_s = 0.008", "delay_s = -0.008", r"'fcs\.delay_s': .*greater than or equal to 0"),
+    ("[stick_filter]\n", "[stick_filter]\nmode = 2\n", r"unknown key 'stick_filter\.mode'"),
+])
+def test_wrong_values_and_keys_are_named_with_a_hint(tmp_path, old, new, match):
+    src = (ADIR / "lca-like.toml").read_text()
+    assert old in src
+    with pytest.raises(AircraftConfigError, match=match) as exc:
+        load_aircraft(_write(tmp_path, src.replace(old, new, 1)))
+    assert str(tmp_path / "x.toml") in str(exc.value) and exc.value.exit_code == 2

@@ -1,0 +1,1 @@
+"""Package data: the default settings, campaign and example aircraft (installed as ``pipeline.configs``)."""

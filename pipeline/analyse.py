@@ -1,0 +1,169 @@
+"""One segment: linear-model margins, input quality, Methods I-III on the flight data and on the replay.
+
+:func:`analyse_segment` returns the segment's results record
+(:class:`pipeline.results.model.SegmentResult`).  A segment whose data cannot
+support the analysis (a bad span of the log in its window, P1 not following the
+stick, too few samples) fails alone: its rows say why, with NaN margins.  Any
+other exception is a bug and propagates (the caller reports it as an internal
+error).
+"""
+from __future__ import annotations
+
+import time
+import zlib
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import SegmentError
+from .estimate.margins import loop_margins
+from .estimate.methods import METHODS, SegmentSignals, run_methods, segment_spectra
+from .estimate.quality import SegmentQuality, grade_segment
+from .estimate.segments import Segment
+from .estimate.status import Issue, Status
+from .io.flightlog import Flight
+from .model.aircraft import Aircraft
+from .model.loop import broken_loop
+from .results import build
+from .results.model import SegmentResult, SourceData
+from .settings import Settings
+
+#: the log channels of an analysis window, and their names in the results
+WINDOW_CHANNELS = {"time_s": "time_s", "stick_pitch": "stick", "p1_deg": "p1", "p2_deg": "p2", "q_dps": "q",
+                   "nz_g": "nz"}
+#: fewer samples than this in a window: nothing can be identified
+MIN_WINDOW_SAMPLES = 8
+
+
+@dataclass
+class SegmentOutcome:
+    """One segment's results record and what the flight's summary needs of it."""
+
+    segment: Segment
+    result: SegmentResult
+    failed: str | None = None  #: why the whole segment failed (None: analysed)
+    quality: SegmentQuality | None = None  #: the flight input's quality, for the ranking
+    elapsed_s: float = 0.0  #: wall time of the segment's estimation, s
+
+
+@dataclass
+class Timer:
+    """Seconds per stage, accumulated over the segments."""
+
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    def add(self, stage: str, t0: float) -> None:
+        self.seconds[stage] = self.seconds.get(stage, 0.0) + time.perf_counter() - t0
+
+
+def window(flight: Flight, seg: Segment) -> dict[str, np.ndarray]:
+    """The log samples of the segment's analysis window (results names: ``time_s``, ``stick``, ``p1`` ...)."""
+    d = flight.data
+    t = d["time_s"].to_numpy()
+    sel = (t >= seg.win_start_s - 1e-9) & (t <= seg.win_end_s + 1e-9)
+    return {name: d[c].to_numpy()[sel] for c, name in WINDOW_CHANNELS.items()}
+
+
+def _sources(settings: Settings) -> tuple[str, ...]:
+    return ("flight", "replay") if settings.run.replay else ("flight",)
+
+
+def _failed(seg: Segment, lin, settings: Settings, issue: Issue) -> SegmentResult:
+    est = [build.failed_estimate(s, m, issue) for s in _sources(settings) for m in METHODS]
+    return SegmentResult(segment=build.segment_info(seg), failed=issue.detail, linear=lin, estimates=est)
+
+
+def _replay(flight: Flight, aircraft: Aircraft, seg: Segment, lin_sp, w, settings: Settings) -> dict:
+    """The segment's recorded stick through the design model at its flight condition."""
+    from .sim import SimConfig, simulate_closed_loop
+
+    # the design model at this flight condition, the recorded stick about its trim, the
+    # simulator's default sensor noise (the ELS's instrumented sensors), still air by default
+    r = settings.run
+    seed = zlib.crc32(f"{flight.flight}:{seg.name}:{r.replay_seed}".encode())
+    rp = simulate_closed_loop(aircraft, lin_sp, gear_down=seg.gear_down, stick=w["stick"] - seg.stick_trim,
+                              mach=seg.mach, alt_ft=seg.alt_ft, config=SimConfig(), rng=np.random.default_rng(seed),
+                              turbulence=r.replay_turbulence, noise=r.replay_noise)
+    return {"p1": rp["p1_deg"], "p2": rp["p2_deg"], "q": rp["q_dps"], "nz": rp["nz_g"]}
+
+
+def _estimate_source(source: str, w: dict, fs: float, input_start_s: float, aircraft: Aircraft, seg: Segment,
+                     lin_sp, settings: Settings, timer: Timer):
+    """Methods I-III on one source; ``(SourceData, estimates, Method III's dense grid)``."""
+    t0 = time.perf_counter()
+    m = settings.methods
+    # Nz is logged total (trim included): the de-biasing of SegmentSignals removes the trim
+    sig = SegmentSignals.from_window(fs=fs, p1=w["p1"], p2=w["p2"], q=w["q"], nz=w["nz"],
+                                     input_start_s=input_start_s, config=m.spectrum)
+    sp, results = run_methods(sig, aircraft, x0=lin_sp, gear_down=seg.gear_down, config=m)
+    timer.add("methods", t0)
+    fit = results[2].fit
+    ests = []
+    for r in results:
+        plant = None
+        if r.fit is not None:  # the fitted model's q/P2 and Nz/P2 on the dense grid (Fig. 8)
+            plant = broken_loop(aircraft, r.fit.x, seg.gear_down).plant_freqresp(r.fit.f_dense_hz)
+        ests.append(build.estimate(source, r, fit_plant=plant))
+    data = SourceData(source=source, window=build.signals(w), spectra=build.spectra(sp, fit))
+    return data, ests, results[2].f_hz, sp
+
+
+def _quality(seg: Segment, w: dict, fs: float, lin, flight_spectra, settings: Settings) -> SegmentQuality:
+    return grade_segment(seg.name, t=w["time_s"], stick=w["stick"], p1=w["p1"], p2=w["p2"], fs=fs,
+                         start_s=seg.start_s, end_s=seg.end_s, config=settings.quality, methods=settings.methods,
+                         bins=(flight_spectra.q_bins, flight_spectra.nz_bins),
+                         wgc_hz=lin.wgc_hz, wpc_hz=lin.wpc_hz)
+
+
+def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, settings: Settings,
+                    timer: Timer) -> SegmentOutcome:
+    """Linear-model margins, input quality, Methods I-III on flight data and replay for one segment."""
+    lin_sp = aircraft.model_at(seg.mach, seg.alt_ft, seg.gear_down)
+    t0 = time.perf_counter()
+    lin_loop = broken_loop(aircraft, lin_sp, seg.gear_down)
+    lin_m = loop_margins(lin_loop, zone=settings.methods.zone)
+    timer.add("linear", t0)
+    lin = build.linear(lin_sp.as_dict(), lin_m)
+    bad = seg.problem or flight.span_is_clean(seg.win_start_s, seg.win_end_s)
+    if bad:
+        if bad.startswith(f"{flight.path}: "):  # the row is in this flight's file already
+            bad = bad[len(f"{flight.path}: "):]
+        return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.BAD_DATA, bad)), failed=bad)
+    w = window(flight, seg)
+    if len(w["time_s"]) < MIN_WINDOW_SAMPLES:
+        why = f"{len(w['time_s'])} samples in the window (need {MIN_WINDOW_SAMPLES})"
+        return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.TOO_SHORT, why)), failed=why)
+    try:
+        return _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, lin_m, settings, timer)
+    except SegmentError as exc:
+        issue = Issue(Status(exc.status), str(exc))
+        return SegmentOutcome(seg, _failed(seg, lin, settings, issue), failed=str(exc))
+
+
+def _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, lin_m, settings: Settings, timer: Timer) -> SegmentOutcome:
+    fs = flight.sample_rate_hz
+    input_start = seg.start_s - seg.win_start_s
+    t0 = time.perf_counter()
+    flight_sig = SegmentSignals.from_window(fs=fs, p1=w["p1"], p2=w["p2"], q=w["q"], nz=w["nz"],
+                                            input_start_s=input_start, config=settings.methods.spectrum)
+    q = _quality(seg, w, fs, lin_m, segment_spectra(flight_sig, settings.methods), settings)
+    timer.add("quality", t0)
+    sources, estimates, f_dense = [], [], None
+    windows = {"flight": w}
+    if settings.run.replay:
+        t0 = time.perf_counter()
+        windows["replay"] = _replay(flight, aircraft, seg, lin_sp, w, settings)
+        timer.add("replay", t0)
+    for source, sw in windows.items():
+        data, ests, f_dense, _ = _estimate_source(source, sw, fs, input_start, aircraft, seg, lin_sp, settings,
+                                                  timer)
+        sources.append(data)
+        estimates += ests
+    hq, hn = lin_loop.plant_freqresp(f_dense)
+    lin = build.linear(lin_sp.as_dict(), lin_m, f_hz=f_dense, beta=lin_loop.freqresp(f_dense), H_q=hq, H_nz=hn)
+    res = SegmentResult(segment=build.segment_info(seg), linear=lin, quality=build.quality(q), sources=sources,
+                        estimates=estimates)
+    return SegmentOutcome(seg, res, quality=q)
+
+
+__all__ = ["analyse_segment", "SegmentOutcome", "Timer", "window", "WINDOW_CHANNELS"]

@@ -1,0 +1,98 @@
+"""The fixed status vocabulary of a margin estimate.
+
+A status is a set of :class:`Issue` s, each a fixed word (:class:`Status`) plus
+details in words.  Its text, the ``status`` column of ``margins.csv``, lists the
+issues most severe first, joined by ``"; "``; ``ok`` alone when none applies::
+
+    internal error: …          a bug (the traceback with --debug)
+    bad data: …                the log cannot support this segment (NaN run, gap, P1 mismatch)
+    too short: …               too little data to identify anything (bins, samples)
+    closed loop unstable       the nominal closed loop is unstable: not a margin
+    no gain crossover          |β| never crosses 0 dB
+    no phase crossover: …      no phase crossover where one is needed
+    noisy: …                   a measured curve with too many crossings
+    on bound: <params>         Method III parameters on their bounds         (qualifier)
+    extrapolated: <margin> at <f> Hz outside <band>                           (qualifier)
+    ok
+
+A margin is *usable* when nothing worse than a qualifier applies, i.e. its
+status starts with ``ok``, ``on bound`` or ``extrapolated`` (DESIGN.md §5).
+The words are produced here and only here; nothing parses them back: code that
+needs to know reads :attr:`Issue.code`.
+"""
+from __future__ import annotations
+
+import enum
+from dataclasses import dataclass
+from typing import Iterable
+
+
+class Status(str, enum.Enum):
+    """Status words, most severe first (the order of the members is the severity)."""
+
+    INTERNAL_ERROR = "internal error"
+    BAD_DATA = "bad data"
+    TOO_SHORT = "too short"
+    CLOSED_LOOP_UNSTABLE = "closed loop unstable"
+    NO_GAIN_CROSSOVER = "no gain crossover"
+    NO_PHASE_CROSSOVER = "no phase crossover"
+    NOISY = "noisy"
+    ON_BOUND = "on bound"
+    EXTRAPOLATED = "extrapolated"
+    OK = "ok"
+
+    @property
+    def severity(self) -> int:
+        """0 for the most severe; larger is milder."""
+        return _ORDER[self]
+
+    @property
+    def qualifier(self) -> bool:
+        """True for the words that qualify a usable margin (on bound, extrapolated)."""
+        return self in (Status.ON_BOUND, Status.EXTRAPOLATED)
+
+
+_ORDER = {s: i for i, s in enumerate(Status)}
+
+
+@dataclass(frozen=True)
+class Issue:
+    """One entry of a status: a fixed word and its details in words."""
+
+    code: Status  #: the fixed word
+    detail: str = ""  #: details, e.g. the parameters on bound or the reason of bad data
+
+    @property
+    def text(self) -> str:
+        return f"{self.code.value}: {self.detail}" if self.detail else self.code.value
+
+
+def ordered(issues: Iterable[Issue]) -> tuple[Issue, ...]:
+    """The issues most severe first (stable among equals), ``OK`` entries dropped, duplicates once."""
+    seen, out = set(), []
+    for i in sorted(issues, key=lambda i: i.code.severity):
+        if i.code is Status.OK or i in seen:
+            continue
+        seen.add(i)
+        out.append(i)
+    return tuple(out)
+
+
+def status_text(issues: Iterable[Issue]) -> str:
+    """The status column: issues most severe first joined by ``"; "``, or ``"ok"``."""
+    iss = ordered(issues)
+    return "; ".join(i.text for i in iss) if iss else Status.OK.value
+
+
+def usable(issues: Iterable[Issue]) -> bool:
+    """True when nothing worse than a qualifier applies."""
+    return all(i.code.qualifier for i in ordered(issues))
+
+
+def headline(issues: Iterable[Issue]) -> Status:
+    """The most severe word (``OK`` when none)."""
+    iss = ordered(issues)
+    return iss[0].code if iss else Status.OK
+
+
+__all__ = ["Status", "Issue", "ordered", "status_text", "usable", "headline"]

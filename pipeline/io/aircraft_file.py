@@ -1,0 +1,243 @@
+"""Aircraft definition files ``<aircraft_dir>/<name>.toml``: their schema and :func:`load_aircraft`.
+
+The contract is DESIGN.md §5 (``docs/aircraft.md`` in the project's words).
+The file is validated by the one validator of the product
+(:func:`pipeline.io.toml.validate_model`): a missing key, a misspelt key (with a
+"did you mean" hint), a wrong type or an inconsistent table is an
+:class:`~pipeline.errors.AircraftConfigError` naming the file and the key.  The
+free-form tables ``[aircraft]`` (title, notes), ``[simulator]`` and ``[methods]``
+are kept for other tools and not checked.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from pydantic import Field, field_validator, model_validator
+
+from ..errors import AircraftConfigError
+from ..model.aircraft import (PARAM_NAMES, Aircraft, Bounds, Controller, ModelTable, TransferFunction)
+from .toml import Section, read_toml, validate_model
+
+Coeffs = tuple[float, ...]
+
+
+def _finite(v: tuple[float, ...]) -> tuple[float, ...]:
+    if not v:
+        raise ValueError("must be a non-empty list of numbers")
+    if not all(math.isfinite(c) for c in v):
+        raise ValueError(f"must hold finite numbers, got {list(v)}")
+    return v
+
+
+class TransferFunctionTable(Section):
+    """A transfer function: coefficients in descending powers of s (or z at the FCS rate)."""
+
+    num: Coeffs
+    """Numerator coefficients."""
+    den: Coeffs
+    """Denominator coefficients (leading one non-zero)."""
+    domain: Literal["s", "z"] | None = None
+    """``"s"`` (continuous) or ``"z"`` (discrete at the FCS rate)."""
+
+    _coeffs = field_validator("num", "den")(_finite)
+
+    @model_validator(mode="after")
+    def _proper(self):
+        if self.den[0] == 0:
+            raise ValueError("den: leading coefficient is zero")
+        if len(self.num) > len(self.den):
+            raise ValueError("improper (num longer than den)")
+        return self
+
+    def tf(self, default_domain: str | None) -> TransferFunction:
+        return TransferFunction(self.num, self.den, self.domain or default_domain)
+
+
+class FeedbackPaths(Section):
+    """The controller of one undercarriage configuration (negative feedback, DESIGN.md §2)."""
+
+    q: TransferFunctionTable
+    """Pitch-rate path, deg of P2 per deg/s; ``domain`` required."""
+    nz: TransferFunctionTable
+    """Normal-acceleration path, deg of P2 per g; ``domain`` required."""
+
+    @model_validator(mode="after")
+    def _domains(self):
+        for n in ("q", "nz"):
+            if getattr(self, n).domain is None:
+                raise ValueError(f"{n}.domain must be \"s\" or \"z\"")
+        return self
+
+
+class ShortPeriodTable(Section):
+    """The short-period look-up table of one configuration (rows: Mach, columns: altitude)."""
+
+    mach: Coeffs
+    """Mach breakpoints, strictly increasing (at least 2)."""
+    alt_ft: Coeffs
+    """Altitude breakpoints, ft, strictly increasing (at least 2)."""
+    K_q: tuple[Coeffs, ...]
+    """Pitch-rate gain, (deg/s)/deg."""
+    z_th2: tuple[Coeffs, ...]
+    """Pitch-rate numerator zero, 1/s."""
+    a: tuple[Coeffs, ...]
+    """2 zeta w_n, 1/s."""
+    b: tuple[Coeffs, ...]
+    """w_n², 1/s² (negative: unstable)."""
+    K_nz: tuple[Coeffs, ...]
+    """Normal-acceleration gain at the CG, g/deg."""
+    z_h2: tuple[Coeffs, ...]
+    """First Nz numerator zero, 1/s."""
+    z_h3: tuple[Coeffs, ...]
+    """Second Nz numerator zero, 1/s."""
+
+    @model_validator(mode="after")
+    def _shapes(self):
+        for name in ("mach", "alt_ft"):
+            ax = np.array(getattr(self, name))
+            if len(ax) < 2 or np.any(np.diff(ax) <= 0) or not np.all(np.isfinite(ax)):
+                raise ValueError(f"{name} must be strictly increasing with >= 2 points")
+        shape = (len(self.mach), len(self.alt_ft))
+        for n in PARAM_NAMES:
+            rows = getattr(self, n)
+            if len(rows) != shape[0] or any(len(r) != shape[1] for r in rows):
+                got = (len(rows), len(rows[0]) if rows else 0)
+                raise ValueError(f"{n} has shape {got}, expected (len(mach), len(alt_ft)) = {shape}")
+            if not np.all(np.isfinite(np.array(rows))):
+                raise ValueError(f"{n} has non-finite entries")
+        return self
+
+    def table(self) -> ModelTable:
+        return ModelTable(np.array(self.mach), np.array(self.alt_ft),
+                          {n: np.array(getattr(self, n), dtype=float) for n in PARAM_NAMES})
+
+
+class ControllerTables(Section):
+    """The controller per undercarriage configuration."""
+
+    gear_up: FeedbackPaths
+    """Controller with the undercarriage up."""
+    gear_down: FeedbackPaths
+    """Controller with the undercarriage down."""
+
+
+class ModelTables(Section):
+    """The short-period tables per undercarriage configuration."""
+
+    gear_up: ShortPeriodTable
+    """Short-period table with the undercarriage up."""
+    gear_down: ShortPeriodTable
+    """Short-period table with the undercarriage down."""
+
+
+class FcsTable(Section):
+    """The flight-control computer."""
+
+    sample_rate_hz: float = Field(gt=0)
+    """FCS rate, Hz."""
+    delay_s: float = Field(ge=0)
+    """Computation delay between P2 and the actuator, s (0.008 on the paper's aircraft)."""
+
+
+class SensorTable(Section):
+    """The sensors."""
+
+    nz_offset_m: float
+    """Accelerometer distance ahead of the CG (x_s of eq. 4), m."""
+
+
+class BoundsTable(Section):
+    """Method III's bound rules (DESIGN.md §3); the paper's by default."""
+
+    lower_factor: float = Bounds.lower_factor
+    """Lower bound = lower_factor · x0 (sign-aware) for K_q, z_th2, a, K_nz, z_h2, z_h3."""
+    upper_factor: float = Bounds.upper_factor
+    """Upper bound = upper_factor · x0 (sign-aware)."""
+    b_scale: float = Bounds.b_scale
+    """b bounds are b_scale · b0 + b_lower_offset … b_scale · b0 + b_upper_offset."""
+    b_lower_offset: float = Bounds.b_lower_offset
+    """Paper: b0/3 − 3."""
+    b_upper_offset: float = Bounds.b_upper_offset
+    """Paper: b0/3 + 17."""
+
+
+class AircraftFile(Section):
+    """An aircraft TOML file (DESIGN.md §5)."""
+
+    aircraft: dict[str, Any] = {}
+    """Free-form description (``title``, notes)."""
+    fcs: FcsTable
+    """Flight-control computer."""
+    sensor: SensorTable
+    """Sensors."""
+    actuator: TransferFunctionTable
+    """Elevon actuator, deg/deg, continuous (from rig tests)."""
+    controller: ControllerTables
+    """Feedback paths per configuration."""
+    stick_filter: TransferFunctionTable
+    """Stick -> P1, deg per stick unit (for simulation and replay)."""
+    model: ModelTables
+    """Short-period look-up tables per configuration."""
+    bounds: BoundsTable = BoundsTable()
+    """Method III's bound rules."""
+    channels: dict[str, str] = {}
+    """Raw log channel name -> contract name."""
+    simulator: dict[str, Any] = {}
+    """Free-form, for other tools."""
+    methods: dict[str, Any] = {}
+    """Free-form, for other tools."""
+
+    @model_validator(mode="after")
+    def _actuator(self):
+        if (self.actuator.domain or "s") != "s":
+            raise ValueError("actuator must be continuous (domain \"s\")")
+        return self
+
+
+def aircraft_path(name_or_path: str | Path, aircraft_dir: str | Path | None = None, *,
+                  name_only: bool = False) -> Path:
+    """``<aircraft_dir>/<name>.toml`` for a name (default directory: the packaged aircraft), or the path itself.
+
+    ``name_only``: ``name_or_path`` is a name (a log's metadata), never a path of its own.
+    """
+    p = Path(name_or_path)
+    if p.suffix == ".toml" and not name_only:
+        return p
+    if aircraft_dir is None:
+        from ..resources import default_aircraft_dir
+
+        aircraft_dir = default_aircraft_dir()
+    return Path(aircraft_dir) / f"{name_or_path}.toml"
+
+
+def load_aircraft(name_or_path: str | Path, aircraft_dir: str | Path | None = None) -> Aircraft:
+    """Read and validate an aircraft TOML.
+
+    Parameters
+    ----------
+    name_or_path
+        A name (``"lca-like"``, looked up as ``<aircraft_dir>/<name>.toml``) or a path.
+    aircraft_dir
+        Directory of aircraft definitions (default: the packaged aircraft).
+
+    Raises
+    ------
+    AircraftConfigError
+        With the file and the offending key in the message.
+    """
+    p = aircraft_path(name_or_path, aircraft_dir)
+    raw = read_toml(p, AircraftConfigError, "aircraft definition")
+    f: AircraftFile = validate_model(raw, AircraftFile, path=p, error=AircraftConfigError)
+    controllers = {c: Controller(q=getattr(f.controller, c).q.tf(None), nz=getattr(f.controller, c).nz.tf(None))
+                   for c in ("gear_up", "gear_down")}
+    return Aircraft(
+        name=p.stem, path=p, sample_rate_hz=f.fcs.sample_rate_hz, delay_s=f.fcs.delay_s,
+        nz_offset_m=f.sensor.nz_offset_m, actuator=f.actuator.tf("s"), controllers=controllers,
+        stick_filter=f.stick_filter.tf("s"), models={c: getattr(f.model, c).table() for c in ("gear_up", "gear_down")},
+        bounds=Bounds(**f.bounds.model_dump()), channel_map=dict(f.channels), raw=raw)
+
+
+__all__ = ["AircraftFile", "load_aircraft", "aircraft_path"]

@@ -1,0 +1,165 @@
+"""The Nichols charts of the report: Figs. 4 and 5 (Methods I and II) and 9, 10 (Method III).
+
+Each function takes a :class:`~pipeline.results.model.SegmentResult` and the
+exclusion zone of the run (``results.settings.methods.zone``) and returns a
+:class:`~matplotlib.figure.Figure`.  The curves are the model's loop responses
+(phase wrapped into [-360, 0) deg); where a curve is missing the reason from
+the model is written on the chart.
+
+A segment figure is its fixed part, ``layout_*()`` (axes, labels, fixed limits),
+and what a segment draws on it, ``fill_*(fig, seg, ...)``; ``fig_*`` is the two
+on a new figure, and :func:`pipeline.report.render.render_all` reuses one layout
+for all the segments of a flight (:class:`pipeline.report.style.Reusable`).
+"""
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from ..estimate.margins import ExclusionZone
+from ..results.model import Crossing, FreqResponse, SegmentResult, ZoneCheck
+from .style import (C_FLIGHT, C_III, C_LB, C_LIN, C_REPLAY, C_UB, C_ZONE, GAIN_LIM_DB, NICHOLS_F_MAX_HZ,
+                    PHASE_LIM_DEG, broken, fresp, has_curve, legend, method_unavailable, new_figure, note, num,
+                    styled, wrap_phase)
+
+_PHASE_TICKS = np.arange(-360, 1, 45)
+_SOURCES = (("flight", C_FLIGHT, "o"), ("replay", C_REPLAY, "s"))
+
+
+# --------------------------------------------------------------------------- the chart and its curves
+
+def nichols_axes(ax, zone: ExclusionZone, *, title: str = "") -> None:
+    """Nichols axes: phase (deg) [-360, 0], gain (dB), the exclusion zone and the critical point."""
+    ph, g = zone.outline()
+    ax.fill(ph, g, color=C_ZONE, alpha=0.55, zorder=0, lw=0.8, ec=C_III, label="exclusion zone")
+    ax.plot([-180], [0], marker="+", color=C_III, ms=9, mew=1.5, zorder=5)
+    ax.set_xlim(*PHASE_LIM_DEG)
+    ax.set_ylim(*GAIN_LIM_DB)
+    ax.set_xticks(_PHASE_TICKS)
+    ax.set_xlabel("phase of β (deg)")
+    ax.set_ylabel("gain of β (dB)")
+    ax.set_title(title)
+
+
+def nichols_line(ax, r: FreqResponse | None, *, f_max: float = NICHOLS_F_MAX_HZ, **kw) -> bool:
+    """A response as a line (broken at phase wraps); False when it has no finite point."""
+    _, g, p = fresp(r, f_max)
+    ok = np.isfinite(g) & np.isfinite(p)
+    if not ok.any():
+        return False
+    x, y = broken(wrap_phase(p[ok]), g[ok])
+    ax.plot(x, y, **kw)
+    return True
+
+
+def nichols_points(ax, r: FreqResponse | None, **kw) -> bool:
+    """A measured response as points; False when it has no finite point."""
+    _, g, p = fresp(r)
+    ok = np.isfinite(g) & np.isfinite(p)
+    if not ok.any():
+        return False
+    ax.plot(wrap_phase(p[ok]), g[ok], ls="none", **kw)
+    return True
+
+
+def crossing_marks(ax, crossings: list[Crossing], *, color: str, label: str, filled: bool) -> None:
+    """The crossings of a loop: ○ gain, ◆ phase (one legend entry)."""
+    first = True
+    for c in crossings:
+        g, p = num(c.gain_db), num(c.phase_deg)
+        if not (np.isfinite(g) and np.isfinite(p)):
+            continue
+        ax.plot(wrap_phase([p])[0], g, ls="none", marker="o" if c.kind == "gain" else "D", ms=5,
+                mfc=color if filled else "none", mec=color, mew=1.0, zorder=6, label=label if first else None)
+        first = False
+
+
+def closest_approach(ax, z: ZoneCheck | None) -> None:
+    """× at the loop's closest approach to the exclusion zone."""
+    if z is None or z.phase_deg is None or z.gain_db is None:
+        return
+    ax.plot(wrap_phase([z.phase_deg])[0], z.gain_db, ls="none", marker="x", ms=7, color="#000", mew=1.3,
+            zorder=7, label="closest approach")
+
+
+# --------------------------------------------------------------------------- Figs. 4, 5
+
+def layout_methods(zone: ExclusionZone | None = None) -> Figure:
+    """The fixed part of Figs. 4, 5: two Nichols charts side by side."""
+    fig = new_figure(7.2, 3.2, left=0.075, right=0.985, bottom=0.13, top=0.92, wspace=0.06)
+    axs = fig.subplots(1, 2, sharey=True)
+    for ax in axs:
+        nichols_axes(ax, zone or ExclusionZone())
+    axs[1].set_ylabel("")
+    return fig
+
+
+def fill_methods(fig: Figure, seg: SegmentResult) -> Figure:
+    """Draw a segment's Methods I and II (flight and replay) and the linear model on :func:`layout_methods`."""
+    for ax, meth, fno in zip(fig.axes, ("I", "II"), ("Fig. 4", "Fig. 5")):
+        kind = "closed loop, P1 and P2" if meth == "I" else "open loop, q and Nz"
+        ax.set_title(f"{fno}  Method {meth} ({kind}): {seg.segment.name}")
+        nichols_line(ax, seg.linear.beta, color=C_LIN, ls="--", lw=1.0, label="linear model")
+        drawn = False
+        for source, col, mk in _SOURCES:
+            e = seg.estimate(source, meth)
+            if e is not None:
+                drawn |= nichols_points(ax, e.beta, marker=mk, ms=2.6, color=col, mfc="none", mew=0.7,
+                                        label=f"Method {meth}, {source}")
+        if not drawn:
+            note(ax, method_unavailable(seg, "flight", meth))
+        legend(ax, loc="upper left", fontsize=6.3)
+    return fig
+
+
+@styled
+def fig_methods_nichols(seg: SegmentResult, *, zone: ExclusionZone | None = None) -> Figure:
+    """Figs. 4 and 5: Method I (closed loop, P1/P2) and Method II (open loop, q and Nz) Nichols
+    plots, flight data and replay, with the linear model for reference."""
+    return fill_methods(layout_methods(zone), seg)
+
+
+# --------------------------------------------------------------------------- Figs. 9, 10
+
+def layout_nichols(zone: ExclusionZone | None = None) -> Figure:
+    """The fixed part of Figs. 9, 10: one Nichols chart."""
+    fig = new_figure(4.6, 3.9, left=0.13, right=0.97, bottom=0.11, top=0.93)
+    nichols_axes(fig.add_subplot(), zone or ExclusionZone())
+    return fig
+
+
+def fill_nichols(fig: Figure, seg: SegmentResult, source: str = "flight") -> Figure:
+    """Draw a segment's Method III loop, the linear and bound models and the crossings on :func:`layout_nichols`."""
+    ax = fig.axes[0]
+    fno, what = ("Fig. 10", "flight data") if source == "flight" else ("Fig. 9", "replay (ELS)")
+    ax.set_title(f"{fno}  Method III, {what}: {seg.segment.name}")
+    lin = seg.linear
+    nichols_line(ax, lin.beta, color=C_LIN, ls="--", lw=1.1, label="linear model")
+    e = seg.estimate(source, "III")
+    if e is not None and e.fit is not None:
+        nichols_line(ax, e.fit.beta_lower, color=C_LB, ls="-.", lw=0.9, label="XLB (lower bounds)")
+        nichols_line(ax, e.fit.beta_upper, color=C_UB, ls=":", lw=1.1, label="XUB (upper bounds)")
+    curve = has_curve(e)
+    if curve:
+        nichols_line(ax, e.beta, color=C_III, lw=1.5, label="Method III")
+        crossing_marks(ax, e.margins.crossings, color=C_III, label="Method III crossings", filled=True)
+    crossing_marks(ax, lin.margins.crossings, color=C_LIN, label="linear-model crossings", filled=False)
+    if curve:
+        closest_approach(ax, e.margins.zone)
+        if not e.usable:  # drawn, but not a margin to rely on: say why
+            note(ax, f"Method III: {e.status}", loc="lower left")
+    else:
+        note(ax, method_unavailable(seg, source, "III"), loc="lower left")
+    legend(ax, loc="upper left", fontsize=6.0, ncols=2, framealpha=0.9)
+    return fig
+
+
+@styled
+def fig_nichols(seg: SegmentResult, source: str = "flight", *, zone: ExclusionZone | None = None) -> Figure:
+    """Figs. 9 (replay) and 10 (flight data): the broken loop from Method III, the linear model,
+    the XLB / XUB bound models, the exclusion zone and the crossings."""
+    return fill_nichols(layout_nichols(zone), seg, source)
+
+
+__all__ = ["nichols_axes", "nichols_line", "nichols_points", "crossing_marks", "closest_approach",
+           "layout_methods", "fill_methods", "fig_methods_nichols", "layout_nichols", "fill_nichols", "fig_nichols"]

@@ -1,0 +1,278 @@
+"""The report's figures of signals and spectra: Figs. 1 (envelope), A1 (input quality), 6, 7
+(Fourier transforms) and 8 (q and Nz responses).
+
+Each function takes the typed results (:class:`~pipeline.results.model.FlightResults`
+or one :class:`~pipeline.results.model.SegmentResult`) and returns a
+:class:`~matplotlib.figure.Figure`.  Nothing is computed beyond unit conversion
+(dB re a peak, phase wrapped into [-360, 0) deg); the fitted ideal 3-2-1-1 is
+drawn from its fitted switching instants and levels.  A segment without data for
+a figure gets the figure with the reason (from the model) written on it.
+
+A segment figure is its fixed part, ``layout_*()`` (axes, labels, fixed limits),
+and what a segment draws on it, ``fill_*(fig, seg, ...)``; ``fig_*`` is the two
+on a new figure, and :func:`pipeline.report.render.render_all` reuses one layout
+for all the segments of a flight (:class:`pipeline.report.style.Reusable`).
+"""
+from __future__ import annotations
+
+import numpy as np
+from matplotlib.figure import Figure
+
+from ..results.model import FlightResults, IdealFit, Quality, SegmentResult, Signals, Spectra
+from .style import (C_FLIGHT, C_III, C_LIN, C_REPLAY, C_UNUSED, PHASE_TICKS_DEG, RESPONSE_F_MAX_HZ, arr, broken,
+                    db, freq_axis_max, fresp, legend, method_unavailable, new_figure, note, num, peak, styled,
+                    unavailable, wrap_phase)
+
+#: levels of the ideal 3-2-1-1 between its switching instants, in units of its amplitude
+_IDEAL_LEVELS = np.array([0.0, 1.0, -1.0, 1.0, -1.0, 0.0])
+
+
+# --------------------------------------------------------------------------- Fig. 1
+
+@styled
+def fig_envelope(results: FlightResults) -> Figure:
+    """Fig. 1: the flight's test points in the envelope (Mach vs altitude), gear up / down marked."""
+    fig = new_figure(5.6, 3.3, left=0.1, right=0.97, bottom=0.13, top=0.92)
+    ax = fig.add_subplot()
+    labelled = set()
+    for seg in results.segments:
+        g = seg.segment
+        if g.mach is None or g.alt_ft is None:
+            continue
+        down = g.gear_down
+        lab = None if down in labelled else ("undercarriage down (∇)" if down else "undercarriage up (*)")
+        labelled.add(down)
+        h_kft = g.alt_ft / 1000.0
+        ax.plot(g.mach, h_kft, ls="none", marker="v" if down else "*", ms=9 if down else 11,
+                mfc="none" if down else C_FLIGHT, mec=C_REPLAY if down else C_FLIGHT, mew=1.4, label=lab)
+        ax.annotate(g.name.split("_")[-1], (g.mach, h_kft), xytext=(5, 5), textcoords="offset points", fontsize=7)
+    ax.set_xlabel("Mach number")
+    ax.set_ylabel("pressure altitude (kft)")
+    ax.set_title(f"Flight {results.flight}: 3-2-1-1 test points in the envelope")
+    ax.set_xlim(0.2, 1.0)
+    ax.set_ylim(0, 45)
+    if labelled:
+        legend(ax, loc="upper left")
+    else:
+        note(ax, "no segments labelled")
+    return fig
+
+
+# --------------------------------------------------------------------------- Fig. A1
+
+def _ideal_steps(fit: IdealFit, t: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+    """The fitted ideal as a staircase (x, y) over the times ``t``; None when the fit has no switches."""
+    s = arr(fit.ideal_switch_s)
+    if s.size != 5 or not np.isfinite(s).all() or fit.amplitude is None or not t.size:
+        return None
+    x = np.concatenate([[min(t[0], s[0])], s, [max(t[-1], s[-1])]])
+    y = num(fit.offset or 0.0) + fit.amplitude * _IDEAL_LEVELS
+    return x, np.append(y, y[-1])
+
+
+def _stick_panel(ax, ax2, w: Signals, q: Quality) -> None:
+    """Pilot stick and the fitted ideal (left axis), P1 (right axis)."""
+    t = arr(w.time_s)
+    t0 = t[0] if t.size else 0.0
+    ax.plot(t - t0, arr(w.stick), color=C_FLIGHT, lw=1.0, label="pilot stick")
+    steps = _ideal_steps(q.stick_fit, t)
+    if steps is not None:
+        ax.step(steps[0] - t0, steps[1], where="post", color=C_LIN, lw=1.0, ls="--",
+                label=f"ideal, T = {num(q.stick_fit.pulse_s):.2f} s")
+    ax2.plot(t - t0, arr(w.p1), color=C_REPLAY, lw=0.8, alpha=0.8, label="P1 (deg, right)")
+    h1, l1 = ax.get_legend_handles_labels()
+    h2, l2 = ax2.get_legend_handles_labels()
+    legend(ax, h1 + h2, l1 + l2, loc="upper right", fontsize=6.3)
+
+
+def _quality_spectra_panel(ax, q: Quality) -> None:
+    """Normalised spectra of the ideal, the stick, P1 and P2, with the crossover frequencies."""
+    f = arr(q.f_hz)
+    for y, lab, col, ls in ((q.ideal_db, "ideal 3-2-1-1", C_LIN, "--"), (q.stick_db, "pilot stick", C_FLIGHT, "-"),
+                            (q.p1_db, "P1 (after stick filter)", C_REPLAY, "-"), (q.p2_db, "P2", "#777777", ":")):
+        y = arr(y)
+        if f.size and y.size == f.size:
+            ax.plot(f, y, color=col, ls=ls, lw=1.0, label=lab)
+    for e, lab in ((q.excitation_gc, "ω_gc"), (q.excitation_pc, "ω_pc")):
+        if e.f_hz is not None:
+            ax.axvline(e.f_hz, color="#999", lw=0.8, ls="-.")
+            ax.text(e.f_hz, 1.0, f" {lab}", transform=ax.get_xaxis_transform(), fontsize=6.5, va="top",
+                    ha="left", color="#555")
+    ax.set_xlim(0, freq_axis_max(f))
+    legend(ax, loc="lower left", fontsize=6.3, ncols=2)
+
+
+def layout_input_quality() -> Figure:
+    """The fixed part of Fig. A1: stick and P1 against time (left), normalised spectra (right)."""
+    fig = new_figure(7.2, 2.7, left=0.085, right=0.985, bottom=0.15, top=0.9, wspace=0.5)
+    ax_t, ax_f = fig.subplots(1, 2, width_ratios=[1.15, 1])
+    ax_f.set_title("Fig. A1  normalised Fourier transforms")
+    ax_t.set_xlabel("time from window start (s)")
+    ax_t.set_ylabel("stick (log units)")
+    ax_f.set_xlabel("frequency (Hz)")
+    ax_f.set_ylabel("|X| / max|ideal| (dB)")
+    ax_f.set_ylim(-80, 5)
+    ax2 = ax_t.twinx()
+    ax2.set_ylabel("P1 (deg)", color=C_REPLAY, fontsize=7)
+    ax2.tick_params(axis="y", colors=C_REPLAY, labelsize=6.5)
+    ax2.grid(False)
+    return fig
+
+
+def fill_input_quality(fig: Figure, seg: SegmentResult) -> Figure:
+    """Draw a segment's stick, fitted ideal, P1 and their spectra on :func:`layout_input_quality`."""
+    ax_t, ax_f, ax2 = fig.axes
+    ax_t.set_title(f"Fig. A1  {seg.segment.name}: pitch stick vs ideal 3-2-1-1")
+    sd = seg.source_data("flight")
+    if seg.quality is None or sd is None or sd.window.time_s is None:
+        why = unavailable(seg) if seg.failed or sd is None else "not available: input quality not graded"
+        note(ax_t, why)
+        note(ax_f, why)
+        ax2.set_visible(False)
+        return fig
+    _stick_panel(ax_t, ax2, sd.window, seg.quality)
+    _quality_spectra_panel(ax_f, seg.quality)
+    return fig
+
+
+@styled
+def fig_input_quality(seg: SegmentResult) -> Figure:
+    """Fig. A1: pilot stick vs the fitted ideal 3-2-1-1 (time), and their normalised spectra."""
+    return fill_input_quality(layout_input_quality(), seg)
+
+
+# --------------------------------------------------------------------------- Figs. 6, 7
+
+_SPECTRA_ROWS = (("q", "q", "Fig. 6", "deg/s/deg"), ("nz", "Nz", "Fig. 7", "g/deg"))
+
+
+def _spectra_row(axs, sp: Spectra, key: str, lab: str, cutoff_db: float) -> None:
+    """One row of Figs. 6/7: P2 and q (Nz) in dB re |P2|'s peak, |q/P2| (|Nz/P2|) and its phase."""
+    a_sp, a_g, a_p = axs
+    f = arr(sp.f_hz)
+    ref = peak(sp.p2)
+    a_sp.plot(f, db(sp.p2, ref), color=C_FLIGHT, lw=1.0, label="P2")
+    a_sp.plot(f, db(getattr(sp, key), ref), color=C_REPLAY, lw=1.0, label=lab)
+    a_sp.axhline(cutoff_db, color="k", ls=":", lw=1.0, label=f"cut-off {cutoff_db:g} dB")
+    legend(a_sp, loc="upper right", fontsize=6)
+    hf, hg, hp = fresp(getattr(sp, f"H_{key}"))
+    used = np.asarray(getattr(sp, f"{key}_bins"), dtype=bool)
+    if hf.size and used.size == hf.size:
+        hp = wrap_phase(hp)
+        off = dict(ls="none", marker="o", ms=2.2, mfc="none", color=C_UNUSED, mew=0.6)
+        on = dict(ls="none", marker="o", ms=2.4, color=C_FLIGHT)
+        a_g.plot(hf[~used], hg[~used], label="below cut-off", **off)
+        a_g.plot(hf[used], hg[used], label="used in fit", **on)
+        a_p.plot(hf[~used], hp[~used], **off)
+        a_p.plot(hf[used], hp[used], **on)
+        legend(a_g, loc="lower left", fontsize=6)
+    for a in axs:
+        a.set_xlim(0, freq_axis_max(f))
+
+
+def layout_spectra() -> Figure:
+    """The fixed part of Figs. 6, 7: spectra, gain and phase of q/P2 (top row) and Nz/P2 (bottom row)."""
+    fig = new_figure(7.2, 4.0, left=0.075, right=0.985, bottom=0.095, top=0.935, wspace=0.34, hspace=0.36)
+    axs = fig.subplots(2, 3)
+    for r, (_, lab, _, unit) in enumerate(_SPECTRA_ROWS):
+        a_sp, a_g, a_p = axs[r]
+        a_g.set_title(f"|{lab}/P2|")
+        a_p.set_title(f"phase of {lab}/P2")
+        a_sp.set_ylabel("dB re peak of |P2|")
+        a_g.set_ylabel(f"gain (dB, {unit})")
+        a_p.set_ylabel("phase (deg)")
+        a_sp.set_ylim(-80, 45)
+        a_p.set_ylim(-360, 0)
+        a_p.set_yticks(PHASE_TICKS_DEG)
+        if r == 1:
+            for a in axs[r]:
+                a.set_xlabel("frequency (Hz)")
+    return fig
+
+
+def fill_spectra(fig: Figure, seg: SegmentResult, source: str = "flight", *, q_cutoff_db: float = -35.0,
+                 nz_cutoff_db: float = -20.0) -> Figure:
+    """Draw a segment's spectra and measured responses on :func:`layout_spectra`."""
+    cut = {"q": q_cutoff_db, "nz": nz_cutoff_db}
+    sd = seg.source_data(source)
+    for r, (key, lab, fno, _) in enumerate(_SPECTRA_ROWS):
+        row = fig.axes[3 * r:3 * r + 3]
+        row[0].set_title(f"{fno}  P2 and {lab} spectra ({source})")
+        if sd is None:
+            for a in row:
+                note(a, unavailable(seg, source))
+            continue
+        _spectra_row(row, sd.spectra, key, lab, cut[key])
+    return fig
+
+
+@styled
+def fig_spectra(seg: SegmentResult, source: str = "flight", *, q_cutoff_db: float = -35.0,
+                nz_cutoff_db: float = -20.0) -> Figure:
+    """Figs. 6 and 7: Fourier transforms of P2 and q (top) / Nz (bottom) in dB re P2's peak with the
+    cut-off lines, the ratio |q/P2| (|Nz/P2|) and its phase."""
+    return fill_spectra(layout_spectra(), seg, source, q_cutoff_db=q_cutoff_db, nz_cutoff_db=nz_cutoff_db)
+
+
+# --------------------------------------------------------------------------- Fig. 8
+
+def _response_column(a_g, a_p, seg: SegmentResult, source: str, key: str) -> None:
+    """One column of Fig. 8: the linear model and Method III (lines), Method II (points)."""
+    sd, e = seg.source_data(source), seg.estimate(source, "III")
+    fit = e.fit if e is not None else None
+    for r, col, lw, lab, ls in ((getattr(seg.linear, key), C_LIN, 1.0, "linear model", "--"),
+                                (getattr(fit, key) if fit is not None else None, C_III, 1.3, "Method III", "-")):
+        f, g, p = fresp(r, RESPONSE_F_MAX_HZ)
+        if f.size:
+            a_g.plot(f, g, color=col, ls=ls, lw=lw, label=lab)
+            x, y = broken(wrap_phase(p), f)
+            a_p.plot(y, x, color=col, ls=ls, lw=lw)
+    if sd is None:
+        note(a_g, unavailable(seg, source))
+        return
+    f, g, p = fresp(getattr(sd.spectra, key))
+    pts = dict(ls="none", marker="o", ms=2.4, mfc="none", mew=0.7, color=C_FLIGHT)
+    a_g.plot(f, g, label="Method II", **pts)
+    a_p.plot(f, wrap_phase(p), **pts)
+    if fit is None:
+        note(a_g, f"Method III: {e.status}" if e is not None else method_unavailable(seg, source, "III"),
+             loc="lower left")
+
+
+_RESPONSES = (("H_q", "q/P2 (deg/s/deg)"), ("H_nz", "Nz/P2 (g/deg)"))
+
+
+def layout_freq_response() -> Figure:
+    """The fixed part of Fig. 8: gain (top) and phase (bottom) of q/P2 (left) and Nz/P2 (right)."""
+    fig = new_figure(7.2, 3.6, left=0.075, right=0.985, bottom=0.11, top=0.925, wspace=0.2, hspace=0.08)
+    axs = fig.subplots(2, 2, sharex=True)
+    for c in range(2):
+        a_g, a_p = axs[0, c], axs[1, c]
+        a_g.set_ylabel("gain (dB)")
+        a_p.set_ylabel("phase (deg)")
+        a_p.set_xlabel("frequency (Hz)")
+        a_p.set_ylim(-360, 0)
+        a_p.set_yticks(PHASE_TICKS_DEG)
+        a_p.set_xlim(0, 5.0)
+    return fig
+
+
+def fill_freq_response(fig: Figure, seg: SegmentResult, source: str = "flight") -> Figure:
+    """Draw a segment's q/P2 and Nz/P2 responses on :func:`layout_freq_response`."""
+    (g_q, g_nz, p_q, p_nz) = fig.axes
+    for a_g, a_p, (key, lab) in ((g_q, p_q, _RESPONSES[0]), (g_nz, p_nz, _RESPONSES[1])):
+        a_g.set_title(f"Fig. 8  {lab}: {seg.segment.name} ({source})")
+        _response_column(a_g, a_p, seg, source, key)
+        legend(a_g, loc="upper right", fontsize=6.3)
+    return fig
+
+
+@styled
+def fig_freq_response(seg: SegmentResult, source: str = "flight") -> Figure:
+    """Fig. 8: q/P2 and Nz/P2 frequency responses: Method II (points), Method III and the linear
+    model (lines)."""
+    return fill_freq_response(layout_freq_response(), seg, source)
+
+
+__all__ = ["fig_envelope", "layout_input_quality", "fill_input_quality", "fig_input_quality", "layout_spectra",
+           "fill_spectra", "fig_spectra", "layout_freq_response", "fill_freq_response", "fig_freq_response"]

@@ -1,0 +1,242 @@
+"""What the report's tables show, read from the typed results (no formatting, no templating).
+
+Every function here takes the :class:`~pipeline.results.model.FlightResults`
+(or one of its records) and returns plain values for the templates: numbers
+stay numbers (``None`` where missing), printed later by the template's ``num``
+filter (:func:`pipeline.results.fmt.number`), so the HTML and the PDF show the
+digits of ``margins.csv``.  The rows of the methods and summary tables are the
+rows of ``margins.csv`` themselves (:func:`pipeline.results.table.row`).  The
+only arithmetic is the estimate - linear differences of the margin tables and
+the paper's sign convention (-gm_db).
+
+Statuses are the estimates' status words; an ``ok`` gets its plain meaning, a
+``noisy`` curve the warning that its margin is indicative only; both decided
+from :attr:`Estimate.issues` (:class:`~pipeline.estimate.status.Status` codes),
+never by parsing the words.
+"""
+from __future__ import annotations
+
+from ..estimate.margins import ExclusionZone
+from ..estimate.status import Status
+from ..results import fmt
+from ..results.model import Estimate, FileRef, FlightResults, MarginSet, Quality, SegmentResult
+from ..results.table import row as csv_row
+from ..settings import Settings
+
+#: the sources of a segment, in report order
+SOURCES = ("flight", "replay")
+#: rows of the margin tables (Tables 2-5): (label, MarginSet field, its flag field or None)
+MARGIN_ROWS = [
+    ("upper gain margin gm_db (dB)", "gm_db", "gm_flag"),
+    ("  at phase crossover wpc (Hz)", "wpc_hz", None),
+    ("lower gain margin gm_lower_db (dB)", "gm_lower_db", "gm_lower_flag"),
+    ("  at lower phase crossover (Hz)", "wpc_lower_hz", None),
+    ("phase margin pm_deg (deg)", "pm_deg", "pm_flag"),
+    ("  at gain crossover wgc (Hz)", "wgc_hz", None),
+]
+#: the per-margin qualification flags of a MarginSet: (field, the margin it qualifies)
+FLAG_FIELDS = (("gm_flag", "gm_db"), ("gm_lower_flag", "gm_lower_db"), ("pm_flag", "pm_deg"))
+
+
+# --------------------------------------------------------------------------- small helpers
+
+def diff(a: float | None, b: float | None) -> float | None:
+    """a - b, None when either is missing."""
+    return None if a is None or b is None else a - b
+
+
+def neg(a: float | None) -> float | None:
+    return None if a is None else -a
+
+
+def status_words(e: Estimate | None) -> str:
+    """An estimate's status for the reader: its status words, with the meaning of ``ok`` and a
+    warning on a noisy curve (from its issue codes)."""
+    if e is None:
+        return "not run"
+    codes = {i.code for i in e.issues}
+    if not codes:
+        return ("ok: margins of the fitted short-period model" if e.method == "III"
+                else "ok: one crossing of each kind")
+    if Status.NOISY in codes:
+        return f"{e.status} (the smallest margin is shown; indicative only)"
+    return e.status
+
+
+def margin_flags(m: MarginSet) -> list[str]:
+    """The non-empty per-margin flags, e.g. ``gm_db: extrapolated: …``."""
+    return [f"{name}: {getattr(m, f)}" for f, name in FLAG_FIELDS if getattr(m, f)]
+
+
+def stability_words(stable: bool | None) -> str | None:
+    """Nominal closed-loop stability in words (None: not determined)."""
+    return None if stable is None else ("stable" if stable else "unstable")
+
+
+# --------------------------------------------------------------------------- title block
+
+def requirement(zone: ExclusionZone) -> str:
+    return (f"{zone.shape} about (−180°, 0 dB): ±{fmt.number(zone.gain_db, 'gain_db')} dB, "
+            f"±{fmt.number(zone.phase_deg, 'phase_deg')}°; β must stay outside")
+
+
+def _bounds_row(aircraft) -> tuple[str, str]:
+    b = getattr(aircraft, "bounds", None)
+    if b is None:
+        return "bounds rules (XLB … XUB)", "from the aircraft file (see the XLB / XUB rows per segment)"
+    f = lambda x: fmt.number(x, "factor")  # noqa: E731
+    return ("bounds rules (XLB … XUB)",
+            f"{f(b.lower_factor)}·x0 … {f(b.upper_factor)}·x0 (sign-aware) for K_q z_θ2 a K_nz z_h2 z_h3; b: "
+            f"{f(b.b_scale)}·b0 {f(b.b_lower_offset)} … {f(b.b_scale)}·b0 + {f(b.b_upper_offset)}")
+
+
+def config_rows(settings: Settings, aircraft) -> list[tuple[str, str]]:
+    """The configuration table: the settings used (and the aircraft's bound rules)."""
+    m, sp, r = settings.methods, settings.methods.spectrum, settings.run
+    lo, hi = sp.band_hz
+    replay = "off"
+    if r.replay:
+        replay = (f"on; sensor noise {'on' if r.replay_noise else 'off'}, turbulence "
+                  f"{'on' if r.replay_turbulence else 'off'}, seed {r.replay_seed}")
+    return [
+        ("band", f"{fmt.number(lo, 'band_hz')} – {fmt.number(hi, 'band_hz')} Hz"),
+        ("transform", f"{sp.method}, {sp.n_freq} frequencies (zoom methods); "
+                      f"trim = mean over {fmt.number(sp.trim_s, 'trim_s')} s before the input"),
+        ("cut-offs (dB re peak of |P2|)", f"q: {fmt.number(m.q_cutoff_db, 'q_cutoff_db')} dB, "
+                                          f"Nz: {fmt.number(m.nz_cutoff_db, 'nz_cutoff_db')} dB; "
+                                          f"at least {m.min_bins} bins each"),
+        ("Method III fit", f"{'weighted' if m.weighted else 'unweighted'} least squares, "
+                           f"at most {m.max_nfev} evaluations"),
+        _bounds_row(aircraft),
+        ("exclusion zone", requirement(m.zone)),
+        ("replay", replay),
+    ]
+
+
+def _file(role: str, ref: FileRef | None, absent: str) -> dict:
+    return {"role": role, "path": ref.path if ref else absent, "sha256": ref.sha256 if ref else ""}
+
+
+def meta(results: FlightResults, aircraft) -> dict:
+    """The title block: flight, aircraft, software, and every input file with its SHA-256."""
+    p = results.provenance
+    return {
+        "flight": results.flight, "aircraft": results.aircraft or getattr(aircraft, "name", ""),
+        "date": "not recorded",  # the results model records no log date
+        "software": p.software, "version": p.version, "commit": p.commit,
+        "input_file": p.input.path, "sha256": p.input.sha256, "sample_rate_hz": results.sample_rate_hz,
+        "files": [_file("flight log", p.input, ""), _file("aircraft", p.aircraft_file, ""),
+                  _file("settings", p.settings_file, "built-in defaults"),
+                  _file("segment overrides", p.overrides_file, "none")],
+    }
+
+
+# --------------------------------------------------------------------------- per segment
+
+def method_rows(seg: SegmentResult) -> list[dict]:
+    """The segment's rows of margins.csv (flight first, then replay), with status words and flags."""
+    out = []
+    for source in SOURCES:
+        for e in seg.estimates:
+            if e.source == source:
+                out.append(csv_row(seg, e) | {"status_words": status_words(e), "flags": margin_flags(e.margins)})
+    return out
+
+
+def margin_table(seg: SegmentResult, source: str) -> dict | None:
+    """Tables 2 / 4: Method III vs the linear model, with the differences, flags, zone check, stability."""
+    e = seg.estimate(source, "III")
+    if e is None and not seg.failed:
+        return None
+    est = e.margins if e is not None else None
+    lin = seg.linear.margins
+    rows = []
+    for label, key, flag in MARGIN_ROWS:
+        v = getattr(est, key) if est is not None else None
+        rows.append({"label": label, "name": key, "est": v, "lin": getattr(lin, key),
+                     "diff": diff(v, getattr(lin, key)),
+                     "flag": getattr(est, flag) if est is not None and flag else ""})
+    stab = (stability_words(est.closed_loop_stable if est is not None else None),
+            stability_words(lin.closed_loop_stable))
+    fit = e.fit if e is not None else None
+    return {"source": source, "rows": rows, "zone": est.zone if est is not None else None, "linear_zone": lin.zone,
+            "status": e.status if e is not None else f"bad data: {seg.failed}",
+            "ok": e is not None and not e.issues, "status_words": status_words(e) if e is not None
+            else f"bad data: {seg.failed}", "fit": fit, "on_bound": list(fit.on_bound) if fit else [],
+            "stability": stab if any(s is not None for s in stab) else None,
+            "paper_gm": neg(est.gm_db if est is not None else None), "paper_gm_lin": neg(lin.gm_db)}
+
+
+def param_table(seg: SegmentResult, source: str) -> list[dict]:
+    """Method III's fitted X beside the table value x0 and the bounds XLB, XUB."""
+    e = seg.estimate(source, "III")
+    fit = e.fit if e is not None else None
+    if fit is None:
+        return []
+    on = set(fit.on_bound)
+    return [{"name": n, "x": x, "x0": fit.x0.get(n), "lo": fit.lower[i] if i < len(fit.lower) else None,
+             "hi": fit.upper[i] if i < len(fit.upper) else None, "on_bound": n in on}
+            for i, (n, x) in enumerate(fit.x.items())]
+
+
+def _largest(values) -> float | None:
+    v = [abs(x) for x in values if x is not None]
+    return max(v) if v else None
+
+
+def quality_rows(q: Quality | None) -> list[dict]:
+    """The input-quality table's signal rows (pilot stick, P1, ideal)."""
+    if q is None:
+        return []
+    out = []
+    for lab, f, bw, key in (("pilot stick", q.stick_fit, q.bandwidth_hz, "stick_db"),
+                            ("P1", q.p1_fit, q.p1_bandwidth_hz, "p1_db")):
+        out.append({"label": lab, "fit": f, "largest_switch_error_s": _largest(f.switch_error_s),
+                    "bandwidth_hz": bw, "gc_db": getattr(q.excitation_gc, key),
+                    "pc_db": getattr(q.excitation_pc, key)})
+    return out
+
+
+def segment_view(seg: SegmentResult, rank: dict, figs: dict[str, str]) -> dict:
+    """Everything the report shows of one segment."""
+    g = seg.segment
+    name = g.name
+    return {
+        "name": name, "g": g, "failed": seg.failed, "quality": seg.quality, "quality_rows": quality_rows(seg.quality),
+        "rank": rank.get(name), "flags": list(g.flags),
+        "window_s": diff(g.win_end_s, g.win_start_s),
+        "methods_rows": method_rows(seg),
+        "tables": {s: margin_table(seg, s) for s in ("replay", "flight")},
+        "params": {s: param_table(seg, s) for s in SOURCES},
+        "fig": {k: figs.get(f"{name}_{k}") for k in ("input", "methods", "spectra", "freqresp",
+                                                       "nichols_replay", "nichols_flight")},
+    }
+
+
+def summary(results: FlightResults, source: str) -> list[dict]:
+    """Tables 3 / 5: Method III of every segment (its margins.csv row) with the differences."""
+    out = []
+    for seg in results.segments:
+        e = seg.estimate(source, "III")
+        if e is not None:
+            r = csv_row(seg, e)
+            out.append(r | {"d_gm": diff(r["gm_db"], r["linear_gm_db"]), "d_pm": diff(r["pm_deg"], r["linear_pm_deg"]),
+                            "status_words": status_words(e), "flags": margin_flags(e.margins)})
+    return out
+
+
+def context(results: FlightResults, aircraft, figs: dict[str, str]) -> dict:
+    """The whole template context of the report (figures: name -> data URI)."""
+    rank = {r.segment: r for r in results.ranking}
+    return {
+        "r": results, "meta": meta(results, aircraft), "config_rows": config_rows(results.settings, aircraft),
+        "requirement": requirement(results.settings.methods.zone), "methods": results.settings.methods,
+        "segments": [segment_view(s, rank, figs) for s in results.segments],
+        "envelope": figs.get(f"F{results.flight}_envelope"),
+        "summary": {s: summary(results, s) for s in ("replay", "flight")},
+    }
+
+
+__all__ = ["SOURCES", "MARGIN_ROWS", "diff", "neg", "status_words", "margin_flags", "stability_words",
+           "requirement", "config_rows", "meta", "method_rows", "margin_table", "param_table", "quality_rows",
+           "segment_view", "summary", "context"]

@@ -1,0 +1,109 @@
+"""Results records from the estimation's objects (the one place that converts them).
+
+The estimation works with numpy arrays and dataclasses
+(:mod:`pipeline.estimate`); the results model (:mod:`pipeline.results.model`)
+is what is written, read back and reported.  Each function here converts one
+kind of object, field by field.
+"""
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from ..estimate.margins import Margins
+from ..estimate.methods import MethodResult
+from ..estimate.methods import Spectra as SpectraArrays
+from ..estimate.quality import SegmentQuality
+from ..estimate.segments import Segment
+from ..estimate.status import Issue as StatusIssue
+from ..estimate.status import status_text, usable
+from . import model as rm
+from .quality import Excitation, IdealFit, Quality, ScoreTerms, SegmentInfo
+
+
+def margin_set(m: Margins) -> rm.MarginSet:
+    """A :class:`~pipeline.results.model.MarginSet` from computed margins."""
+    z = m.zone
+    return rm.MarginSet(
+        gm_db=m.gm_db, wpc_hz=m.wpc_hz, gm_lower_db=m.gm_lower_db, wpc_lower_hz=m.wpc_lower_hz, pm_deg=m.pm_deg,
+        wgc_hz=m.wgc_hz,
+        crossings=[rm.Crossing(kind=c.kind, f_hz=c.f_hz, gain_db=c.gain_db, phase_deg=c.phase_deg)
+                   for c in m.crossings],
+        zone=None if z is None else rm.ZoneCheck(passed=z.passed, min_metric=z.min_metric, f_hz=z.f_hz,
+                                                 gain_db=z.gain_db, phase_deg=z.phase_deg),
+        closed_loop_stable=m.closed_loop_stable)
+
+
+def issues(items) -> list[rm.Issue]:
+    return [rm.Issue(code=i.code, detail=i.detail) for i in items]
+
+
+def estimate(source: str, r: MethodResult, *, fit_plant: tuple[np.ndarray, np.ndarray] | None = None) -> rm.Estimate:
+    """One method's estimate; ``fit_plant``: the fitted model's (H_q, H_nz) on the fit's dense grid."""
+    fit = None
+    if r.fit is not None:
+        f = r.fit
+        hq, hn = fit_plant
+        fit = rm.Fit(x=f.x.as_dict(), x0=f.x0.as_dict(), lower=np.asarray(f.lower), upper=np.asarray(f.upper),
+                     cost=f.cost, cost0=f.cost0, n_q=f.n_q, n_nz=f.n_nz, on_bound=list(f.on_bound), nfev=f.nfev,
+                     beta_lower=rm.FreqResponse.of(f.f_dense_hz, f.beta_lower),
+                     beta_upper=rm.FreqResponse.of(f.f_dense_hz, f.beta_upper),
+                     H_q=rm.FreqResponse.of(f.f_dense_hz, hq), H_nz=rm.FreqResponse.of(f.f_dense_hz, hn))
+    return rm.Estimate(source=source, method=r.method, status=r.status, issues=issues(r.issues), usable=r.usable,
+                       margins=margin_set(r.margins), beta=rm.FreqResponse.of(r.f_hz, r.beta), fit=fit)
+
+
+def failed_estimate(source: str, method: str, issue: StatusIssue) -> rm.Estimate:
+    """The estimate of a method that could not run on a failed segment: no margins, the reason."""
+    return rm.Estimate(source=source, method=method, status=status_text([issue]), issues=issues([issue]),
+                       usable=usable([issue]),
+                       margins=rm.MarginSet(gm_db=None, wpc_hz=None, gm_lower_db=None, wpc_lower_hz=None,
+                                            pm_deg=None, wgc_hz=None))
+
+
+def spectra(sp: SpectraArrays, fit=None) -> rm.Spectra:
+    """Segment spectra, the measured responses and the bins used (and the fit at those bins)."""
+    return rm.Spectra(
+        f_hz=sp.f_hz, p1=np.abs(sp.P1), p2=np.abs(sp.P2), q=np.abs(sp.Q), nz=np.abs(sp.NZ), p2_db=sp.p2_db,
+        q_bins=sp.q_bins, nz_bins=sp.nz_bins, H_q=rm.FreqResponse.of(sp.f_hz, sp.H_q),
+        H_nz=rm.FreqResponse.of(sp.f_hz, sp.H_nz),
+        H_q_fit=None if fit is None else rm.FreqResponse.of(sp.f_hz, fit.H_q),
+        H_nz_fit=None if fit is None else rm.FreqResponse.of(sp.f_hz, fit.H_nz))
+
+
+def signals(w: dict[str, np.ndarray]) -> rm.Signals:
+    """A window of signals (keys ``time_s``, ``stick`` optional; ``p1``, ``p2``, ``q``, ``nz``)."""
+    return rm.Signals(**{k: np.asarray(v) for k, v in w.items()})
+
+
+def linear(params: dict[str, float], m: Margins, *, f_hz=None, beta=None, H_q=None, H_nz=None) -> rm.LinearModel:
+    """The design-table model at the segment's condition: parameters, margins, responses."""
+    fr = (lambda z: None if z is None else rm.FreqResponse.of(f_hz, z))
+    return rm.LinearModel(params=params, margins=margin_set(m), beta=fr(beta), H_q=fr(H_q), H_nz=fr(H_nz))
+
+
+def segment_info(seg: Segment) -> SegmentInfo:
+    """The labelled segment."""
+    d = dataclasses.asdict(seg)
+    d["pulses"] = [tuple(p) for p in seg.pulses]
+    d["flags"] = list(seg.flags)
+    return SegmentInfo(**d)
+
+
+def _ideal_fit(f) -> IdealFit:
+    return IdealFit(**{k.name: getattr(f, k.name) for k in dataclasses.fields(f)})
+
+
+def quality(q: SegmentQuality) -> Quality:
+    """Input quality of a segment."""
+    d = {k.name: getattr(q, k.name) for k in dataclasses.fields(q) if k.name != "name"}
+    d["stick_fit"], d["p1_fit"] = _ideal_fit(q.stick_fit), _ideal_fit(q.p1_fit)
+    d["excitation_gc"] = Excitation(**dataclasses.asdict(q.excitation_gc))
+    d["excitation_pc"] = Excitation(**dataclasses.asdict(q.excitation_pc))
+    d["terms"] = ScoreTerms(**dataclasses.asdict(q.terms))
+    return Quality(**d)
+
+
+__all__ = ["margin_set", "issues", "estimate", "failed_estimate", "spectra", "signals", "linear", "segment_info",
+           "quality"]

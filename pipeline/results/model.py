@@ -1,0 +1,279 @@
+"""The typed, versioned results of one flight: what ``results.json`` holds.
+
+:func:`pipeline.run.run_flight` builds one :class:`FlightResults`; ``margins.csv``
+(:mod:`pipeline.results.table`), ``results.json`` (:mod:`pipeline.results.io`), the
+figures and the report are all derived from it.  Every field is documented
+(the attribute docstrings become the JSON Schema's descriptions and
+``docs/results.md``), with its unit in its name or its description.
+
+Conventions
+-----------
+* A missing number (no crossing, a method that could not run) is ``null`` in JSON
+  and ``None`` here, never NaN; the CSV prints it as ``NaN``.
+* Floats are rounded to 10 decimals when the record is built, so that writing a
+  record and reading it back gives an equal record, and the same inputs give
+  byte-identical files.
+* A frequency response is given as gain (dB) and phase (deg, unwrapped from the
+  low-frequency end) on its own frequency grid (Hz).
+* Sign conventions are DESIGN.md §2 / ``docs/conventions.md``: negative feedback,
+  ``gm_db`` the upper gain margin (positive), ``gm_lower_db`` the lower one
+  (negative), ``pm_deg = 180 + angle(beta)`` at the gain crossover.
+
+Versioning: :data:`SCHEMA_VERSION` changes whenever a field is removed, renamed or
+changes meaning; a reader refuses a file of another version
+(:func:`pipeline.results.io.read_results`).  Fields the next versions of the
+product fill are here already, optional: nominal closed-loop stability and the
+per-margin qualification flags of every margin set, confidence intervals, further
+methods (``method`` is a name, not a closed list), estimates fused across
+segments, and the provenance of every input.
+"""
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from pydantic import Field
+
+from ..settings import Settings
+from .quality import Excitation, IdealFit, Quality, ScoreTerms, SegmentInfo
+from .types import (Bools, Crossing, Floats, FreqResponse, Issue, MarginInterval, MarginSet, Num, Record,
+                    ZoneCheck)
+
+#: Version of the results schema written by this software.
+SCHEMA_VERSION = 1
+
+
+# --------------------------------------------------------------------------- estimates
+
+
+class Fit(Record):
+    """Method III's fit of the short-period parameters X (DESIGN.md §3)."""
+
+    x: dict[str, Num]
+    """Fitted parameters (K_q (deg/s)/deg, z_th2 1/s, a 1/s, b 1/s², K_nz g/deg, z_h2 1/s, z_h3 1/s)."""
+    x0: dict[str, Num]
+    """Design-table values at the segment's flight condition (the centre of the bounds)."""
+    lower: Floats
+    """Lower bounds XLB, in the order of ``x``."""
+    upper: Floats
+    """Upper bounds XUB, in the order of ``x``."""
+    cost: Num
+    """J(X) at the optimum (DESIGN.md §3)."""
+    cost0: Num
+    """J(x0)."""
+    n_q: int
+    """Bins used for q."""
+    n_nz: int
+    """Bins used for Nz."""
+    on_bound: list[str]
+    """Parameters within 0.1 % (of the bound width) of a bound."""
+    nfev: int
+    """Function evaluations of the least-squares fit."""
+    beta_lower: FreqResponse
+    """beta of the XLB model (dense grid)."""
+    beta_upper: FreqResponse
+    """beta of the XUB model (dense grid)."""
+    H_q: FreqResponse
+    """The fitted model's q/P2 on the dense grid, (deg/s)/deg."""
+    H_nz: FreqResponse
+    """The fitted model's Nz/P2 on the dense grid, g/deg."""
+
+
+class Estimate(Record):
+    """One method on one source of one segment: a row of ``margins.csv``."""
+
+    source: Literal["flight", "replay"]
+    """``flight``: the logged data; ``replay``: the recorded stick through the design model."""
+    method: str = Field(pattern=r"^[A-Za-z0-9_-]+$")
+    """``I``, ``II``, ``III`` (the paper's), or the name of a product estimator."""
+    status: str
+    """The status words (``ok`` or the issues most severe first, joined by ``; ``)."""
+    issues: list[Issue] = []
+    """The same status as fixed words with details (empty: ``ok``)."""
+    usable: bool
+    """True when nothing worse than a qualifier (on bound, extrapolated) applies."""
+    margins: MarginSet
+    """The margins of beta."""
+    beta: FreqResponse | None = None
+    """The broken-loop response the margins come from (measured bins or the fitted model)."""
+    fit: Fit | None = None
+    """Method III's fit (None for the other methods or when it did not run)."""
+
+
+class Spectra(Record):
+    """Segment spectra over the band (finite Fourier transforms of the de-biased window)."""
+
+    f_hz: Floats
+    """Frequencies of the bins, Hz."""
+    p1: Floats
+    """|P1(f)|, deg·s."""
+    p2: Floats
+    """|P2(f)|, deg·s."""
+    q: Floats
+    """|q(f)|, (deg/s)·s."""
+    nz: Floats
+    """|Nz(f)|, g·s."""
+    p2_db: Floats
+    """P2 level, dB re its peak over the band."""
+    q_bins: Bools
+    """Bins above the q cut-off (used for q by Method III)."""
+    nz_bins: Bools
+    """Bins above the Nz cut-off (used for Nz by Method III)."""
+    H_q: FreqResponse
+    """Measured q/P2 (Method II), (deg/s)/deg."""
+    H_nz: FreqResponse
+    """Measured Nz/P2 (Method II), g/deg."""
+    H_q_fit: FreqResponse | None = None
+    """Method III's fitted q/P2 at the same bins."""
+    H_nz_fit: FreqResponse | None = None
+    """Method III's fitted Nz/P2 at the same bins."""
+
+
+class Signals(Record):
+    """The signals of an analysis window (as logged: trim included; replay: deviations from trim)."""
+
+    time_s: Floats | None = None
+    """Log time, s (flight only)."""
+    stick: Floats | None = None
+    """Pitch stick, stick units (flight only)."""
+    p1: Floats
+    """P1, deg."""
+    p2: Floats
+    """P2, deg."""
+    q: Floats
+    """Pitch rate, deg/s."""
+    nz: Floats
+    """Normal acceleration at the sensor, g."""
+
+
+class SourceData(Record):
+    """What one source of a segment was estimated from."""
+
+    source: Literal["flight", "replay"]
+    """``flight`` or ``replay``."""
+    window: Signals
+    """The analysis window's signals."""
+    spectra: Spectra
+    """Their spectra, the measured responses and the bins used."""
+
+
+class LinearModel(Record):
+    """The design-table model at the segment's flight condition (the paper's "linear" margins)."""
+
+    params: dict[str, Num]
+    """Short-period parameters interpolated at the mean Mach and altitude."""
+    margins: MarginSet
+    """Its exact sampled-data margins."""
+    beta: FreqResponse | None = None
+    """Its broken-loop response (dense grid)."""
+    H_q: FreqResponse | None = None
+    """Its q/P2, (deg/s)/deg."""
+    H_nz: FreqResponse | None = None
+    """Its Nz/P2, g/deg."""
+
+
+class SegmentResult(Record):
+    """Everything computed for one segment."""
+
+    segment: SegmentInfo
+    """The labelled segment."""
+    failed: str | None = None
+    """Why the segment failed as a whole, in words (None: it was analysed)."""
+    linear: LinearModel
+    """The design-table model at the segment's flight condition."""
+    quality: Quality | None = None
+    """Input quality of the flight data (None when the segment failed)."""
+    sources: list[SourceData] = []
+    """The windows and spectra of each source analysed."""
+    estimates: list[Estimate]
+    """Every method on every source: the rows of ``margins.csv``."""
+
+    def estimate(self, source: str, method: str) -> Estimate | None:
+        """The estimate of ``method`` on ``source`` (None if absent)."""
+        return next((e for e in self.estimates if e.source == source and e.method == method), None)
+
+    def source_data(self, source: str) -> SourceData | None:
+        """The window and spectra of ``source`` (None if absent)."""
+        return next((s for s in self.sources if s.source == source), None)
+
+
+class RankEntry(Record):
+    """The segments of a flight ranked by input quality."""
+
+    segment: str
+    """Segment name."""
+    score: Num
+    """Quality score (lower is better)."""
+    rank: int
+    """1 = closest to the ideal 3-2-1-1."""
+
+
+class FusedEstimate(Record):
+    """An estimate fused from several segments at one flight condition (beyond the paper)."""
+
+    segments: list[str]
+    """The segments fused."""
+    estimate: Estimate
+    """The fused estimate."""
+
+
+# --------------------------------------------------------------------------- the flight
+
+
+class FileRef(Record):
+    """An input file and its hash."""
+
+    path: str
+    """Path as given to the run."""
+    sha256: str
+    """SHA-256 of the file's bytes, hex."""
+
+
+class Provenance(Record):
+    """What produced these results."""
+
+    software: str = "stability-margins"
+    """Software name."""
+    version: str
+    """Software version."""
+    commit: str
+    """Git commit the software was built from (``unknown`` when not recorded)."""
+    input: FileRef
+    """The flight log."""
+    aircraft_file: FileRef
+    """The aircraft definition used."""
+    settings_file: FileRef | None = None
+    """The settings file used (None: the built-in defaults)."""
+    overrides_file: FileRef | None = None
+    """The segment override file used (None: none)."""
+
+
+class FlightResults(Record):
+    """The results of one flight (``results.json``)."""
+
+    schema_version: Literal[1] = SCHEMA_VERSION
+    """Version of this schema; a reader refuses any other."""
+    flight: int
+    """Flight number."""
+    aircraft: str
+    """Aircraft name (``configs/aircraft/<name>.toml``)."""
+    sample_rate_hz: float
+    """Sample rate of the log, Hz."""
+    provenance: Provenance
+    """Software and input files, with hashes."""
+    settings: Settings
+    """Every run setting used."""
+    warnings: list[str] = []
+    """Defects of the log outside the segments (NaN runs, gaps), in words."""
+    segments: list[SegmentResult] = []
+    """The segments, in time order."""
+    ranking: list[RankEntry] = []
+    """Input-quality ranking, best first."""
+    fused: list[FusedEstimate] = []
+    """Estimates fused across segments (empty until an estimator gives them)."""
+
+
+__all__ = ["SCHEMA_VERSION", "Record", "FreqResponse", "Crossing", "ZoneCheck", "MarginInterval", "MarginSet",
+           "Issue", "Fit", "Estimate", "Spectra", "Signals", "SourceData", "LinearModel", "SegmentInfo", "IdealFit",
+           "Excitation", "ScoreTerms", "Quality", "SegmentResult", "RankEntry", "FusedEstimate", "FileRef",
+           "Provenance", "FlightResults", "Bools", "Floats", "Num"]

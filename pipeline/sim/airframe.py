@@ -1,0 +1,83 @@
+"""The "flight" airframe: the design table's short period, off by a few percent in its physics.
+
+The design parameters are realised as physical derivatives with
+:func:`pipeline.model.loop.physical_derivatives` (the same relations that
+:func:`pipeline.model.loop.airframe_ss` uses), perturbed, and converted back
+with :func:`short_period_from_derivatives`.
+"""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ..model.aircraft import ShortPeriod
+from ..model.loop import physical_derivatives
+
+__all__ = ["physical_derivatives", "short_period_from_derivatives", "flight_aircraft"]
+
+
+def short_period_from_derivatives(d: dict[str, float], K_nz: float) -> ShortPeriod:
+    """Forward relations (scripts/design_aircraft.py ``physical()``) from derivatives.
+
+    ``K_nz`` is passed in (it is ``-(V/g)(pi/180) Z_d``; the caller scales it).
+    The Nz zeros are the roots of ``s^2 - M_q s + (Z_a M_d / Z_d - M_a)``.
+
+    Parameters
+    ----------
+    d : dict
+        ``{"Z_a", "Z_d", "M_a", "M_q", "M_d"}`` as from :func:`physical_derivatives`.
+    K_nz : float
+        The Nz gain, g per deg.
+
+    Returns
+    -------
+    ShortPeriod
+    """
+    Za, Zd, Ma, Mq, Md = d["Z_a"], d["Z_d"], d["M_a"], d["M_q"], d["M_d"]
+    a = -(Za + Mq)
+    b = Za * Mq - Ma
+    z = np.sort(-np.roots([1.0, -Mq, Za * Md / Zd - Ma]).real)
+    return ShortPeriod(Md, (Ma * Zd - Za * Md) / Md, a, b, K_nz, float(z[0]), float(z[1]))
+
+
+def flight_aircraft(design_sp: ShortPeriod, rng: np.random.Generator, mismatch_pct: float) -> ShortPeriod:
+    """The "flight" airframe: the design one with each physical derivative off by a few percent.
+
+    The design parameters are realised as physical derivatives
+    (:func:`physical_derivatives`), each derivative is multiplied by
+    ``1 + N(0, mismatch_pct / 100)``, and the result is converted back to a
+    consistent :class:`ShortPeriod` (``K_nz`` scales with ``Z_d`` since
+    ``K_nz = -(V/g)(pi/180) Z_d`` at fixed V; the Nz zeros follow from the
+    derivatives).  Whatever small inconsistency the design table itself has
+    (rounding, interpolation) is carried over additively, so ``mismatch_pct = 0``
+    returns the design airframe exactly.  The perturbation is redrawn (up to 100
+    times) if it would make the airframe stable (``b >= 0``).
+
+    Parameters
+    ----------
+    design_sp : ShortPeriod
+        The design table's airframe at the test point.
+    rng : numpy.random.Generator
+        Draws five standard normals per attempt.
+    mismatch_pct : float
+        1-sigma relative error of each derivative, %.
+
+    Returns
+    -------
+    ShortPeriod
+        The airframe flown (``design_sp`` itself if 100 attempts all fail).
+    """
+    d0 = physical_derivatives(design_sp)
+    sp0 = short_period_from_derivatives(d0, design_sp.K_nz)
+    resid = design_sp.as_vector() - sp0.as_vector()  # table inconsistency, ~1e-6
+    names = ("Z_a", "Z_d", "M_a", "M_q", "M_d")
+    sig = float(mismatch_pct) / 100.0
+    for _ in range(100):
+        f = 1.0 + sig * rng.standard_normal(len(names))
+        d = {n: d0[n] * fi for n, fi in zip(names, f)}
+        sp = short_period_from_derivatives(d, design_sp.K_nz * d["Z_d"] / d0["Z_d"])
+        out = ShortPeriod.from_vector(sp.as_vector() + resid)
+        if out.b < 0 and all(math.isfinite(v) for v in out.as_vector()):
+            return out
+    return design_sp

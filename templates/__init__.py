@@ -1,0 +1,1 @@
+"""Package data: the report templates and print stylesheet (installed as ``pipeline.templates``)."""

@@ -1,0 +1,67 @@
+"""The campaign: a flight is redone exactly when something its results depend on changed."""
+import shutil
+from pathlib import Path
+
+from pipeline.batch.campaign import flight_stamp, software_hash
+from pipeline.cli import main
+from pipeline.settings import Settings, with_overrides_dir
+
+ROOT = Path(__file__).resolve().parents[2]
+ADIR = ROOT / "configs" / "aircraft"
+
+
+def _campaign(data, out, ov, adir, capsys):
+    rc = main(["campaign", "--data", str(data), "--out", str(out), "--no-report", "--aircraft-dir", str(adir),
+               "--overrides-dir", str(ov)])
+    return rc, capsys.readouterr().out
+
+
+def test_only_the_flight_whose_inputs_changed_is_redone(campaign_dir, tmp_path, capsys):
+    data, out, ov, adir = tmp_path / "data", tmp_path / "out", tmp_path / "overrides", tmp_path / "aircraft"
+    for d in (data, ov, adir):
+        d.mkdir()
+    for n in (6, 10):
+        shutil.copy(campaign_dir / f"flight_{n:03d}.parquet", data)
+    shutil.copy(ADIR / "lca-like.toml", adir)
+    rc, o = _campaign(data, out, ov, adir, capsys)
+    assert rc == 0 and "flight   6: 2 segments" in o and "flight  10: 1 segments" in o
+    rc, o = _campaign(data, out, ov, adir, capsys)
+    assert rc == 0 and "flight   6: up to date" in o and "flight  10: up to date" in o
+    # an override file in the configured (non-default) overrides directory: only its flight is redone
+    (ov / "flight_010.toml").write_text('[[drop]]\nname = "F10_seg1"\nreason = "aborted"\n')
+    rc, o = _campaign(data, out, ov, adir, capsys)
+    assert "flight   6: up to date" in o and "flight  10: 0 segments" in o
+    # another file in the aircraft directory is not a dependency; the flight's own aircraft file is
+    (adir / "unrelated.toml").write_text("x = 1\n")
+    rc, o = _campaign(data, out, ov, adir, capsys)
+    assert "flight   6: up to date" in o and "flight  10: up to date" in o
+    (adir / "lca-like.toml").write_text((ADIR / "lca-like.toml").read_text() + "\n# a comment\n")
+    rc, o = _campaign(data, out, ov, adir, capsys)
+    assert "flight   6: 2 segments" in o and "flight  10: 0 segments" in o
+    # a damaged stamp means "recompute", never a crash
+    (out / "flight_006" / "stamp.json").write_text("")
+    rc, o = _campaign(data, out, ov, adir, capsys)
+    assert rc == 0 and "flight   6: 2 segments" in o and "flight  10: up to date" in o
+
+
+def test_stamp_depends_on_settings_overrides_dir_and_software(campaign_dir, tmp_path):
+    kw = dict(data=campaign_dir, aircraft_dir=ADIR, settings_file=None, report=False)
+    base = flight_stamp(8, settings=Settings(), software="a", **kw)
+    assert flight_stamp(8, settings=Settings(), software="a", **kw) == base
+    assert flight_stamp(8, settings=Settings(), software="b", **kw) != base
+    assert flight_stamp(8, settings=with_overrides_dir(Settings(), tmp_path), software="a", **kw) != base
+    changed = Settings().model_copy(update={"methods": Settings().methods.model_copy(update={"q_cutoff_db": -30.0})})
+    assert flight_stamp(8, settings=changed, software="a", **kw) != base
+
+
+def test_software_hash_covers_sub_packages_templates_and_configs(monkeypatch, tmp_path):
+    import pipeline.batch.campaign as camp
+
+    h = software_hash()
+    assert h == software_hash()
+    fake = tmp_path / "templates"
+    shutil.copytree(ROOT / "templates", fake)
+    monkeypatch.setattr(camp, "templates_dir", lambda: fake)
+    assert software_hash() == h  # same content, same hash
+    (fake / "report.css").write_text((fake / "report.css").read_text() + "\n/* changed */\n")
+    assert software_hash() != h

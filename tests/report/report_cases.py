@@ -1,0 +1,44 @@
+"""Segments of flight 8 changed into the cases the report must survive (no Method III, bad data,
+no replay), built with the results model's own records."""
+from pipeline.estimate.status import Issue, Status, status_text
+from pipeline.results.build import failed_estimate
+from pipeline.results.model import FreqResponse, MarginSet, SegmentResult
+
+#: the reason of a Method III that could not run (a realistic status detail)
+REASON = "too few excited bins (q: 2, Nz: 1; need 4) above the -35/-20 dB cut-offs"
+#: the reason of a segment that could not be analysed
+BAD = "NaN run in q_dps from 350.000 s to 351.000 s"
+
+
+def without_method_iii(seg: SegmentResult, why: str = REASON) -> SegmentResult:
+    """The segment with a Method III that could not give margins (no fit, no curve, the reason)."""
+    issue = Issue(Status.TOO_SHORT, why)
+    none = MarginSet(gm_db=None, wpc_hz=None, gm_lower_db=None, wpc_lower_hz=None, pm_deg=None, wgc_hz=None)
+    ests = []
+    for e in seg.estimates:
+        if e.method == "III":
+            n = len(e.beta.f_hz)
+            beta = FreqResponse(f_hz=e.beta.f_hz, gain_db=[None] * n, phase_deg=[None] * n)
+            e = e.model_copy(update={"status": status_text([issue]), "issues": [issue], "usable": False,
+                                     "margins": none, "fit": None, "beta": beta})
+        ests.append(e)
+    sources = [s.model_copy(update={"spectra": s.spectra.model_copy(update={"H_q_fit": None, "H_nz_fit": None})})
+               for s in seg.sources]
+    return seg.model_copy(update={"estimates": ests, "sources": sources})
+
+
+def bad_data(seg: SegmentResult, why: str = BAD) -> SegmentResult:
+    """The segment as the run keeps one that could not be analysed (bad data)."""
+    issue = Issue(Status.BAD_DATA, why)
+    ests = [failed_estimate(s, m, issue) for s in ("flight", "replay") for m in ("I", "II", "III")]
+    return seg.model_copy(update={"failed": why, "quality": None, "sources": [], "estimates": ests})
+
+
+def without_replay(seg: SegmentResult) -> SegmentResult:
+    """The segment of a run with the replay off."""
+    return seg.model_copy(update={"sources": [s for s in seg.sources if s.source != "replay"],
+                                  "estimates": [e for e in seg.estimates if e.source != "replay"]})
+
+
+def with_segments(results, segments):
+    return results.model_copy(update={"segments": list(segments)})
