@@ -47,7 +47,7 @@ SCHEMA_VERSION = 1
 
 
 class Fit(Record):
-    """Method III's fit of the short-period parameters X (DESIGN.md §3)."""
+    """Method III's fit of the short-period parameters X (docs/conventions.md, Method III)."""
 
     x: dict[str, Num]
     """Fitted parameters (K_q (deg/s)/deg, z_th2 1/s, a 1/s, b 1/s², K_nz g/deg, z_h2 1/s, z_h3 1/s)."""
@@ -58,7 +58,7 @@ class Fit(Record):
     upper: Floats
     """Upper bounds XUB, in the order of ``x``."""
     cost: Num
-    """J(X) at the optimum (DESIGN.md §3)."""
+    """J(X) at the optimum (docs/conventions.md, Method III)."""
     cost0: Num
     """J(x0)."""
     n_q: int

@@ -1,4 +1,4 @@
-"""Results records of a segment's labelling and input quality (DESIGN.md §4, the paper's Appendix A)."""
+"""Results records of a segment's labelling and input quality (docs/conventions.md, the paper's Appendix A)."""
 from __future__ import annotations
 
 from typing import Literal
@@ -103,7 +103,7 @@ class ScoreTerms(Record):
 
 
 class Quality(Record):
-    """Spectral quality of a segment's input against the ideal 3-2-1-1 (DESIGN.md §4)."""
+    """Spectral quality of a segment's input against the ideal 3-2-1-1 (docs/conventions.md, input quality)."""
 
     stick_fit: IdealFit
     """Ideal fitted to the pilot stick."""

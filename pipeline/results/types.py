@@ -135,7 +135,7 @@ class MarginInterval(Record):
 
 
 class MarginSet(Record):
-    """Stability margins of one broken loop (DESIGN.md §2); ``None`` where a margin does not exist."""
+    """Stability margins of one broken loop (docs/conventions.md); ``None`` where a margin does not exist."""
 
     gm_db: Num
     """Upper gain margin, dB (positive: how far the loop gain may rise)."""
