@@ -36,7 +36,7 @@ def _rc() -> dict:
     return {k: matplotlib.rcParams._get(k) for k in matplotlib.rcParams}
 
 
-@pytest.fixture(params=["memory", "json"])
+@pytest.fixture(params=["memory", pytest.param("json", marks=pytest.mark.slow)])
 def res(request, results8, results8_json):
     return results8 if request.param == "memory" else results8_json
 
@@ -145,6 +145,7 @@ def test_render_all_writes_png_files(results8_json, tmp_path):
     assert not list(tmp_path.glob(".*")), "temporary files left"
 
 
+@pytest.mark.slow
 def test_reused_layouts_draw_the_same_figures_as_new_ones(results8, tmp_path):
     """render_all lays out each kind of figure once and draws every segment on it: the PNGs must be
     those of figures drawn from scratch, whatever the previous segment drew (a bad-data segment,
