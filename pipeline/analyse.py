@@ -9,6 +9,7 @@ error).
 """
 from __future__ import annotations
 
+import dataclasses
 import time
 import zlib
 from dataclasses import dataclass, field
@@ -18,6 +19,7 @@ import numpy as np
 from .errors import SegmentError
 from .estimate.margins import loop_margins
 from .estimate.methods import METHODS, SegmentSignals, run_methods, segment_spectra
+from .estimate.qualify import extrapolation, identified_band, table_edge, too_short
 from .estimate.quality import SegmentQuality, grade_segment
 from .estimate.segments import Segment
 from .estimate.status import Issue, Status
@@ -88,7 +90,7 @@ def _replay(flight: Flight, aircraft: Aircraft, seg: Segment, lin_sp, w, setting
 
 
 def _estimate_source(source: str, w: dict, fs: float, input_start_s: float, aircraft: Aircraft, seg: Segment,
-                     lin_sp, settings: Settings, timer: Timer):
+                     lin_sp, settings: Settings, timer: Timer, table_issues: list[Issue]):
     """Methods I-III on one source; ``(SourceData, estimates, Method III's dense grid)``."""
     t0 = time.perf_counter()
     m = settings.methods
@@ -103,7 +105,11 @@ def _estimate_source(source: str, w: dict, fs: float, input_start_s: float, airc
         plant = None
         if r.fit is not None:  # the fitted model's q/P2 and Nz/P2 on the dense grid (Fig. 8)
             plant = broken_loop(aircraft, r.fit.x, seg.gear_down).plant_freqresp(r.fit.f_dense_hz)
-        ests.append(build.estimate(source, r, fit_plant=plant))
+        quals = ({}, [])
+        if r.method == "III":  # the fitted model's margins beyond the identified band are extrapolations
+            quals = extrapolation(r.margins, identified_band(sp))
+            quals[1].extend(table_issues)
+        ests.append(build.estimate(source, r, fit_plant=plant, qualifiers=quals))
     data = SourceData(source=source, window=build.signals(w), spectra=build.spectra(sp, fit))
     return data, ests, results[2].f_hz, sp
 
@@ -129,10 +135,15 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, setting
         if bad.startswith(f"{flight.path}: "):  # the row is in this flight's file already
             bad = bad[len(f"{flight.path}: "):]
         return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.BAD_DATA, bad)), failed=bad)
+    edge = table_edge(aircraft, seg)
+    if edge and settings.run.table_edge == "refuse":
+        return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.BAD_DATA, edge)), failed=edge)
     w = window(flight, seg)
-    if len(w["time_s"]) < MIN_WINDOW_SAMPLES:
-        why = f"{len(w['time_s'])} samples in the window (need {MIN_WINDOW_SAMPLES})"
-        return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.TOO_SHORT, why)), failed=why)
+    short = too_short(seg, segments=settings.segments, spectrum=settings.methods.spectrum)
+    if short is None and len(w["time_s"]) < MIN_WINDOW_SAMPLES:
+        short = f"{len(w['time_s'])} samples in the window (need {MIN_WINDOW_SAMPLES})"
+    if short:
+        return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.TOO_SHORT, short)), failed=short)
     try:
         return _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, lin_m, settings, timer)
     except SegmentError as exc:
@@ -141,6 +152,10 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, setting
 
 
 def _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, lin_m, settings: Settings, timer: Timer) -> SegmentOutcome:
+    edge = table_edge(aircraft, seg)
+    table_issues = [Issue(Status.EXTRAPOLATED, edge)] if edge else []
+    if edge:
+        seg = dataclasses.replace(seg, flags=seg.flags + (edge,))
     fs = flight.sample_rate_hz
     input_start = seg.start_s - seg.win_start_s
     t0 = time.perf_counter()
@@ -156,7 +171,7 @@ def _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, lin_m, settings: Settin
         timer.add("replay", t0)
     for source, sw in windows.items():
         data, ests, f_dense, _ = _estimate_source(source, sw, fs, input_start, aircraft, seg, lin_sp, settings,
-                                                  timer)
+                                                  timer, table_issues)
         sources.append(data)
         estimates += ests
     hq, hn = lin_loop.plant_freqresp(f_dense)

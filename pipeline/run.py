@@ -23,12 +23,13 @@ from pathlib import Path
 
 from . import __version__, git_commit
 from .analyse import SegmentOutcome, Timer, analyse_segment
-from .errors import EXIT_FAILED, EXIT_OK, InternalError, MarginsError, exit_code
+from .errors import EXIT_FAILED, EXIT_OK, InternalError, MarginsError, ReportError, exit_code
 from .estimate.quality import rank_segments
 from .estimate.segments import find_segments
 from .estimate.status import Issue, Status
 from .io.atomic import atomic_write
 from .io.flightlog import Flight, read_flight
+from .io.outdir import check_output_dir, publish, staged
 from .io.overrides import override_path
 from .model.aircraft import Aircraft
 from .results import build
@@ -171,13 +172,15 @@ def run_flight(flight_no: int, *, data_dir: Path, out_dir: Path, aircraft_dir: P
     Raises
     ------
     MarginsError
-        For a fault of the flight as a whole (its ``stage`` says where); nothing is written
-        before the results stage.
+        For a fault of the flight as a whole (its ``stage`` says where).  The outputs are
+        written into a staging directory that replaces the flight's directory as a whole
+        (:mod:`pipeline.io.outdir`): a failure leaves the previous complete results.
     """
     settings = settings or Settings()
     timer = Timer({s: 0.0 for s in STAGES})
     stage = "ingest"
     try:
+        check_output_dir(out_dir)
         with single_blas_thread():
             t0 = time.perf_counter()
             flight = read_flight(flight_log_path(data_dir, flight_no), aircraft_dir=aircraft_dir)
@@ -187,21 +190,12 @@ def run_flight(flight_no: int, *, data_dir: Path, out_dir: Path, aircraft_dir: P
             inputs = {"settings": settings_file, "aircraft": aircraft.path,
                       "overrides": _overrides_file(flight.flight, settings)}
             outcomes = _segments(flight, aircraft, settings, timer, debug)
-            stage = "results"
             t0 = time.perf_counter()
             results = _results(flight, aircraft, outcomes, settings, inputs)
-            flight_dir = Path(out_dir) / f"flight_{flight_no:03d}"
-            files = [atomic_write(flight_dir / "margins.csv", csv_bytes(results)),
-                     atomic_write(flight_dir / "results.json", results_json(results))]
-            timer.add("results", t0)
-        outcome = FlightOutcome(flight_no, flight_dir, results, outcomes, timer.seconds, files=files, inputs=inputs)
-        if report:
-            stage = "report"
-            t0 = time.perf_counter()
-            from .report.html import write_report
-
-            outcome.files += write_report(results, flight_dir, aircraft=aircraft, timings=outcome.report_timings_s)
-            timer.add("report", t0)
+        flight_dir = Path(out_dir) / f"flight_{flight_no:03d}"
+        outcome = FlightOutcome(flight_no, flight_dir, results, outcomes, timer.seconds, inputs=inputs)
+        stage = "results"
+        _write(outcome, aircraft, report, timer, t0)
         return outcome
     except MarginsError as exc:
         exc.stage = exc.stage or stage
@@ -211,6 +205,33 @@ def run_flight(flight_no: int, *, data_dir: Path, out_dir: Path, aircraft_dir: P
             raise
         raise InternalError(f"flight {flight_no}: internal error in stage {stage}: {type(exc).__name__}: {exc} "
                             "(run with --debug for the traceback)", stage=stage) from exc
+
+
+def _write(outcome: FlightOutcome, aircraft: Aircraft, report: bool, timer: Timer, t0: float) -> None:
+    """All the outputs of the flight into a staging directory, then in place of the previous ones."""
+    final = outcome.out_dir
+    with staged(final) as d:
+        names = [atomic_write(d / "margins.csv", csv_bytes(outcome.results)).name,
+                 atomic_write(d / "results.json", results_json(outcome.results)).name]
+        timer.add("results", t0)
+        failure = None
+        if report:
+            t0 = time.perf_counter()
+            from .report.html import write_report
+
+            try:
+                names += [str(p.relative_to(d)) for p in write_report(outcome.results, d, aircraft=aircraft,
+                                                                       timings=outcome.report_timings_s)]
+            except ReportError as exc:  # e.g. no PDF without Pango: the rest of the report is kept
+                exc.stage = "report"
+                failure = exc
+            timer.add("report", t0)
+        names = [n for n in names if (d / n).exists()] + [p.name for p in d.iterdir() if p.is_file()
+                                                           and p.name not in names]
+        publish(d, final)
+    outcome.files = [final / n for n in dict.fromkeys(names)]
+    if failure is not None:
+        raise failure
 
 
 def process_flight(flight_no: int, *, data_dir: Path, out_dir: Path, aircraft_dir: Path | None = None,

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import hashlib
 from pathlib import Path
+from typing import Literal
 
 from pydantic import Field
 
@@ -52,6 +53,8 @@ class RunSettings(Section):
     """Base seed of the replay noise (each segment derives its own from it)."""
     overrides_dir: Path | None = None
     """Directory of manual segment overrides ``flight_<NNN>.toml``; relative to the settings file; unset: none."""
+    table_edge: Literal["flag", "refuse"] = "flag"
+    """A flight condition outside the aircraft's design table (clamped at its edge): "flag" qualifies Method III as extrapolated, "refuse" fails the segment."""
 
 
 class ReportSettings(Section):

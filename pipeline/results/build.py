@@ -17,13 +17,13 @@ from ..estimate.methods import Spectra as SpectraArrays
 from ..estimate.quality import SegmentQuality
 from ..estimate.segments import Segment
 from ..estimate.status import Issue as StatusIssue
-from ..estimate.status import status_text, usable
+from ..estimate.status import ordered, status_text, usable
 from . import model as rm
 from .quality import Excitation, IdealFit, Quality, ScoreTerms, SegmentInfo
 
 
-def margin_set(m: Margins) -> rm.MarginSet:
-    """A :class:`~pipeline.results.model.MarginSet` from computed margins."""
+def margin_set(m: Margins, flags: dict[str, str] | None = None) -> rm.MarginSet:
+    """A :class:`~pipeline.results.model.MarginSet` from computed margins (and per-margin ``flags``)."""
     z = m.zone
     return rm.MarginSet(
         gm_db=m.gm_db, wpc_hz=m.wpc_hz, gm_lower_db=m.gm_lower_db, wpc_lower_hz=m.wpc_lower_hz, pm_deg=m.pm_deg,
@@ -32,15 +32,20 @@ def margin_set(m: Margins) -> rm.MarginSet:
                    for c in m.crossings],
         zone=None if z is None else rm.ZoneCheck(passed=z.passed, min_metric=z.min_metric, f_hz=z.f_hz,
                                                  gain_db=z.gain_db, phase_deg=z.phase_deg),
-        closed_loop_stable=m.closed_loop_stable)
+        closed_loop_stable=m.closed_loop_stable, **(flags or {}))
 
 
 def issues(items) -> list[rm.Issue]:
     return [rm.Issue(code=i.code, detail=i.detail) for i in items]
 
 
-def estimate(source: str, r: MethodResult, *, fit_plant: tuple[np.ndarray, np.ndarray] | None = None) -> rm.Estimate:
-    """One method's estimate; ``fit_plant``: the fitted model's (H_q, H_nz) on the fit's dense grid."""
+def estimate(source: str, r: MethodResult, *, fit_plant: tuple[np.ndarray, np.ndarray] | None = None,
+             qualifiers: tuple[dict[str, str], list[StatusIssue]] = ({}, [])) -> rm.Estimate:
+    """One method's estimate.
+
+    ``fit_plant``: the fitted model's (H_q, H_nz) on the fit's dense grid; ``qualifiers``: per-margin
+    flags and the issues that go with them (:mod:`pipeline.estimate.qualify`).
+    """
     fit = None
     if r.fit is not None:
         f = r.fit
@@ -50,8 +55,11 @@ def estimate(source: str, r: MethodResult, *, fit_plant: tuple[np.ndarray, np.nd
                      beta_lower=rm.FreqResponse.of(f.f_dense_hz, f.beta_lower),
                      beta_upper=rm.FreqResponse.of(f.f_dense_hz, f.beta_upper),
                      H_q=rm.FreqResponse.of(f.f_dense_hz, hq), H_nz=rm.FreqResponse.of(f.f_dense_hz, hn))
-    return rm.Estimate(source=source, method=r.method, status=r.status, issues=issues(r.issues), usable=r.usable,
-                       margins=margin_set(r.margins), beta=rm.FreqResponse.of(r.f_hz, r.beta), fit=fit)
+    flags, extra = qualifiers
+    all_issues = ordered(list(r.issues) + list(extra))
+    return rm.Estimate(source=source, method=r.method, status=status_text(all_issues), issues=issues(all_issues),
+                       usable=usable(all_issues), margins=margin_set(r.margins, flags),
+                       beta=rm.FreqResponse.of(r.f_hz, r.beta), fit=fit)
 
 
 def failed_estimate(source: str, method: str, issue: StatusIssue) -> rm.Estimate:
