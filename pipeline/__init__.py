@@ -40,4 +40,13 @@ def git_commit() -> str:
     return "unknown"
 
 
-__all__ = ["__version__", "git_commit"]
+def __getattr__(name: str):
+    # pipeline.stability_margins: imported on first use (python-control costs ~1 s to import)
+    if name == "stability_margins":
+        from .estimate.lti import stability_margins
+
+        return stability_margins
+    raise AttributeError(f"module 'pipeline' has no attribute {name!r}")
+
+
+__all__ = ["__version__", "git_commit", "stability_margins"]

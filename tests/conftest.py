@@ -1,9 +1,15 @@
-"""Shared fixtures: the default synthetic campaign, simulated once per test session."""
+"""Shared fixtures: the default synthetic campaign, simulated once per test session; the hypothesis
+profile (reproducible: derandomized, no example database, bounded examples, no deadline)."""
 from pathlib import Path
 
 import pytest
+from hypothesis import HealthCheck, settings
 
 ROOT = Path(__file__).resolve().parents[1]
+
+settings.register_profile("repro", derandomize=True, database=None, max_examples=25, deadline=None,
+                          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow])
+settings.load_profile("repro")
 
 
 @pytest.fixture(scope="session")

@@ -1,26 +1,35 @@
 """Gain and phase margins of the broken loop beta (DESIGN.md §2).
 
-All crossings are found, none is assumed unique.  Two entry points:
+All crossings are found, none is assumed unique.  Entry points:
 
-* :func:`model_margins` for a model (a callable beta(f)): a dense log grid up to
-  Nyquist, then every bracketed crossing is refined by Brent's method.
+* :func:`model_margins` for a model (a callable beta(f)): a dense log grid,
+  every bracketed crossing refined by Brent's method, plus exact real values
+  at the ends (f = 0, Nyquist) where a phase crossover may sit exactly;
+* :func:`loop_margins` for the exact sampled-data loop, with the stability of
+  its nominal closed loop from the closed-loop poles;
 * :func:`frd_margins` for a measured frequency response (Method I / II bins):
   crossings between adjacent bins by linear interpolation of gain (dB) and
   unwrapped phase, *counted and reported*: a noisy curve that crosses many
   times is flagged, not silently reduced to one number (python-control #61).
 
-Conventions: critical point beta = -1; ``gm_db = -20 log10 |beta(w_pc)|`` at the
-smallest-margin phase crossover above the gain crossover (positive);
-``gm_lower_db`` at the crossover below it closest to 0 dB (negative);
-``pm_deg = 180 + angle(beta(w_gc))``, wrapped into (-180, 180], smallest over
-all gain crossovers.  python-control's ``stability_margins`` does not tell the
-two sides of an unstable airframe apart (#784), hence this module.
+Any python-control system goes through :func:`pipeline.estimate.lti.stability_margins`.
+
+Conventions: critical point beta = -1.  Each phase crossover is classified by
+its own gain: where |beta| < 1 it bounds the upper gain margin ``gm_db =
+-20 log10 |beta| > 0`` (the smallest is reported), where |beta| > 1 the lower
+one ``gm_lower_db < 0`` (the closest to 0 dB).  ``pm_deg = 180 + phase(beta)``
+at a gain crossover, wrapped into (-180, 180]; the smallest in magnitude over
+all gain crossovers is reported.  A margin of an unstable closed loop is no
+margin (``closed loop unstable``).  python-control's ``stability_margins``
+reports a single gain margin and does not tell the two sides of an unstable
+airframe apart (#784), hence this module.
 """
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Callable, Literal
+from typing import Callable, Literal, Sequence
 
 import numpy as np
 from pydantic import Field
@@ -122,37 +131,63 @@ def _wrap180(x):
     return 180.0 - np.mod(180.0 - np.asarray(x, dtype=float), 360.0)
 
 
+#: Detail of ``no phase crossover``: the upper margin needs a crossover inside the unit circle.
+NO_UPPER_CROSSOVER = "none with |beta| < 1"
+
+
+def _pm_deg(c: Crossing) -> float:
+    """Phase margin at one gain crossover: 180 + phase, wrapped into (-180, 180]."""
+    return float(_wrap180(180.0 + c.phase_deg))
+
+
 def _classify(crossings: list[Crossing]) -> tuple[float, float, float, float, float, float, list[Issue]]:
+    """``gm, wpc, gm_lower, wpc_lower, pm, wgc`` and the issues, from every crossing.
+
+    A phase crossover is an upper or a lower one by its own gain: below 0 dB
+    the loop gain may rise by ``-gain_db`` before beta reaches -1 there, above
+    0 dB it may fall by as much.  Where it lies relative to a gain crossover
+    does not matter (a loop may have no gain crossover at all).
+    """
     gains = [c for c in crossings if c.kind == "gain"]
     phases = [c for c in crossings if c.kind == "phase"]
-    status = []
+    issues = []
     if gains:
-        pms = [float(_wrap180(180.0 + c.phase_deg)) for c in gains]
-        i = int(np.argmin(pms))
-        pm, wgc = pms[i], gains[i].f_hz
-        # The upper/lower split uses the highest gain crossover: above it the loop
-        # gain only falls (the region of the ~3 Hz phase crossover).
-        w_split_hi = max(c.f_hz for c in gains)
-        w_split_lo = min(c.f_hz for c in gains)
+        # the smallest rotation, either way, that takes a gain crossover onto the critical point;
+        # min() keeps the lowest frequency among equals
+        c = min(gains, key=lambda c: abs(_pm_deg(c)))
+        pm, wgc = _pm_deg(c), c.f_hz
     else:
         pm = wgc = math.nan
-        w_split_hi = w_split_lo = math.nan
-        status.append(Issue(Status.NO_GAIN_CROSSOVER))
-    up = [c for c in phases if gains and c.f_hz > w_split_hi]
-    lo = [c for c in phases if gains and c.f_hz < w_split_lo]
+        issues.append(Issue(Status.NO_GAIN_CROSSOVER))
+    # a crossover through -1 itself (0 dB) is both: no room either way
+    up = [c for c in phases if c.gain_db <= 0.0]
+    lo = [c for c in phases if c.gain_db >= 0.0]
     if up:
-        c = min(up, key=lambda c: -c.gain_db)
-        gm, wpc = -c.gain_db, c.f_hz
+        c = max(up, key=lambda c: c.gain_db)  # the smallest gm_db = -gain_db
+        gm, wpc = abs(c.gain_db), c.f_hz
     else:
         gm = wpc = math.nan
-        if gains:
-            status.append(Issue(Status.NO_PHASE_CROSSOVER, "none above the gain crossover"))
+        issues.append(Issue(Status.NO_PHASE_CROSSOVER, NO_UPPER_CROSSOVER))
     if lo:
-        c = min(lo, key=lambda c: abs(c.gain_db))
-        gml, wpcl = -c.gain_db, c.f_hz
+        c = min(lo, key=lambda c: c.gain_db)  # the closest to 0 dB
+        gml, wpcl = -abs(c.gain_db), c.f_hz
     else:
         gml = wpcl = math.nan
-    return gm, wpc, gml, wpcl, pm, wgc, status
+    return gm, wpc, gml, wpcl, pm, wgc, issues
+
+
+def with_closed_loop(m: Margins, stable: bool | None, detail: str = "") -> Margins:
+    """``m`` with the nominal closed loop's stability recorded.
+
+    A margin of an unstable closed loop is not a margin: its numbers are kept
+    for diagnosis, but it gets ``closed loop unstable`` (with ``detail``) and
+    fails the exclusion-zone check.
+    """
+    if stable is not None and not stable:
+        zone = None if m.zone is None else dataclasses.replace(m.zone, passed=False)
+        return dataclasses.replace(m, closed_loop_stable=False, zone=zone,
+                                   issues=m.issues + (Issue(Status.CLOSED_LOOP_UNSTABLE, detail),))
+    return dataclasses.replace(m, closed_loop_stable=stable)
 
 
 def _zone_check(f, beta, zone: ExclusionZone | None) -> ZoneCheck | None:
@@ -166,12 +201,42 @@ def _zone_check(f, beta, zone: ExclusionZone | None) -> ZoneCheck | None:
                      float(np.mod(ph[i], -360.0) if ph[i] != 0 else 0.0))
 
 
-def _model_crossings(beta: Callable[[np.ndarray], np.ndarray], f: np.ndarray, b: np.ndarray) -> list[Crossing]:
-    """Every gain and phase crossing of a model on the grid ``f`` (response ``b``), refined by Brent's method."""
+def _with_ends(f: np.ndarray, b: np.ndarray, ph: np.ndarray, ends) -> tuple[np.ndarray, ...]:
+    """The grid extended by exact real values at its ends (f = 0, Nyquist) and where those are crossovers.
+
+    An end value that is a pole (None), zero or not finite is left out: there
+    beta is not a point of the Nichols plane and bounds no crossing.  The phase
+    of a kept value (0 or 180 deg) is continued from its grid neighbour, so the
+    unwrapped phase of the grid itself is untouched.
+    """
+    exact = np.zeros(len(f), dtype=bool)
+    for fe, be in ends:
+        if be is None or not np.isfinite(be) or be == 0.0:
+            continue
+        if f[0] <= fe <= f[-1]:
+            raise ValueError(f"an exact end at {fe:g} Hz lies inside the grid {f[0]:g} ... {f[-1]:g} Hz")
+        lowest = fe < f[0]
+        p = math.pi if be < 0 else 0.0
+        p += 2 * math.pi * round(((ph[0] if lowest else ph[-1]) - p) / (2 * math.pi))
+        put = (lambda a, v: np.concatenate([[v], a])) if lowest else (lambda a, v: np.concatenate([a, [v]]))
+        f, b, ph, exact = put(f, fe), put(b, complex(be)), put(ph, p), put(exact, bool(be < 0))
+    return f, b, ph, exact
+
+
+def _model_crossings(beta: Callable[[np.ndarray], np.ndarray], f: np.ndarray, b: np.ndarray,
+                     ends: Sequence[tuple[float, float | None]] = ()) -> list[Crossing]:
+    """Every gain and phase crossing of a model on the grid ``f`` (response ``b``), refined by Brent's method.
+
+    ``ends``: exact real values of beta at frequencies beyond the grid (see
+    :func:`model_margins`); a negative one is a phase crossover found exactly.
+    """
     ph = np.unwrap(np.angle(b))
     # put the low-frequency phase in (-360, 0] so that PM = 180 + phase reads naturally
     ph = ph - 2 * np.pi * np.ceil(ph[0] / (2 * np.pi))
-    crossings: list[Crossing] = []
+    f, b, ph, exact = _with_ends(f, b, ph, ends)
+    crossings = [Crossing("phase", float(f[i]), 20 * math.log10(abs(b[i])),
+                          -180.0 + 360.0 * round((ph[i] + math.pi) / (2 * math.pi)))
+                 for i in np.nonzero(exact)[0]]
 
     def refine(g: Callable[[float], float], i: int) -> float:
         try:
@@ -193,6 +258,9 @@ def _model_crossings(beta: Callable[[np.ndarray], np.ndarray], f: np.ndarray, b:
         crossings.append(Crossing("gain", fx, *at(fx)))
     # phase crossover: angle = -180 mod 360  <=>  (phase + 180) / 360 integer
     k = (ph + np.pi) / (2 * np.pi)
+    # an exact end crossover is on the side of its neighbour: it bounds no second one
+    for i in np.nonzero(exact)[0]:
+        k[i] = k[1] if i == 0 else k[i - 1]
     for i in np.nonzero(np.floor(k[:-1]) != np.floor(k[1:]))[0]:
         target = np.pi * (2 * max(np.floor(k[i]), np.floor(k[i + 1])) - 1)
 
@@ -210,7 +278,8 @@ def _model_crossings(beta: Callable[[np.ndarray], np.ndarray], f: np.ndarray, b:
 
 def model_margins(beta: Callable[[np.ndarray], np.ndarray], *, f_min_hz: float = 0.005,
                   f_max_hz: float, n_grid: int = 4000, zone: ExclusionZone | None = ExclusionZone(),
-                  zone_band_hz: tuple[float, float] | None = None) -> Margins:
+                  zone_band_hz: tuple[float, float] | None = None,
+                  ends: Sequence[tuple[float, float | None]] = ()) -> Margins:
     """Margins of a model loop, every crossing refined to machine precision.
 
     Parameters
@@ -225,10 +294,22 @@ def model_margins(beta: Callable[[np.ndarray], np.ndarray], *, f_min_hz: float =
         Exclusion zone to check (None: no check).
     zone_band_hz
         Band of the zone check (default: the whole search range).
+    ends
+        ``(f_hz, value)`` pairs just outside the range where beta is real: f = 0
+        and, for a discrete loop, Nyquist.  A negative value is a phase
+        crossover at that very frequency; the intervals to the grid are
+        searched too.  ``None`` (a pole there) adds nothing.  The zone check
+        keeps to the grid.
+
+    Returns
+    -------
+    Margins
+        With ``closed_loop_stable`` None: a response alone cannot tell
+        (:func:`with_closed_loop`).
     """
     f = np.geomspace(f_min_hz, f_max_hz, n_grid)
     b = beta(f)
-    crossings = _model_crossings(beta, f, b)
+    crossings = _model_crossings(beta, f, b, ends)
     gm, wpc, gml, wpcl, pm, wgc, issues = _classify(crossings)
     if zone_band_hz is None:
         zf, zb = f, b
@@ -279,8 +360,22 @@ def frd_margins(f_hz, beta, *, zone: ExclusionZone | None = ExclusionZone(),
 
 
 def loop_margins(loop, *, zone: ExclusionZone | None = ExclusionZone(), f_min_hz: float = 0.005,
-                 n_grid: int = 2000) -> Margins:
-    """Margins of a :class:`pipeline.loop.BrokenLoop` up to just below Nyquist."""
+                 n_grid: int = 2000, subject: str = "the") -> Margins:
+    """Margins of a :class:`pipeline.model.loop.BrokenLoop` from f = 0 to Nyquist, and its closed-loop stability.
+
+    The grid runs from ``f_min_hz`` to just below Nyquist; beta at f = 0 and at
+    Nyquist (z = 1 and z = -1, where it is real) is computed exactly, so that a
+    phase crossover at either end is found.  The nominal closed loop is stable
+    when all its poles are inside the unit circle; ``subject`` names the loop in
+    the detail of ``closed loop unstable`` ("<subject> closed loop has a pole at
+    |z| = ...").
+    """
     nyq = 0.5 / loop.dt
-    return model_margins(loop.freqresp, f_min_hz=f_min_hz, f_max_hz=0.999 * nyq, n_grid=n_grid,
-                         zone=zone)
+    ends = ((0.0, loop.real_response(1.0)), (nyq, loop.real_response(-1.0)))
+    m = model_margins(loop.freqresp, f_min_hz=f_min_hz, f_max_hz=0.999 * nyq, n_grid=n_grid, zone=zone,
+                      ends=ends)
+    try:
+        radius = loop.spectral_radius()
+    except ValueError:  # no closed-loop matrix (an algebraic loop): stability not determined
+        return m
+    return with_closed_loop(m, bool(radius < 1.0), f"{subject} closed loop has a pole at |z| = {radius:.4f}")

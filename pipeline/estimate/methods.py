@@ -210,7 +210,8 @@ def _fitted(sol, sp: Spectra, aircraft: Aircraft, x0: ShortPeriod, lo, hi, xs, r
     on_bound = tuple(n for n, v, a, b in zip(PARAM_NAMES, sol.x, lo, hi)
                      if min(v - a, b - v) <= 1e-3 * (b - a))
     loop = broken_loop(aircraft, x, gear_down)
-    m = loop_margins(loop, zone=config.zone)
+    # closed-loop stability (and its issue) come with the margins, as for the linear model
+    m = loop_margins(loop, zone=config.zone, subject="the fitted model's")
     beta = loop.freqresp(f_dense_hz)
     beta_lo = broken_loop(aircraft, ShortPeriod.from_vector(lo), gear_down).freqresp(f_dense_hz)
     beta_hi = broken_loop(aircraft, ShortPeriod.from_vector(hi), gear_down).freqresp(f_dense_hz)
@@ -219,13 +220,8 @@ def _fitted(sol, sp: Spectra, aircraft: Aircraft, x0: ShortPeriod, lo, hi, xs, r
     cost0 = float(np.sqrt(np.sum(resid(xs) ** 2)))
     fit = FitResult(x, x0, lo, hi, cost, cost0, n_bins[0], n_bins[1], on_bound, int(sol.nfev),
                     Hq_fit, Hn_fit, beta_lo, beta_hi, f_dense_hz)
-    radius = loop.spectral_radius()
-    issues = list(m.issues)
-    if not radius < 1.0:
-        issues.append(Issue(Status.CLOSED_LOOP_UNSTABLE, f"the fitted model's closed loop has a pole at |z| = {radius:.4f}"))
     if on_bound:
-        issues.append(Issue(Status.ON_BOUND, ", ".join(on_bound)))
-    m = dataclasses.replace(m, issues=tuple(issues), closed_loop_stable=bool(radius < 1.0))
+        m = dataclasses.replace(m, issues=m.issues + (Issue(Status.ON_BOUND, ", ".join(on_bound)),))
     return MethodResult("III", m, f_dense_hz, beta, m.issues, fit)
 
 

@@ -193,6 +193,30 @@ class DelayedZOH:
         return H
 
 
+def real_polyval(coeffs, x: float) -> float:
+    """A polynomial at a real point, 0.0 when the value is within its rounding error.
+
+    Horner's scheme in floating point errs by up to about ``2 n eps sum|c_i x^i|``
+    (Higham, *Accuracy and Stability of Numerical Algorithms*, §5.1); a value
+    below that bound cannot be told from an exact root.
+
+    Parameters
+    ----------
+    coeffs : sequence of float
+        Coefficients in descending powers.
+    x : float
+        The point.
+
+    Returns
+    -------
+    float
+    """
+    c = np.asarray(coeffs, dtype=float)
+    v = float(np.polyval(c, x))
+    bound = 4 * len(c) * np.finfo(float).eps * float(np.polyval(np.abs(c), abs(x)))
+    return 0.0 if abs(v) <= bound else v
+
+
 def split_delay(delay_s: float, dt: float) -> tuple[int, float]:
     """Split a computation delay into whole frames and a fraction: ``tau = N T + t_f``.
 
@@ -256,6 +280,40 @@ class BrokenLoop:
         f = np.asarray(f_hz, dtype=float)
         Hq, Hnz = self.plant_freqresp(f)
         return self.c_q.freqresp(f, self.dt) * Hq + self.c_nz.freqresp(f, self.dt) * Hnz
+
+    def real_response(self, z: float) -> float | None:
+        """beta at a real ``z`` (1: f = 0, -1: Nyquist), computed in real arithmetic.
+
+        There beta of a real loop is real, so a phase crossover at an end of the
+        band is found exactly, not approached on a grid.  A factor that vanishes
+        within the rounding of its evaluation is taken as exactly zero: the
+        Tustin-mapped filters have (z + 1) zeros at Nyquist and an integral path
+        a pole at z = 1, which rounding would otherwise turn into a huge or tiny
+        value of random sign.
+
+        Parameters
+        ----------
+        z : float
+            A real point of the unit circle, normally 1.0 or -1.0.
+
+        Returns
+        -------
+        float or None
+            beta(z); ``None`` where the loop has a pole.
+        """
+        p = self.plant
+        M = z * np.eye(p.Phi.shape[0]) - p.Phi
+        if np.linalg.cond(M) > 1e12:  # a plant pole on the real axis of the circle
+            return None
+        lag = p.N + (1 if p.frac_s > 0 else 0)
+        H = (p.C @ np.linalg.solve(M, p.Gamma0 + p.Gamma1 / z)) * z ** (-p.N) + p.D * z ** (-lag)
+        beta = 0.0
+        for c, h in ((self.c_q, H[0, 0]), (self.c_nz, H[1, 0])):
+            num, den = real_polyval(c.num, z), real_polyval(c.den, z)
+            if den == 0.0:
+                return None
+            beta += num / den * float(h)
+        return beta
 
     def closed_loop_matrix(self, gain: float = 1.0) -> np.ndarray:
         """State matrix of the discrete closed loop with the loop gain scaled by ``gain``.

@@ -88,7 +88,7 @@ def test_gain_flip_changes_closed_loop_stability(name, mach, alt, gd):
     ac = load_aircraft("lca-like", ROOT / "configs" / "aircraft")
     loop = broken_loop(ac, ac.model_at(mach, alt, gd), gd)
     m = loop_margins(loop)
-    assert loop.spectral_radius(1.0) < 1.0
+    assert loop.spectral_radius(1.0) < 1.0 and m.closed_loop_stable is True
     up = lambda db: loop.spectral_radius(10 ** (db / 20))  # noqa: E731
     assert up(m.gm_db - 0.2) < 1.0 < up(m.gm_db + 0.2)
     assert up(m.gm_lower_db + 0.2) < 1.0 < up(m.gm_lower_db - 0.2)
