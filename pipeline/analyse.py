@@ -24,6 +24,7 @@ from .estimate.quality import SegmentQuality, grade_segment
 from .estimate.segments import Segment
 from .estimate.status import Issue, Status
 from .io.flightlog import Flight
+from .io.plausibility import check_window
 from .model.aircraft import Aircraft
 from .model.loop import broken_loop
 from .results import build
@@ -144,6 +145,11 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, setting
         short = f"{len(w['time_s'])} samples in the window (need {MIN_WINDOW_SAMPLES})"
     if short:
         return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.TOO_SHORT, short)), failed=short)
+    implausible = check_window(t=w["time_s"], p1=w["p1"], p2=w["p2"], q=w["q"], nz=w["nz"], stick=w["stick"],
+                               config=settings.data, path=None)
+    if implausible:  # frozen sensors, q in rad/s, an Nz trim far from 1 g: this segment cannot be trusted
+        why = "; ".join(implausible)
+        return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.BAD_DATA, why)), failed=why)
     try:
         return _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, lin_m, settings, timer)
     except SegmentError as exc:

@@ -183,7 +183,8 @@ def run_flight(flight_no: int, *, data_dir: Path, out_dir: Path, aircraft_dir: P
         check_output_dir(out_dir)
         with single_blas_thread():
             t0 = time.perf_counter()
-            flight = read_flight(flight_log_path(data_dir, flight_no), aircraft_dir=aircraft_dir)
+            flight = read_flight(flight_log_path(data_dir, flight_no), aircraft_dir=aircraft_dir,
+                                 plausibility=settings.data)
             aircraft = flight.aircraft_def
             timer.add("ingest", t0)
             stage = "segments"

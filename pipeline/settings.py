@@ -5,7 +5,8 @@ values) has one table per part of the run; every key is optional (a missing key
 keeps its default), an unknown key is an error with a "did you mean" hint, and a
 wrong type or an out-of-range value is an error naming the file and the key::
 
-    [run]               replay options, segment overrides directory
+    [run]               replay options, segment overrides directory, table edge
+    [data]              plausibility of the logged signals (limits, frozen sensors, units, Nz trim)
     [segments]          3-2-1-1 labelling thresholds and analysis windows
     [quality]           input-quality grading (Appendix A)
     [methods]           Methods I-III: cut-offs, cost, evaluation budget
@@ -36,6 +37,7 @@ from .errors import SettingsError
 from .estimate.methods import MethodConfig
 from .estimate.quality import QualityConfig
 from .estimate.segments import SegmentConfig
+from .io.plausibility import PlausibilityConfig
 from .io.toml import Section, load_toml_model
 from .resources import default_settings_path
 
@@ -71,6 +73,8 @@ class Settings(Section):
 
     run: RunSettings = RunSettings()
     """Replay and overrides (``[run]``)."""
+    data: PlausibilityConfig = PlausibilityConfig()
+    """Plausibility of the logged signals (``[data]``)."""
     segments: SegmentConfig = SegmentConfig()
     """3-2-1-1 labelling (``[segments]``)."""
     quality: QualityConfig = QualityConfig()

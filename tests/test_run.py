@@ -208,6 +208,7 @@ def test_estimated_margins_predict_the_stability_boundary_of_the_flown_aircraft(
     assert _growth(ac, sp, gd, mach, alt, 10 ** ((gml + 1.0) / 20), 240, 80) < 1
 
 
+@pytest.mark.slow  # renders the PDF
 def test_bad_segment_report_says_why_quietly(campaign_dir, tmp_path, capfd):
     data = tmp_path / "data"
     data.mkdir()

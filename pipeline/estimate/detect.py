@@ -2,32 +2,29 @@
 
 :func:`detect_3211` is the detection from the stick (``stick_pitch``) alone.  It returns
 candidates (times, pulse unit, amplitude, pulses) and the spans of all other stick activity;
-:func:`pipeline.estimate.segments.find_segments` turns them into named segments (analysis
-windows, flight conditions, the P1 cross-check, manual overrides).  The settings are those
-of :class:`pipeline.estimate.segments.SegmentConfig`.
+:func:`pipeline.estimate.segments.find_segments` turns them into named segments (windows,
+flight conditions, the P1 cross-check, manual overrides), with the settings of
+:class:`pipeline.estimate.segments.SegmentConfig`.  The detection sees the stick on the
+log's nominal time grid: a time gap is bridged by interpolation (for the detection only, so
+that the 3-2-1-1 is still labelled and the gap's bad span fails it).  Its steps:
 
-Detection, from the stick:
-
-1. *trim and noise*: the stick's trim is a long running median; the noise level is the
-   robust spread of the first difference.
+1. *trim and noise*: the trim is a long running median; the noise level is the robust spread
+   of the first difference.
 2. *bursts*: samples off trim by more than the activity threshold, merged across quiet
-   stretches shorter than ``SegmentConfig.merge_quiet_s``.  A burst is "stick activity";
-   every burst that is not part of a segment is neighbouring activity that analysis
-   windows must not run into.
-3. *pulses*: within a burst, the runs of one sign beyond half the burst's amplitude.  Pulse
-   boundaries are refined to the crossing of the mid level between adjacent plateaus
-   (between trim and the plateau for the first and last pulse), so that finite stick
-   rates do not bias the durations.
+   stretches shorter than ``merge_quiet_s``.  A burst not part of a segment is neighbouring
+   activity that analysis windows must not run into.
+3. *pulses*: within a burst, the runs of one sign beyond half the burst's amplitude, their
+   boundaries refined to the crossing of the mid level between adjacent plateaus (trim and
+   plateau for the first and last pulse), so that finite stick rates do not bias durations.
 4. *3-2-1-1 test*: four consecutive pulses of alternating sign, no pause between them,
    durations ``3:2:1:1`` of a unit ``T`` within ``timing_tol``, ``T`` within
    ``[min_pulse_s, max_pulse_s]`` (widened by ``timing_tol``), amplitudes within
    ``amp_ratio_max`` of one another.  Doublets (1:1), single pulses and corrections fail.
-5. *edges*: ``start_s`` is the first departure from trim before the first pulse (the last
-   sample within ``edge_frac`` of the amplitude of trim), ``end_s`` the return to trim after
-   the last pulse.
+5. *edges*: ``start_s`` is the departure from trim before the first pulse (the last sample
+   within ``edge_frac`` of the amplitude of trim), ``end_s`` the return to trim after the last.
 
 Step 6, the P1 cross-check, and the override file are :mod:`pipeline.estimate.segments`';
-the array helpers (runs of a mask, level crossings) are :mod:`pipeline.estimate.sigproc`.
+the array helpers (runs of a mask, level crossings) are :mod:`pipeline.model.sigproc`.
 """
 from __future__ import annotations
 
@@ -39,6 +36,7 @@ from typing import TYPE_CHECKING, NamedTuple
 import numpy as np
 import pandas as pd
 
+from ..io.plausibility import GAP_FACTOR
 from ..model.sigproc import crossing, edge_back, edge_fwd, fill, mask_runs, movavg
 
 if TYPE_CHECKING:
@@ -80,7 +78,7 @@ class Candidate:
     sign: int  # sign of the first pulse
     pulses: tuple  # (t0, t1) of each of the four pulses
     trim: float  # stick trim before the input
-    i0: int  # first sample of the first pulse beyond threshold
+    i0: int  # first sample of the first pulse beyond threshold (an index of Detection.t)
     i1: int  # last sample of the last pulse beyond threshold
     act0: float  # the activity this candidate came from (its burst), for neighbour bookkeeping
     act1: float
@@ -90,7 +88,7 @@ class Candidate:
 class Detection(NamedTuple):
     """What :func:`detect_3211` found in one flight."""
 
-    t: np.ndarray  #: log time, s
+    t: np.ndarray  #: log time, s (the log's samples, plus those a time gap lacks on the nominal grid)
     x: np.ndarray  #: smoothed stick minus its trim (the deviation the detection works on)
     candidates: list[Candidate]  #: the 3-2-1-1s, in burst order
     activity: list[tuple[float, float]]  #: (start, end) of the stick activity not in a 3-2-1-1
@@ -100,13 +98,27 @@ class Detection(NamedTuple):
 # --------------------------------------------------------------------------- detection steps
 
 
+def _stick(flight: Flight) -> tuple[np.ndarray, np.ndarray]:
+    """``(t, stick)`` the detection works on: the log's, bad stick samples (NaN, beyond the limit)
+    interpolated, and the samples a time gap lacks inserted on the nominal grid, interpolated."""
+    t = flight.data["time_s"].to_numpy(dtype=float)
+    v = flight.data["stick_pitch"].to_numpy(dtype=float)
+    spans = [(a, b) for a, b, ch, _ in flight.bad_spans if ch == "stick_pitch"]
+    if spans:
+        v = np.where(np.any([(t >= a) & (t <= b) for a, b in spans], axis=0), np.nan, v)
+    v, fs, dts = fill(v), flight.sample_rate_hz, np.diff(t)
+    steps = [(i, int(round(dts[i] * fs))) for i in np.flatnonzero(dts > GAP_FACTOR / fs)]
+    if not steps:
+        return t, v
+    tg = np.sort(np.concatenate([t] + [t[i] + np.arange(1, n) * dts[i] / n for i, n in steps]))
+    return tg, np.interp(tg, t, v)
+
+
 def _prepare(flight: Flight, cfg: SegmentConfig):
     """Step 1: ``(t, s, trim, x, xr, sigma, thr)``: time, smoothed stick, trim, smoothed and raw
-    deviation from trim, noise level, activity threshold."""
-    d = flight.data
-    t = d["time_s"].to_numpy(dtype=float)
+    deviation from trim, noise level, activity threshold (on the grid of :func:`_stick`)."""
+    t, raw = _stick(flight)
     fs = flight.sample_rate_hz
-    raw = fill(d["stick_pitch"].to_numpy(dtype=float))
     s = movavg(raw, max(1, int(round(cfg.smooth_s * fs))))
     n_trim = max(3, int(round(cfg.trim_window_s * fs)) | 1)
     trim = pd.Series(s).rolling(n_trim, center=True, min_periods=1).median().to_numpy()
@@ -129,10 +141,7 @@ def _bursts(t, x, thr, cfg: SegmentConfig, fs: float) -> list[_Burst]:
             merged[-1][1] = i1
         else:
             merged.append([i0, i1])
-    out = []
-    for i0, i1 in merged:
-        out.append(_Burst(i0, i1, float(t[i0]), float(t[i1])))
-    return out
+    return [_Burst(i0, i1, float(t[i0]), float(t[i1])) for i0, i1 in merged]
 
 
 def _pulses(t, x, b: _Burst, cfg: SegmentConfig, fs: float) -> list[_Pulse]:
@@ -143,11 +152,7 @@ def _pulses(t, x, b: _Burst, cfg: SegmentConfig, fs: float) -> list[_Pulse]:
         return []
     lvl = cfg.pulse_frac * amp
     sgn = np.where(xb > lvl, 1, np.where(xb < -lvl, -1, 0))
-    runs = []
-    for s in (1, -1):
-        for i0, i1 in mask_runs(sgn == s):
-            runs.append([i0 + b.i0, i1 + b.i0, s])
-    runs.sort()
+    runs = sorted([i0 + b.i0, i1 + b.i0, s] for s in (1, -1) for i0, i1 in mask_runs(sgn == s))
     # merge same-sign runs separated by a short dip; drop spikes
     merged: list[list[int]] = []
     gap_n = max(1, int(round(0.2 * fs)))
@@ -219,12 +224,9 @@ def _score_3211(ps: list[_Pulse], k: int, cfg: SegmentConfig, x, t) -> tuple[flo
     tol = cfg.timing_tol
     if not (cfg.min_pulse_s * (1 - tol) <= T <= cfg.max_pulse_s * (1 + tol)):
         return None
-    errs = []
-    for p, r in zip(q, PATTERN):
-        e = (p.t1 - p.t0) / (r * T) - 1.0
-        if abs(e) > tol:
-            return None
-        errs.append(abs(e))
+    errs = [abs((p.t1 - p.t0) / (r * T) - 1.0) for p, r in zip(q, PATTERN)]
+    if max(errs) > tol:
+        return None
     # no pause at trim between pulses (the boundaries are adjacent crossings)
     for a, b in zip(q[:-1], q[1:]):
         quiet = t[b.i0] - t[a.i1]
@@ -379,11 +381,10 @@ def detect_3211(flight: Flight, cfg: SegmentConfig) -> Detection:
     """
     t, s, trim, x, xr, sigma, thr = _prepare(flight, cfg)
     fs = flight.sample_rate_hz
-    bursts = _bursts(t, x, thr, cfg, fs)
     cands: list[Candidate] = []
     activity: list[tuple[float, float]] = []  # spans of stick activity not in a segment
     edge_n = max(1, int(round(3.0 * fs)))
-    for b in bursts:
+    for b in _bursts(t, x, thr, cfg, fs):
         ps = _burst_pulses(t, x, b, cfg, fs)
         found = _find_3211s(t, x, xr, ps, cfg, fs, flight.path)
         if not found:

@@ -151,11 +151,25 @@ def _window(start, end, others: list[tuple[float, float]], t0: float, t1: float,
     return max(ws, t0), min(we, t1)
 
 
+def _clean(flight: Flight, w, channel: str) -> np.ndarray:
+    """``channel`` over the window rows ``w``, NaN over its bad spans (NaN runs, values beyond the limits)."""
+    v, t = w[channel].to_numpy(dtype=float), w["time_s"].to_numpy()
+    for a, b, ch, _ in flight.bad_spans:
+        if ch == channel:
+            v = np.where((t >= a) & (t <= b), np.nan, v)
+    return v
+
+
+def _mean(flight: Flight, w, channel: str) -> float:
+    """Mean of ``channel`` over the window rows ``w``, its bad spans left out."""
+    v = _clean(flight, w, channel)
+    return float(np.nanmean(v)) if np.isfinite(v).any() else math.nan
+
+
 def _conditions(flight: Flight, ws: float, we: float, flags: list[str]):
     """``(mach, alt_ft, gear_down)`` over the window: means, and the gear's majority (a change flagged)."""
     w = flight.window(ws, we)
-    mach = float(np.nanmean(w["mach"].to_numpy(dtype=float))) if len(w) else math.nan
-    alt = float(np.nanmean(w["alt_ft"].to_numpy(dtype=float))) if len(w) else math.nan
+    mach, alt = _mean(flight, w, "mach"), _mean(flight, w, "alt_ft")
     g = w["gear_down"].to_numpy(dtype=bool) if len(w) else np.array([False])
     gear = bool(g.mean() > 0.5)
     if g.any() and not g.all():
@@ -168,8 +182,7 @@ def _p1_check(flight: Flight, start: float, end: float, cfg: SegmentConfig) -> s
     w = flight.window(start, end + 0.3)
     if len(w) < 8:
         return None
-    a = w["stick_pitch"].to_numpy(dtype=float)
-    b = w["p1_deg"].to_numpy(dtype=float)
+    a, b = _clean(flight, w, "stick_pitch"), _clean(flight, w, "p1_deg")
     ok = np.isfinite(a) & np.isfinite(b)
     if ok.sum() < 8 or np.std(a[ok]) == 0:
         return None
@@ -194,9 +207,9 @@ def _stick_stats(t, x, start, end) -> tuple[float, float, int]:
     return amp, (end - start) / sum(PATTERN), 1 if first >= 0 else -1
 
 
-def _stick_trim(flight: Flight, t: np.ndarray, start: float) -> float:
+def _stick_trim(flight: Flight, start: float) -> float:
     """Median stick over the 2 s before ``start`` (NaN if none of it is finite)."""
-    i0 = int(np.searchsorted(t, start))
+    i0 = int(np.searchsorted(flight.data["time_s"].to_numpy(), start))
     seg = flight.data["stick_pitch"].to_numpy(dtype=float)[max(0, i0 - int(2 * flight.sample_rate_hz)):max(i0, 1)]
     return float(np.nanmedian(seg)) if np.isfinite(seg).any() else math.nan
 
@@ -307,7 +320,7 @@ def _segment(flight: Flight, it: dict, name: str, others: list[tuple[float, floa
         problem = problem or f"{flight.path}: t={it['start']:.3f}..{it['end']:.3f} s: {p1}"
     trim = it["trim"]
     if not math.isfinite(trim):
-        trim = _stick_trim(flight, t, it["start"])
+        trim = _stick_trim(flight, it["start"])
     return Segment(
         name=name, start_s=float(it["start"]), end_s=float(it["end"]),
         win_start_s=float(ws), win_end_s=float(we), pulse_s=float(it["T"]), amplitude=float(it["amp"]),
@@ -320,8 +333,9 @@ def find_segments(flight: Flight, *, config: SegmentConfig = SegmentConfig(),
                   overrides_dir="configs/segments") -> list[Segment]:
     """Every piloted 3-2-1-1 of ``flight``, overrides applied, named ``F<flight>_seg<n>`` in time order.
 
-    Each segment's ``problem`` is set when a bad span of the log (NaN run, gap) overlaps its
-    analysis window, or P1 does not follow the stick: that segment fails, the others go on.
+    Each segment's ``problem`` is set when a bad span of the log (NaN run, gap, values beyond the
+    physical limits) overlaps its analysis window, or P1 does not follow the stick: that segment
+    fails, the others go on.
 
     Parameters
     ----------

@@ -11,6 +11,7 @@ are kept for other tools and not checked.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 from typing import Any, Literal
 
@@ -197,14 +198,32 @@ class AircraftFile(Section):
         return self
 
 
+#: An aircraft name: a file name in the aircraft directory, without ``.toml`` (no path, no separator).
+AIRCRAFT_NAME = re.compile(r"[A-Za-z0-9_.-]+")
+
+
 def aircraft_path(name_or_path: str | Path, aircraft_dir: str | Path | None = None, *,
                   name_only: bool = False) -> Path:
     """``<aircraft_dir>/<name>.toml`` for a name (default directory: the packaged aircraft), or the path itself.
 
-    ``name_only``: ``name_or_path`` is a name (a log's metadata), never a path of its own.
+    ``name_only``: ``name_or_path`` is a name (a log's metadata), never a path of its own: it must
+    match :data:`AIRCRAFT_NAME` and not be only dots, so that the file is always in ``aircraft_dir``.
+
+    Raises
+    ------
+    ValueError
+        With ``name_only``, for a name that is not a plain name (``../x``, an absolute path, a
+        ``/`` or ``\\``, a character outside ``[A-Za-z0-9_.-]``); the message says why.
     """
     p = Path(name_or_path)
-    if p.suffix == ".toml" and not name_only:
+    if name_only:
+        name = str(name_or_path)
+        if not AIRCRAFT_NAME.fullmatch(name) or not name.strip("."):
+            bad = sorted({c for c in name if not AIRCRAFT_NAME.fullmatch(c)})
+            why = (f"it holds {', '.join(repr(c) for c in bad)}" if bad else "it is only dots")
+            raise ValueError(f"not an aircraft name ({why}); the name of the aircraft file <aircraft-dir>/<name>.toml "
+                             "is letters, digits, '_', '.' and '-' only, without a directory and without '.toml'")
+    elif p.suffix == ".toml":
         return p
     if aircraft_dir is None:
         from ..resources import default_aircraft_dir
@@ -240,4 +259,4 @@ def load_aircraft(name_or_path: str | Path, aircraft_dir: str | Path | None = No
         bounds=Bounds(**f.bounds.model_dump()), channel_map=dict(f.channels), raw=raw)
 
 
-__all__ = ["AircraftFile", "load_aircraft", "aircraft_path"]
+__all__ = ["AIRCRAFT_NAME", "AircraftFile", "load_aircraft", "aircraft_path"]

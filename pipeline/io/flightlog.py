@@ -9,10 +9,12 @@ channel and the log time, e.g.::
 Two kinds of defect are told apart:
 
 * **fatal** (raise :class:`FlightLogError`): unreadable or empty file, missing or invalid
-  schema metadata, unknown aircraft, missing channel, wrong dtype, time not strictly
+  schema metadata (a ``flight`` other than the file name's ``flight_<NNN>``, an ``aircraft``
+  that is not a plain name), unknown aircraft, missing channel, wrong dtype, time not strictly
   increasing, sample rate not the metadata's or not the aircraft's FCS rate (1 %);
 * **local** (recorded in :attr:`Flight.bad_spans` plus a line in :attr:`Flight.warnings`):
-  runs of NaN / null / infinite samples in a contract channel, and gaps in time
+  runs of NaN / null / infinite samples in a contract channel, values beyond physical limits
+  (:mod:`pipeline.io.plausibility`), and gaps in time
   (``dt > 1.5`` nominal frame).  A local defect outside every analysis window is only a
   warning; one inside a window fails that segment only: the segment finder and the
   caller ask :meth:`Flight.span_is_clean` (or :meth:`Flight.require_clean`).
@@ -24,6 +26,7 @@ from __future__ import annotations
 import hashlib
 import io
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -32,11 +35,11 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from ..errors import AircraftConfigError
-from .aircraft_file import aircraft_path, load_aircraft
-from ..errors import FlightLogError
+from ..errors import AircraftConfigError, FlightLogError
 from ..model.sigproc import mask_runs
+from .aircraft_file import aircraft_path, load_aircraft
 from .atomic import atomic_write
+from .plausibility import GAP_FACTOR, PlausibilityConfig, gap_spans, limit_spans, nonfinite_spans  # noqa: F401
 
 #: Contract columns (DESIGN.md §5), in order.
 FLOAT_CHANNELS: tuple[str, ...] = ("time_s", "stick_pitch", "p1_deg", "p2_deg", "q_dps", "nz_g",
@@ -49,8 +52,6 @@ METADATA_KEYS: tuple[str, ...] = ("flight", "aircraft", "sample_rate_hz")
 
 #: Relative tolerance on the sample rate (log vs metadata, metadata vs aircraft FCS rate).
 RATE_TOL = 0.01
-#: A time step longer than this many nominal frames is a gap.
-GAP_FACTOR = 1.5
 
 
 @dataclass
@@ -58,8 +59,9 @@ class Flight:
     """One ingested flight log.
 
     ``bad_spans`` holds ``(t0_s, t1_s, channel, reason)`` for every NaN / null / infinite run
-    (``t0_s``, ``t1_s``: first and last bad sample) and every time gap (``t0_s``, ``t1_s``:
-    the samples either side, channel ``time_s``).
+    and every stretch of values beyond the physical limits (``t0_s``, ``t1_s``: first and last
+    bad sample), and every time gap (``t0_s``, ``t1_s``: the samples either side, channel
+    ``time_s``).
     """
 
     path: Path
@@ -136,6 +138,12 @@ def _parse_metadata(md: dict[str, str], path: Path) -> tuple[int, str, float]:
         raise FlightLogError(f"{path}: schema metadata 'flight' must be an integer, got {md['flight']!r}") from None
     if flight < 0:
         raise FlightLogError(f"{path}: schema metadata 'flight' must be >= 0, got {flight}")
+    named = re.fullmatch(r"flight_(\d+)", path.name.removesuffix(".parquet"))
+    if named and int(named[1]) != flight:
+        raise FlightLogError(
+            f"{path}: schema metadata 'flight' = {flight} disagrees with the file name, which says flight "
+            f"{int(named[1])}; rename the file flight_{flight:03d}.parquet or correct the metadata",
+            file=path, key="flight")
     aircraft = md["aircraft"].strip()
     if not aircraft:
         raise FlightLogError(f"{path}: schema metadata 'aircraft' is empty")
@@ -277,32 +285,22 @@ def _check_sample_rate(t: np.ndarray, dts: np.ndarray, fs: float, ac, path: Path
             f"FCS rate {ac.sample_rate_hz:g} Hz of aircraft '{ac.name}' ({ac.path}) within 1 %")
 
 
-def _gaps(t: np.ndarray, dts: np.ndarray, fs: float) -> list[tuple[float, float, str, str]]:
-    """Bad spans of the time steps longer than ``GAP_FACTOR`` nominal frames."""
-    nominal = 1.0 / fs
-    out = []
-    for i in np.flatnonzero(dts > GAP_FACTOR * nominal).tolist():
-        missing_n = int(round(dts[i] / nominal)) - 1
-        out.append((float(t[i]), float(t[i + 1]), "time_s",
-                    f"gap of {dts[i]:.3f} s (~{missing_n} missing samples)"))
-    return out
+def _aircraft(name: str, aircraft_dir, path: Path):
+    """The aircraft the log names (a plain name, looked up in ``aircraft_dir`` only)."""
+    try:
+        p = aircraft_path(name, aircraft_dir, name_only=True)
+    except ValueError as exc:
+        raise FlightLogError(f"{path}: schema metadata 'aircraft' = {name!r}: {exc}", file=path,
+                             key="aircraft") from None
+    try:
+        return load_aircraft(p)
+    except AircraftConfigError as exc:  # a configuration fault (exit 2 for `run`), naming the log too
+        raise AircraftConfigError(f"{exc} (aircraft '{name}', named by the schema metadata of {path})",
+                                  file=exc.file, key=exc.key) from None
 
 
-def _nonfinite_runs(df: pd.DataFrame, t: np.ndarray) -> list[tuple[float, float, str, str]]:
-    """Bad spans of the NaN / infinite runs in the contract float channels (time excepted)."""
-    out = []
-    for c in FLOAT_CHANNELS[1:]:
-        v = df[c].to_numpy()
-        nonfin = ~np.isfinite(v)
-        for i0, i1 in mask_runs(nonfin):
-            n = i1 - i0 + 1
-            seg = v[i0:i1 + 1]
-            kind = "NaN" if np.isnan(seg).all() else ("infinite" if np.isinf(seg).all() else "NaN/infinite")
-            out.append((float(t[i0]), float(t[i1]), c, f"{n} {kind} samples"))
-    return out
-
-
-def read_flight(path, *, aircraft_dir=None, channel_map: dict[str, str] | None = None) -> Flight:
+def read_flight(path, *, aircraft_dir=None, channel_map: dict[str, str] | None = None,
+                plausibility: PlausibilityConfig | None = None) -> Flight:
     """Read and check a flight log (DESIGN.md §5).
 
     Parameters
@@ -313,6 +311,8 @@ def read_flight(path, *, aircraft_dir=None, channel_map: dict[str, str] | None =
         Where the aircraft named in the metadata is looked up (default: the packaged aircraft).
     channel_map
         ``{raw name: contract name}``; replaces the aircraft's ``[channels]`` map when given.
+    plausibility
+        The physical limits of the values (default: :class:`PlausibilityConfig`'s).
 
     Returns
     -------
@@ -328,11 +328,7 @@ def read_flight(path, *, aircraft_dir=None, channel_map: dict[str, str] | None =
     table, sha = _read_table(path)
     md = _metadata(table.schema, path)
     flight, aircraft_name, fs = _parse_metadata(md, path)
-    try:
-        ac = load_aircraft(aircraft_path(aircraft_name, aircraft_dir, name_only=True))
-    except AircraftConfigError as exc:  # a configuration fault (exit 2 for `run`), naming the log too
-        raise AircraftConfigError(f"{exc} (aircraft '{aircraft_name}', named by the schema metadata of {path})",
-                                  file=exc.file, key=exc.key) from None
+    ac = _aircraft(aircraft_name, aircraft_dir, path)
     cmap = dict(ac.channel_map if channel_map is None else channel_map)
     df = _frame(table, cmap, path)
     warnings: list[str] = []
@@ -342,8 +338,9 @@ def read_flight(path, *, aircraft_dir=None, channel_map: dict[str, str] | None =
     dts = _check_time(t, path)
     _check_gear(df, t, path, warnings, bad)
     _check_sample_rate(t, dts, fs, ac, path)
-    bad += _gaps(t, dts, fs)
-    bad += _nonfinite_runs(df, t)
+    bad += gap_spans(t, dts, fs)
+    bad += nonfinite_spans(df, t, FLOAT_CHANNELS[1:])
+    bad += limit_spans(df, t, plausibility or PlausibilityConfig())
     bad.sort(key=lambda s: (s[0], s[2]))
     for a, b, ch, why in bad:
         warnings.append(f"{path}: channel '{ch}': {why} from t={a:.3f} s to t={b:.3f} s")

@@ -1,4 +1,5 @@
 """3-2-1-1 detection from the stick: piloted 3-2-1-1s found, other stick activity rejected."""
+import numpy as np
 import pytest
 
 from pipeline.estimate.detect import PATTERN, Candidate, detect_3211
@@ -66,3 +67,27 @@ def test_detect_3211_candidates_and_activity(tmp_path):
     assert c.residual <= SegmentConfig().max_residual
     assert len(det.activity) == 1 and 9.8 <= det.activity[0][0] < det.activity[0][1] <= 12.3
     assert det.t.shape == det.x.shape and det.threshold > 0
+
+
+def test_detection_bridges_a_gap_on_the_nominal_grid(tmp_path):
+    log = Log(60.0, seed=5).add(p3211(20.0, 1.0))
+    df = log.df()
+    df = df[~((df.time_s > 25.0) & (df.time_s < 25.5))].reset_index(drop=True)  # 0.5 s lost in the "2"
+    det = detect_3211(log.write(tmp_path, df=df), SegmentConfig())
+    assert len(det.t) == len(log.t) and np.allclose(det.t, log.t)  # the 39 missing samples inserted
+    (c,) = det.candidates
+    (a, b), = log.truth
+    assert abs(c.start - a) <= 0.1 and abs(c.end - b) <= 0.1
+    # without a gap the detection sees the log's own samples
+    assert np.array_equal(detect_3211(log.write(tmp_path), SegmentConfig()).t, log.t)
+
+
+def test_corrupted_stick_values_do_not_hide_the_3211s(tmp_path):
+    log = Log(80.0, seed=6).add(p3211(20.0, 1.0)).add(p3211(50.0, 1.0))
+    df = log.df()
+    df.loc[(df.time_s >= 40.0) & (df.time_s < 40.2), "stick_pitch"] = 1e180  # a corrupted block between them
+    f = log.write(tmp_path, df=df)
+    assert [ch for _, _, ch, _ in f.bad_spans] == ["stick_pitch"]
+    segs = find_segments(f, overrides_dir=None)
+    check(segs, log.truth)
+    assert [s.problem is None for s in segs] == [True, True]  # the block is outside both windows

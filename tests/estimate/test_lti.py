@@ -174,6 +174,7 @@ def test_tsys(name):
         assert_allclose(a, d, atol=1.5e-2)  # test_stability_margins's atol
 
 
+@pytest.mark.slow  # ~0.5 s each: the FRD spline refinement
 @pytest.mark.parametrize("name", TSYS)
 def test_tsys_as_frd(name):
     """test_stability_margins_omega: the same systems as FRDs on logspace(-2, 2, 2000), atol 1.5e-3."""
@@ -350,6 +351,7 @@ def test_crossovers_at_the_ends_are_exact():
     assert [c.phase_deg % 360 for c in ends] == [180.0, 180.0]
 
 
+@pytest.mark.slow
 def test_exact_delay_through_an_frd_costs_exactly_its_phase():
     """An FRD carries a pure delay exactly: the gain crossover stays, the phase margin drops by 360 f tau."""
     w = np.logspace(-2, 2.5, 3000)

@@ -5,8 +5,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.io.flightlog import read_flight
+from pipeline.analyse import Timer, analyse_segment
+from pipeline.io.flightlog import read_flight, write_flight
 from pipeline.estimate.segments import SegmentConfig, SegmentOverrideError, find_segments
+from pipeline.settings import Settings
 from stick_logs import ADIR, FS, ROOT, Log, check, p3211, pulses
 
 
@@ -158,3 +160,46 @@ def test_default_campaign_all_segments(campaign_dir):
             found += 1
         total += len(truth)
     assert found == total == 12
+
+
+# --------------------------------------------------------------------------- a gap inside a segment
+
+
+def _without(df, t0, length):
+    """``df`` without its samples in ``(t0, t0 + length)``: a time gap."""
+    return df[~((df.time_s > t0) & (df.time_s < t0 + length))].reset_index(drop=True)
+
+
+@pytest.mark.parametrize("offset,length", [(1.5, 0.3), (6.0, 0.6)])  # in the "3"; across the last "1"s' switch
+def test_gap_inside_a_3211_still_labelled_and_fails_it(campaign_dir, tmp_path, offset, length):
+    """The detection bridges the gap (on the nominal grid), so the 3-2-1-1 is still found, and the
+    gap's bad span fails it by name.  (Before, the second case found no 3-2-1-1 at all.)"""
+    truth = json.loads((campaign_dir / "flight_010.truth.json").read_text())["segments"][0]
+    df = read_flight(campaign_dir / "flight_010.parquet", aircraft_dir=ADIR).data
+    d = _without(df, truth["start_s"] + offset, length)
+    p = write_flight(d, tmp_path / "flight_010.parquet", flight=10, aircraft="lca-like", sample_rate_hz=FS)
+    f = read_flight(p, aircraft_dir=ADIR)
+    (a, b, ch, why), = f.bad_spans
+    assert ch == "time_s" and why.startswith(f"gap of {b - a:.3f} s")
+    (s,) = find_segments(f, overrides_dir=None)
+    assert abs(s.start_s - truth["start_s"]) <= 0.2 and abs(s.end_s - truth["end_s"]) <= 0.2
+    o = analyse_segment(f, f.aircraft_def, s, settings=Settings(), timer=Timer())
+    assert {e.status for e in o.result.estimates} == {f"bad data: channel 'time_s': {why} from t={a:.3f} s "
+                                                     f"to t={b:.3f} s"}
+    assert o.failed and all(e.margins.pm_deg is None for e in o.result.estimates)
+
+
+def test_gap_leaves_the_other_segments_as_they_were(campaign_dir, tmp_path):
+    src = campaign_dir / "flight_008.parquet"
+    f0 = read_flight(src, aircraft_dir=ADIR)
+    before = find_segments(f0, overrides_dir=None)
+    d = _without(f0.data, before[2].start_s + 2.0, 0.5)
+    f = read_flight(write_flight(d, tmp_path / "flight_008.parquet", flight=8, aircraft="lca-like",
+                                 sample_rate_hz=FS), aircraft_dir=ADIR)
+    after = find_segments(f, overrides_dir=None)
+    assert [s.name for s in after] == [s.name for s in before]
+    for k, (s0, s1) in enumerate(zip(before, after)):
+        if k == 2:
+            assert "gap of 0.5" in s1.problem and abs(s1.start_s - s0.start_s) < 0.05
+        else:
+            assert s1 == s0  # same times, windows, conditions, flags: nothing changed

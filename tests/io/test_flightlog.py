@@ -276,6 +276,40 @@ def test_empty_and_unreadable_files(tmp_path):
         read(g)
     with pytest.raises(FlightLogError, match=r"flight_003\.parquet: cannot read"):
         read(tmp_path / "flight_003.parquet")
-    z = write(tmp_path / "flight_004.parquet", make_df().iloc[:0])
+    z = write(tmp_path / "flight_004.parquet", make_df().iloc[:0], {"flight": "4"})
     with pytest.raises(FlightLogError, match=r"flight_004\.parquet: log has no samples"):
         read(z)
+
+
+# --------------------------------------------------------------------------- metadata against the file
+
+
+def test_flight_number_must_match_the_file_name(tmp_path):
+    p = write(tmp_path / "flight_008.parquet", make_df(), {"flight": "7"})
+    with pytest.raises(FlightLogError) as exc:
+        read(p)
+    msg = str(exc.value)
+    assert msg.startswith(f"{p}: schema metadata 'flight' = 7 disagrees with the file name, which says flight 8")
+    assert exc.value.key == "flight" and exc.value.file == str(p)
+    assert read(write(tmp_path / "flight_0008.parquet", make_df())).flight == 8  # the number, not its digits
+    assert read(write(tmp_path / "test-log.parquet", make_df())).flight == 8  # no flight_<NNN> name: nothing to check
+
+
+@pytest.mark.parametrize("name", ["../aircraft/lca-like", str(ADIR / "lca-like"), "sub/lca-like", "sub\\lca-like",
+                                  "lca like", "lca-like;x", "..", "lca-like\u00e9"])
+def test_aircraft_must_be_a_name_in_the_aircraft_dir(tmp_path, name):
+    # before, an absolute path loaded any *.toml on the disk; now only <aircraft-dir>/<name>.toml
+    p = write(tmp_path / "flight_008.parquet", make_df(), {"aircraft": name})
+    with pytest.raises(FlightLogError, match=r"flight_008\.parquet: schema metadata 'aircraft' = .*not an aircraft name"
+                       ) as exc:
+        read(p)
+    assert exc.value.key == "aircraft" and exc.value.exit_code == 1
+    assert "letters, digits, '_', '.' and '-' only" in str(exc.value)
+
+
+def test_aircraft_name_with_dots_is_a_name(tmp_path):
+    adir = tmp_path / "aircraft"
+    adir.mkdir()
+    (adir / "lca-like.v2_0.toml").write_text((ADIR / "lca-like.toml").read_text())
+    f = read_flight(write(tmp_path / "flight_008.parquet", make_df(), {"aircraft": "lca-like.v2_0"}), aircraft_dir=adir)
+    assert f.aircraft_def.path == adir / "lca-like.v2_0.toml"

@@ -41,6 +41,7 @@ def res(request, results8, results8_json):
     return results8 if request.param == "memory" else results8_json
 
 
+@pytest.mark.slow  # every figure of five segments, twice
 def test_every_figure_draws_for_every_segment(res):
     assert isinstance(figures.fig_envelope(res), Figure)
     assert len(res.segments) == 5

@@ -1,0 +1,309 @@
+"""Plausibility of the flight data: values no sensor can give, and windows no aircraft can fly.
+
+Two kinds of check, both *local* (they fail the segments they touch, the others go on):
+
+* **whole-log checks**, made by :func:`pipeline.io.flightlog.read_flight` and recorded as bad
+  spans ``(t0_s, t1_s, channel, reason)`` of the ``Flight`` plus a warning line: time gaps
+  (:func:`gap_spans`), runs of NaN / infinite samples (:func:`nonfinite_spans`) and values
+  beyond physical limits (:func:`limit_spans`), e.g. ``"12 samples beyond ±60 deg (up to 1.2e+182)"``;
+* **window checks** over one segment's analysis window (:func:`check_window`): a sensor frozen
+  while the stick moves, pitch rate logged in rad/s instead of deg/s, an Nz trim far from 1 g.
+  They return reasons in words (file, channel, time range) for the caller to fail the segment
+  with a ``bad data: …`` status.
+
+The thresholds are the settings table :class:`PlausibilityConfig` (``[data]``).  This module
+imports nothing of the package but the settings base and the array helpers.
+"""
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from pydantic import Field, model_validator
+
+from ..model.sigproc import mask_runs
+from .toml import Section
+
+#: channel -> unit, for the messages
+UNITS = {"stick_pitch": "stick units", "p1_deg": "deg", "p2_deg": "deg", "q_dps": "deg/s", "nz_g": "g",
+         "mach": "", "alt_ft": "ft"}
+
+Span = tuple[float, float, str, str]
+
+#: A time step longer than this many nominal frames is a gap.
+GAP_FACTOR = 1.5
+
+
+class PlausibilityConfig(Section):
+    """Plausibility thresholds of the flight data (the ``[data]`` settings table).
+
+    The limits are physical: far beyond any real value of the channel, so that they only catch
+    corrupted samples, wrong units or a wrong channel map, never a hard manoeuvre.
+    """
+
+    p1_max_deg: float = Field(60.0, gt=0.0)
+    """|P1| limit, deg of elevon command: twice a delta-wing fighter's elevon travel (about ±30 deg), so that a command
+    driven into the travel stops is still accepted and only corrupted values (or P1 logged in another unit) are
+    refused."""
+    p2_max_deg: float = Field(60.0, gt=0.0)
+    """|P2| limit, deg: as for P1; P2 is the actuator command, which cannot exceed the elevon's travel by much."""
+    q_max_dps: float = Field(300.0, gt=0.0)
+    """|q| limit, deg/s: the range of a flight-control rate gyro (±300 deg/s); the pitch rate at a 3-2-1-1 test point
+    is a few tens of deg/s."""
+    nz_max_g: float = Field(15.0, gt=0.0)
+    """|Nz| limit, g: the range of a flight-control accelerometer (±15 g), above any fighter's structural limit
+    (+9 / -3 g)."""
+    mach_min: float = 0.0
+    """Lowest Mach number: a Mach number is never negative."""
+    mach_max: float = Field(3.0, gt=0.0)
+    """Highest Mach number: above any fly-by-wire fighter's flight envelope (about Mach 2.5)."""
+    alt_min_ft: float = -2000.0
+    """Lowest pressure altitude, ft: below the lowest airfield (Dead Sea, -1300 ft) with a margin for a high QNH."""
+    alt_max_ft: float = Field(80000.0, gt=0.0)
+    """Highest pressure altitude, ft: above any fighter's ceiling (about 65000 ft)."""
+    stick_max: float | None = Field(1.0e6, gt=0.0)
+    """|stick| limit, stick units: the stick's unit is the logger's (deg, mm, N, ADC counts up to 65535), so only a
+    value no unit gives is refused; such a value would otherwise hide every 3-2-1-1 of the flight from the
+    detection."""
+    merge_s: float = Field(1.0, ge=0.0)
+    """Samples beyond a limit closer than this (s) are one bad span (a corrupted block gives one message, not
+    hundreds)."""
+    frozen_min_s: float = Field(0.25, gt=0.0)
+    """Frozen sensor: a channel (P1, P2, q, Nz) holding exactly one value for this long (s) during the pilot's
+    input is frozen.  While the input is in progress the aircraft's responses (q, Nz, and P2, which feeds them
+    back) change by tens of deg/s (or g, deg) per second, with sensor noise and turbulence on top: even at a peak
+    a real sensor repeats its value for a sample or two, never for a quarter of a second (20 samples at 80 Hz,
+    half the shortest pulse of a 3-2-1-1).  P1 (the stick through its filter) counts only while the stick is off
+    trim: a stick deadband holds it at trim."""
+    frozen_min_samples: int = Field(10, ge=2)
+    """... and for at least this many samples (at a low logging rate, two or three equal samples can be chance)."""
+    frozen_stick_frac: float = Field(0.2, gt=0.0, le=1.0)
+    """The stick is off trim where it is off its window median (the trim) by more than this fraction of its
+    largest excursion; the pilot's input lasts from the first to the last such sample.  Outside the input a
+    constant channel is not a fault."""
+    q_p2_min_ratio: float = Field(1.0, ge=0.0)
+    """Pitch-rate units: the rms of q over the rms of P2 in the window, (deg/s)/deg, must be at least this; the short
+    period's pitch-rate gain is 10-20 (deg/s)/deg, and the flown ratio 4-7 in the default campaign, so q logged in
+    rad/s (57.3 times smaller: 0.07-0.13) or a dead q falls below 1."""
+    nz_trim_min_g: float = 0.5
+    """Nz trim: the window mean of nz_g (total, 1 g trim included) must be at least this, g; a level test point is
+    flown at 1 g, so a mean far from it is Nz logged without its trim, in m/s², or the wrong channel."""
+    nz_trim_max_g: float = 1.5
+    """... and at most this, g."""
+
+    @model_validator(mode="after")
+    def _ranges(self):
+        for lo, hi in (("mach_min", "mach_max"), ("alt_min_ft", "alt_max_ft"), ("nz_trim_min_g", "nz_trim_max_g")):
+            if getattr(self, lo) >= getattr(self, hi):
+                raise ValueError(f"{lo} ({getattr(self, lo)}) must be less than {hi} ({getattr(self, hi)})")
+        return self
+
+    def limits(self) -> dict[str, tuple[float, float]]:
+        """``{channel: (lowest, highest)}`` of the whole-log limit check."""
+        out = {"p1_deg": (-self.p1_max_deg, self.p1_max_deg), "p2_deg": (-self.p2_max_deg, self.p2_max_deg),
+               "q_dps": (-self.q_max_dps, self.q_max_dps), "nz_g": (-self.nz_max_g, self.nz_max_g),
+               "mach": (self.mach_min, self.mach_max), "alt_ft": (self.alt_min_ft, self.alt_max_ft)}
+        if self.stick_max is not None:
+            out = {"stick_pitch": (-self.stick_max, self.stick_max), **out}
+        return out
+
+
+# --------------------------------------------------------------------------- whole-log checks
+
+
+def nonfinite_spans(df: pd.DataFrame, t: np.ndarray, channels) -> list[Span]:
+    """Bad spans of the NaN / infinite runs of ``channels`` (one span per run, its first and last sample)."""
+    out = []
+    for c in channels:
+        v = df[c].to_numpy()
+        for i0, i1 in mask_runs(~np.isfinite(v)):
+            seg = v[i0:i1 + 1]
+            kind = "NaN" if np.isnan(seg).all() else ("infinite" if np.isinf(seg).all() else "NaN/infinite")
+            out.append((float(t[i0]), float(t[i1]), c, f"{i1 - i0 + 1} {kind} samples"))
+    return out
+
+
+def gap_spans(t: np.ndarray, dts: np.ndarray, fs: float) -> list[Span]:
+    """Bad spans (channel ``time_s``, the samples either side) of the steps ``dts`` of ``t`` longer than
+    ``GAP_FACTOR`` nominal frames at ``fs``."""
+    nominal = 1.0 / fs
+    out = []
+    for i in np.flatnonzero(dts > GAP_FACTOR * nominal).tolist():
+        missing_n = int(round(dts[i] / nominal)) - 1
+        out.append((float(t[i]), float(t[i + 1]), "time_s", f"gap of {dts[i]:.3f} s (~{missing_n} missing samples)"))
+    return out
+
+
+def _merged_runs(mask: np.ndarray, t: np.ndarray, merge_s: float) -> list[tuple[int, int]]:
+    """The True runs of ``mask``, runs less than ``merge_s`` apart merged."""
+    out: list[list[int]] = []
+    for i0, i1 in mask_runs(mask):
+        if out and t[i0] - t[out[-1][1]] < merge_s:
+            out[-1][1] = i1
+        else:
+            out.append([i0, i1])
+    return [(a, b) for a, b in out]
+
+
+def _limit_reason(vals: np.ndarray, lo: float, hi: float, unit: str) -> str:
+    """``"12 samples beyond ±60 deg (up to 1.2e+182)"`` or ``"… outside [0, 3] (from … to …)"``."""
+    u = f" {unit}" if unit else ""
+    n = f"{len(vals)} sample{'s' if len(vals) != 1 else ''}"
+    if lo == -hi:
+        return f"{n} beyond ±{hi:g}{u} (up to {vals[np.argmax(np.abs(vals))]:.3g})"
+    return f"{n} outside [{lo:g}, {hi:g}]{u} (from {vals.min():.3g} to {vals.max():.3g})"
+
+
+def limit_spans(df: pd.DataFrame, t: np.ndarray, config: PlausibilityConfig) -> list[Span]:
+    """Bad spans of the finite values beyond the physical limits of :meth:`PlausibilityConfig.limits`.
+
+    Parameters
+    ----------
+    df : DataFrame
+        The log, contract channel names.
+    t : numpy.ndarray
+        Its ``time_s``.
+    config : PlausibilityConfig
+        The limits.
+
+    Returns
+    -------
+    list of tuple
+        ``(t0_s, t1_s, channel, reason)``, ``t0_s`` / ``t1_s`` the first and last sample beyond
+        the limit; samples beyond it less than ``merge_s`` apart are one span.
+    """
+    out = []
+    for c, (lo, hi) in config.limits().items():
+        v = df[c].to_numpy(dtype=float)
+        beyond = np.isfinite(v) & ((v < lo) | (v > hi))
+        for i0, i1 in _merged_runs(beyond, t, config.merge_s):
+            vals = v[i0:i1 + 1][beyond[i0:i1 + 1]]
+            out.append((float(t[i0]), float(t[i1]), c, _limit_reason(vals, lo, hi, UNITS[c])))
+    return out
+
+
+# --------------------------------------------------------------------------- window checks
+
+
+def _where(path) -> str:
+    return f"{path}: " if path is not None else ""
+
+
+def _off_trim(stick, frac: float) -> np.ndarray | None:
+    """Where the stick is off its window median (its trim) by more than ``frac`` of its largest
+    excursion (``None`` if it never is: the stick does not move)."""
+    st = np.asarray(stick, dtype=float)
+    ok = np.isfinite(st)
+    if ok.sum() < 2:
+        return None
+    dev = np.abs(st - np.median(st[ok]))
+    big = float(np.max(dev[ok]))
+    off = ok & (dev > frac * big) if big > 0 else np.zeros_like(ok)
+    return off if off.any() else None
+
+
+def _frozen(t, chans: dict[str, np.ndarray], stick, config: PlausibilityConfig, path) -> list[tuple[str, str]]:
+    """``(channel, reason)`` for each channel holding one value while the pilot's input is in progress.
+
+    The input lasts from the first to the last sample with the stick off trim; P1, the stick
+    through a filter, counts only the held samples with the stick off trim (a deadband may hold
+    it at trim, also between two pulses).
+    """
+    off = _off_trim(stick, config.frozen_stick_frac)
+    if off is None:
+        return []
+    idx = np.flatnonzero(off)
+    during = np.zeros_like(off)
+    during[idx[0]:idx[-1] + 1] = True
+    fs = 1.0 / float(np.median(np.diff(t)))
+    n_min = max(config.frozen_min_samples, int(math.ceil(config.frozen_min_s * fs - 1e-9)))
+    out = []
+    for name, v in chans.items():
+        v = np.asarray(v, dtype=float)
+        counts = off if name == "p1_deg" else during
+        same = np.isfinite(v[1:]) & (np.diff(v) == 0.0)
+        for i0, i1 in mask_runs(same):
+            j0, j1 = i0, i1 + 1  # samples j0..j1 hold one value
+            if int(counts[j0:j1 + 1].sum()) < n_min:
+                continue
+            out.append((name, f"{_where(path)}channel '{name}': frozen at {v[j0]:.6g} {UNITS[name]} for "
+                        f"{t[j1] - t[j0]:.3f} s ({j1 - j0 + 1} samples) from t={t[j0]:.3f} s to t={t[j1]:.3f} s, "
+                        f"during the pilot's input (t={t[idx[0]]:.3f} s to t={t[idx[-1]]:.3f} s): "
+                        "a failed sensor or a stale data word"))
+    return out
+
+
+def _rms(v) -> float:
+    """rms about the mean of the finite samples (NaN if fewer than two, or if it overflows)."""
+    v = np.asarray(v, dtype=float)
+    v = v[np.isfinite(v)]
+    if v.size < 2:
+        return math.nan
+    with np.errstate(over="ignore", invalid="ignore"):
+        r = float(np.sqrt(np.mean((v - v.mean()) ** 2)))
+    return r if math.isfinite(r) else math.nan
+
+
+def _q_units(t, p2, q, config: PlausibilityConfig, path) -> list[str]:
+    """A reason if q's response is far too small for P2's activity (q in rad/s, or dead)."""
+    rp2, rq = _rms(p2), _rms(q)
+    if not (math.isfinite(rp2) and rp2 > 0.0 and math.isfinite(rq)):
+        return []
+    ratio = rq / rp2
+    if ratio >= config.q_p2_min_ratio:
+        return []
+    return [f"{_where(path)}channel 'q_dps': rms {rq:.4g} deg/s against rms {rp2:.4g} deg of P2 from t={t[0]:.3f} s "
+            f"to t={t[-1]:.3f} s, a ratio of {ratio:.3g} (deg/s)/deg, below {config.q_p2_min_ratio:g}: pitch rate "
+            f"logged in rad/s instead of deg/s ({57.29578 * ratio:.3g} if it were), or a dead sensor"]
+
+
+def _nz_trim(t, nz, config: PlausibilityConfig, path) -> list[str]:
+    """A reason if the window's mean Nz is outside the 1 g trim range of a level test point."""
+    v = np.asarray(nz, dtype=float)
+    v = v[np.isfinite(v)]
+    if not v.size:
+        return []
+    m = float(v.mean())
+    lo, hi = config.nz_trim_min_g, config.nz_trim_max_g
+    if lo <= m <= hi:
+        return []
+    return [f"{_where(path)}channel 'nz_g': mean {m:.3g} g from t={t[0]:.3f} s to t={t[-1]:.3f} s, outside "
+            f"[{lo:g}, {hi:g}] g: a level test point is flown at 1 g (Nz logged without its 1 g trim, in m/s², "
+            "or the wrong channel?)"]
+
+
+def check_window(*, t, p1, p2, q, nz, stick, config: PlausibilityConfig, path: str | Path | None) -> list[str]:
+    """Why one analysis window cannot be analysed: frozen sensor, q in rad/s, Nz trim far from 1 g.
+
+    Parameters
+    ----------
+    t : array_like
+        Log time of the window, s (increasing).
+    p1, p2, q, nz, stick : array_like
+        The window's ``p1_deg``, ``p2_deg``, ``q_dps``, ``nz_g`` and ``stick_pitch``.
+    config : PlausibilityConfig
+        The thresholds.
+    path : str or path-like or None
+        The log, named at the start of each reason (``"<path>: channel 'q_dps': …"``, as
+        :meth:`pipeline.io.flightlog.Flight.span_is_clean` does); ``None``: no file named.
+
+    Returns
+    -------
+    list of str
+        One reason per problem (channel and time range named); empty when the window is fine.
+    """
+    t = np.asarray(t, dtype=float)
+    if t.size < 2:
+        return []
+    chans = {"p1_deg": p1, "p2_deg": p2, "q_dps": q, "nz_g": nz}
+    frozen = _frozen(t, chans, stick, config, path)
+    out = [why for _, why in frozen]
+    if "q_dps" not in {name for name, _ in frozen}:  # a frozen q is said once
+        out += _q_units(t, p2, q, config, path)
+    out += _nz_trim(t, nz, config, path)
+    return out
+
+
+__all__ = ["GAP_FACTOR", "PlausibilityConfig", "UNITS", "check_window", "gap_spans", "limit_spans", "nonfinite_spans"]
