@@ -319,15 +319,25 @@ def model_margins(beta: Callable[[np.ndarray], np.ndarray], *, f_min_hz: float =
     return Margins(gm, wpc, gml, wpcl, pm, wgc, tuple(crossings), _zone_check(zf, zb, zone), tuple(issues))
 
 
-def frd_margins(f_hz, beta, *, zone: ExclusionZone | None = ExclusionZone(),
-                max_crossings: int = 3) -> Margins:
+def _chatter(level: np.ndarray, idx: np.ndarray, tol: float) -> int:
+    """Pairs of successive crossings (between bins ``idx``) whose curve stays within ``tol`` of the level."""
+    return int(sum(np.max(level[a + 1:b + 1]) < tol for a, b in zip(idx[:-1], idx[1:])))
+
+
+def frd_margins(f_hz, beta, *, zone: ExclusionZone | None = ExclusionZone(), max_crossings: int = 6,
+                chatter_db: float = 1.0, chatter_deg: float = 5.0) -> Margins:
     """Margins of a measured frequency response (bins in increasing frequency).
 
     Crossings are located between adjacent bins by linear interpolation in
-    (log f, dB, unwrapped phase).  If more than ``max_crossings`` gain or phase
-    crossings are found the curve is too noisy to be trusted: the margins are
-    still computed but ``status`` says how many crossings there were, so that a
-    noisy Method I / II estimate never passes silently as a clean one.
+    (log f, dB, unwrapped phase).  The curve is too noisy to be trusted when it
+    *chatters* (two successive crossings of a kind between which it never gets
+    further than ``chatter_db`` from 0 dB, or ``chatter_deg`` from -180 deg: noise
+    about the crossing level, not a feature of the loop), or when it has more
+    than ``max_crossings`` crossings of a kind (no loop of this class has that
+    many).  The margins are still computed but ``status`` says ``noisy`` with the
+    counts, so that a noisy Method I / II estimate never passes silently as a
+    clean one, while a clean curve with a few genuine crossings (a resonance
+    crossing 0 dB four times) does.
     """
     f = np.asarray(f_hz, dtype=float)
     b = np.asarray(beta, dtype=complex)
@@ -354,8 +364,15 @@ def frd_margins(f_hz, beta, *, zone: ExclusionZone | None = ExclusionZone(),
     gm, wpc, gml, wpcl, pm, wgc, issues = _classify(crossings)
     ng = sum(c.kind == "gain" for c in crossings)
     npc = sum(c.kind == "phase" for c in crossings)
+    gi = np.nonzero(np.sign(gdb[:-1]) * np.sign(gdb[1:]) < 0)[0]
+    pi = np.nonzero(np.floor(k[:-1]) != np.floor(k[1:]))[0]
+    to_180 = np.abs(np.mod(ph, 360.0) - 180.0)  # distance to the nearest -180 deg (mod 360)
+    chatter = _chatter(np.abs(gdb), gi, chatter_db) + _chatter(to_180, pi, chatter_deg)
     if ng > max_crossings or npc > max_crossings:
         issues.append(Issue(Status.NOISY, f"{ng} gain and {npc} phase crossings"))
+    elif chatter:
+        issues.append(Issue(Status.NOISY, f"{ng} gain and {npc} phase crossings, {chatter} pair(s) within "
+                                          f"{chatter_db:g} dB / {chatter_deg:g} deg of the crossing level"))
     return Margins(gm, wpc, gml, wpcl, pm, wgc, tuple(crossings), _zone_check(f, b, zone), tuple(issues))
 
 

@@ -161,3 +161,25 @@ def test_a_response_alone_cannot_tell_stability():
     f = np.geomspace(0.01, 5, 400)
     assert frd_margins(f, _s_domain([2.0], [1, 3, 2, 0])(f), zone=None).closed_loop_stable is None
     assert model_margins(_s_domain([2.0], [1, 3, 2, 0]), f_max_hz=10.0, zone=None).closed_loop_stable is None
+
+
+def test_clean_curve_with_four_genuine_crossings_is_not_noisy_but_chatter_is():
+    from pipeline.estimate.margins import frd_margins
+    from pipeline.estimate.status import Status
+
+    f = np.geomspace(0.1, 5.0, 200)
+    gain_db = 8.0 * np.sin(2.2 * np.pi * np.log10(f / 0.1) / np.log10(50.0) * 2)  # four clean crossings
+    beta = 10 ** (gain_db / 20) * np.exp(1j * np.radians(-90.0 - 40.0 * np.log10(f / 0.1)))
+    m = frd_margins(f, beta)
+    assert sum(c.kind == "gain" for c in m.crossings) == 4
+    assert Status.NOISY not in [i.code for i in m.issues]
+    # the same curve with noise chattering about 0 dB at one crossing: noisy, though only 6 crossings
+    i = int(np.argmin(np.abs(gain_db[20:60]))) + 20
+    g2 = gain_db.copy()
+    g2[i - 1:i + 2] = np.sign(gain_db[i - 2]) * np.array([-0.3, 0.3, -0.3])
+    m2 = frd_margins(f, 10 ** (g2 / 20) * np.exp(1j * np.angle(beta)))
+    assert sum(c.kind == "gain" for c in m2.crossings) <= 6
+    assert Status.NOISY in [x.code for x in m2.issues] and "within 1 dB / 5 deg of the crossing level" in m2.status
+    # and a curve crossing far too often is noisy whatever its excursions
+    g3 = 8.0 * np.sin(2 * np.pi * 6 * np.log10(f / 0.1) / np.log10(50.0))
+    assert "noisy: 11 gain and 0 phase crossings" in frd_margins(f, 10 ** (g3 / 20) * np.exp(1j * np.angle(beta))).status
