@@ -4,16 +4,15 @@ The contract is DESIGN.md §5 (``docs/aircraft.md`` in the project's words).
 The file is validated by the one validator of the product
 (:func:`pipeline.io.toml.validate_model`): a missing key, a misspelt key (with a
 "did you mean" hint), a wrong type or an inconsistent table is an
-:class:`~pipeline.errors.AircraftConfigError` naming the file and the key.  The
-free-form tables ``[aircraft]`` (title, notes), ``[simulator]`` and ``[methods]``
-are kept for other tools and not checked.
+:class:`~pipeline.errors.AircraftConfigError` naming the file and the key.
+Unknown keys anywhere (``[aircraft]`` included: ``title`` and ``notes``) are errors.
 """
 from __future__ import annotations
 
 import math
 import re
 from pathlib import Path
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 from pydantic import Field, field_validator, model_validator
@@ -165,11 +164,20 @@ class BoundsTable(Section):
     """Paper: b0/3 + 17."""
 
 
-class AircraftFile(Section):
-    """An aircraft TOML file (DESIGN.md §5)."""
+class AircraftInfo(Section):
+    """The ``[aircraft]`` table: what the file describes, in words."""
 
-    aircraft: dict[str, Any] = {}
-    """Free-form description (``title``, notes)."""
+    title: str = ""
+    """A title for reports, e.g. "LCA-like tailless delta (synthetic)"."""
+    notes: str = ""
+    """Free text: provenance of the tables, revision, remarks."""
+
+
+class AircraftFile(Section):
+    """An aircraft TOML file (DESIGN.md §5); unknown keys anywhere are errors, with a hint."""
+
+    aircraft: AircraftInfo = AircraftInfo()
+    """What the file describes."""
     fcs: FcsTable
     """Flight-control computer."""
     sensor: SensorTable
@@ -186,10 +194,6 @@ class AircraftFile(Section):
     """Method III's bound rules."""
     channels: dict[str, str] = {}
     """Raw log channel name -> contract name."""
-    simulator: dict[str, Any] = {}
-    """Free-form, for other tools."""
-    methods: dict[str, Any] = {}
-    """Free-form, for other tools."""
 
     @model_validator(mode="after")
     def _actuator(self):

@@ -74,3 +74,15 @@ def test_wrong_values_and_keys_are_named_with_a_hint(tmp_path, old, new, match):
     with pytest.raises(AircraftConfigError, match=match) as exc:
         load_aircraft(_write(tmp_path, src.replace(old, new, 1)))
     assert str(tmp_path / "x.toml") in str(exc.value) and exc.value.exit_code == 2
+
+
+@pytest.mark.parametrize("old,new,match", [
+    ('title = "', 'ttle = "', r"unknown key 'aircraft\.ttle' \(did you mean 'aircraft\.title'\?\)"),
+    ("[bounds]\n", "[simulator]\nq_noise_dps = 0.1\n\n[bounds]\n", r"unknown table \[simulator\]"),
+    ("lower_factor = 0.8\n", "lower_factr = 0.8\n", r"unknown key 'bounds\.lower_factr' \(did you mean 'bounds\.lower_factor'\?\)"),
+])
+def test_unknown_keys_anywhere_are_errors_with_a_hint(tmp_path, old, new, match):
+    src = (ADIR / "lca-like.toml").read_text()
+    assert old in src
+    with pytest.raises(AircraftConfigError, match=match):
+        load_aircraft(_write(tmp_path, src.replace(old, new, 1)))
