@@ -133,8 +133,7 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, setting
     lin = build.linear(lin_sp.as_dict(), lin_m)
     bad = seg.problem or flight.span_is_clean(seg.win_start_s, seg.win_end_s)
     if bad:
-        if bad.startswith(f"{flight.path}: "):  # the row is in this flight's file already
-            bad = bad[len(f"{flight.path}: "):]
+        bad = bad.replace(f"{flight.path}: ", "")  # the rows are in this flight's files already
         return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.BAD_DATA, bad)), failed=bad)
     edge = table_edge(aircraft, seg)
     if edge and settings.run.table_edge == "refuse":
