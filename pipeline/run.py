@@ -140,6 +140,7 @@ def _segments(flight: Flight, aircraft: Aircraft, settings: Settings, timer: Tim
             why = f"{type(exc).__name__}: {exc}"
             log.error("%s: %s: internal error: %s (run with --debug for the traceback)", flight.path, seg.name, why)
             o = _internal(flight, aircraft, seg, settings, why)
+        o.result = build.with_verdicts(o.result, settings.requirement)
         o.elapsed_s = time.perf_counter() - t_seg
         outcomes.append(o)
     return outcomes

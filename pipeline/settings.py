@@ -12,6 +12,7 @@ wrong type or an out-of-range value is an error naming the file and the key::
     [methods]           Methods I-III: cut-offs, cost, evaluation budget
     [methods.spectrum]  band, transform, de-biasing (used by the quality grading too)
     [methods.zone]      the Nichols requirement
+    [requirement]       the margins that clear a test point (verdicts)
     [report]            report output
 
 Every stage reads its part of the one :class:`Settings`; in particular the
@@ -37,6 +38,7 @@ from .errors import SettingsError
 from .estimate.methods import MethodConfig
 from .estimate.quality import QualityConfig
 from .estimate.segments import SegmentConfig
+from .estimate.verdict import RequirementConfig
 from .io.plausibility import PlausibilityConfig
 from .io.toml import Section, load_toml_model
 from .resources import default_settings_path
@@ -81,6 +83,8 @@ class Settings(Section):
     """Input-quality grading (``[quality]``)."""
     methods: MethodConfig = MethodConfig()
     """Methods I-III, their spectra and the Nichols requirement (``[methods]``)."""
+    requirement: RequirementConfig = RequirementConfig()
+    """The margins that clear a test point (``[requirement]``)."""
     report: ReportSettings = ReportSettings()
     """Report output (``[report]``)."""
 

@@ -18,6 +18,7 @@ from ..estimate.quality import SegmentQuality
 from ..estimate.segments import Segment
 from ..estimate.status import Issue as StatusIssue
 from ..estimate.status import ordered, status_text, usable
+from ..estimate.verdict import HEADLINE_METHOD, RequirementConfig, verdict
 from . import model as rm
 from .quality import Excitation, IdealFit, Quality, ScoreTerms, SegmentInfo
 
@@ -114,4 +115,19 @@ def quality(q: SegmentQuality) -> Quality:
 
 
 __all__ = ["margin_set", "issues", "estimate", "failed_estimate", "spectra", "signals", "linear", "segment_info",
-           "quality"]
+           "quality", "with_verdicts"]
+
+
+def with_verdicts(res: rm.SegmentResult, requirement: RequirementConfig) -> rm.SegmentResult:
+    """The segment with the verdict of every estimate and the test point's (its headline method, flight data)."""
+    ests = []
+    for e in res.estimates:
+        m = e.margins
+        v, why = verdict(usable=e.usable, status=e.status, gm_db=m.gm_db, gm_lower_db=m.gm_lower_db,
+                         pm_deg=m.pm_deg, zone_passed=None if m.zone is None else m.zone.passed,
+                         zone_metric=None if m.zone is None else m.zone.min_metric, requirement=requirement)
+        ests.append(e.model_copy(update={"verdict": v, "verdict_reason": why}))
+    head = next((e for e in ests if e.source == "flight" and e.method == HEADLINE_METHOD), None)
+    v, why = ((head.verdict, head.verdict_reason) if head is not None
+              else ("not cleared", f"no Method {HEADLINE_METHOD} estimate on flight data"))
+    return res.model_copy(update={"estimates": ests, "verdict": v, "verdict_reason": why})

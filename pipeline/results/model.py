@@ -98,6 +98,10 @@ class Estimate(Record):
     """The broken-loop response the margins come from (measured bins or the fitted model)."""
     fit: Fit | None = None
     """Method III's fit (None for the other methods or when it did not run)."""
+    verdict: Literal["cleared", "not cleared"] = "not cleared"
+    """Against the requirement (``[requirement]`` and the exclusion zone): ``cleared`` or ``not cleared``."""
+    verdict_reason: str = ""
+    """Why, in words (e.g. ``lower GM -3.40 dB, needs <= -6.00 dB``)."""
 
 
 class Spectra(Record):
@@ -187,6 +191,10 @@ class SegmentResult(Record):
     """The windows and spectra of each source analysed."""
     estimates: list[Estimate]
     """Every method on every source: the rows of ``margins.csv``."""
+    verdict: Literal["cleared", "not cleared"] = "not cleared"
+    """The test point's verdict: that of its headline method (III) on flight data."""
+    verdict_reason: str = ""
+    """Why, in words."""
 
     def estimate(self, source: str, method: str) -> Estimate | None:
         """The estimate of ``method`` on ``source`` (None if absent)."""

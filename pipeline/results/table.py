@@ -18,7 +18,7 @@ CSV_COLUMNS = [
     "segment", "start_s", "end_s", "mach", "alt_ft", "gear_down", "source", "method",
     "gm_db", "wpc_hz", "gm_lower_db", "pm_deg", "wgc_hz", "linear_gm_db", "linear_pm_deg", "status",
     "linear_gm_lower_db", "linear_wpc_hz", "linear_wgc_hz", "n_gain_crossings", "n_phase_crossings",
-    "zone_pass", "zone_min_metric", "on_bound", "gm_flag", "gm_lower_flag", "pm_flag",
+    "zone_pass", "zone_min_metric", "on_bound", "gm_flag", "gm_lower_flag", "pm_flag", "verdict", "verdict_reason",
 ]
 
 
@@ -36,6 +36,7 @@ def row(seg: SegmentResult, e: Estimate) -> dict:
         "zone_min_metric": None if m.zone is None else m.zone.min_metric,
         "on_bound": " ".join(e.fit.on_bound) if e.fit is not None else "",
         "gm_flag": m.gm_flag, "gm_lower_flag": m.gm_lower_flag, "pm_flag": m.pm_flag,
+        "verdict": e.verdict, "verdict_reason": e.verdict_reason,
     }
 
 

@@ -1,0 +1,45 @@
+"""Verdicts against the requirement: cleared only with usable margins meeting every limit, outside the zone."""
+import csv
+from pathlib import Path
+
+from pipeline.estimate.verdict import RequirementConfig, verdict
+from pipeline.run import run_flight
+
+ROOT = Path(__file__).resolve().parents[2]
+REQ = RequirementConfig()
+
+
+def _v(**kw):
+    d = dict(usable=True, status="ok", gm_db=9.0, gm_lower_db=-9.0, pm_deg=60.0, zone_passed=True, requirement=REQ)
+    d.update(kw)
+    return verdict(**d)
+
+
+def test_each_requirement_in_words():
+    assert _v()[0] == "cleared"
+    assert _v(gm_lower_db=-3.4) == ("not cleared", "lower GM -3.40 dB, needs <= -6.00 dB")
+    assert _v(gm_db=5.9) == ("not cleared", "upper GM 5.90 dB, needs >= 6.00 dB")
+    assert _v(pm_deg=44.0) == ("not cleared", "PM 44.00 deg, needs >= 45.00 deg")
+    assert _v(zone_passed=False, zone_metric=0.8)[1] == "the Nichols curve enters the exclusion zone (closest approach 0.800 < 1)"
+    assert _v(gm_lower_db=None)[0] == "cleared"  # a loop without a lower gain margin has nothing to limit
+    assert _v(gm_db=None)[1] == "no upper GM"
+    assert _v(usable=False, status="noisy: 9 gain and 23 phase crossings") == (
+        "not cleared", "no usable margin: noisy: 9 gain and 23 phase crossings")
+    strict = RequirementConfig(gm_db_min=10.0)
+    assert verdict(usable=True, status="ok", gm_db=9.0, gm_lower_db=-9.0, pm_deg=60.0, zone_passed=True,
+                   requirement=strict)[0] == "not cleared"
+
+
+def test_the_test_point_verdict_is_method_iii_on_flight_data(campaign_dir, tmp_path):
+    o = run_flight(8, data_dir=campaign_dir, out_dir=tmp_path, aircraft_dir=ROOT / "configs" / "aircraft",
+                   report=False)
+    rows = list(csv.DictReader(open(tmp_path / "flight_008" / "margins.csv")))
+    for s in o.results.segments:
+        head = s.estimate("flight", "III")
+        assert (s.verdict, s.verdict_reason) == (head.verdict, head.verdict_reason)
+    # the synthetic design misses its own requirement at F8_seg2 (lower GM about -3 dB)
+    r = next(r for r in rows if (r["segment"], r["source"], r["method"]) == ("F8_seg2", "flight", "III"))
+    assert r["verdict"] == "not cleared" and r["verdict_reason"].startswith("lower GM -3.")
+    assert all(r["verdict"] == "not cleared" and r["verdict_reason"].startswith("no usable margin: noisy")
+               for r in rows if r["method"] in ("I", "II"))
+    assert sum(s.verdict == "cleared" for s in o.results.segments) == 4
