@@ -25,6 +25,7 @@ def campaign(tmp_path_factory):
     return pa_, pb_
 
 
+@pytest.mark.slow  # simulates the campaign again
 def test_campaign_is_deterministic(campaign, tmp_path):
     pa_, pb_ = campaign
     assert [p.name for p in pa_] == [p.name for p in pb_]
@@ -35,8 +36,8 @@ def test_campaign_is_deterministic(campaign, tmp_path):
     assert not list(tmp_path.glob("*.tmp"))
 
 
-def test_parquet_contract(campaign, points):
-    pa_, _ = campaign
+def test_parquet_contract(campaign_dir, points):
+    pa_ = sorted(campaign_dir.glob("flight_*"))  # the session's campaign (seed 0)
     names = sorted(p.name for p in pa_)
     assert names == sorted(f"flight_{f:03d}.{e}" for f in (6, 7, 8, 10) for e in ("parquet", "truth.json"))
     segs = []
