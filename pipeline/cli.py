@@ -96,6 +96,7 @@ def parser() -> argparse.ArgumentParser:
                    help="local processes or dask.distributed (default: local)")
     c.add_argument("--scheduler", default=None, metavar="ADDR",
                    help="dask scheduler address (with --executor dask; default: a local cluster)")
+    c.add_argument("--force", action="store_true", help="recompute every flight, changed or not")
     return p
 
 
@@ -175,7 +176,7 @@ def _campaign(args) -> int:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
     return run_campaign(args.data, args.out, aircraft_dir=args.aircraft_dir, settings=settings, settings_file=src,
                         workers=args.workers, executor=args.executor, scheduler=args.scheduler,
-                        report=not args.no_report, debug=args.debug, quiet=args.quiet)
+                        report=not args.no_report, debug=args.debug, quiet=args.quiet, force=args.force)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -26,6 +26,7 @@ from ..io.overrides import override_path
 from ..resources import configs_dir, default_aircraft_dir, templates_dir
 from ..run import FlightRecord, flight_log_path, process_flight
 from ..settings import Settings
+from .records import append_run, campaign_lock, write_campaign_table
 
 log = logging.getLogger(__name__)
 
@@ -121,34 +122,45 @@ def _executor(executor: str, workers: int, scheduler: str | None):
     return lambda kws: (process_flight(**kw) for kw in kws)
 
 
-def run_campaign(data: Path, out: Path, *, aircraft_dir: Path | None, settings: Settings, settings_file: Path | None,
-                 workers: int = 1, executor: str = "local", scheduler: str | None = None, report: bool = True,
-                 debug: bool = False, quiet: bool = False) -> int:
-    """Run every flight of ``data`` that changed; one log row per flight; the exit code."""
-    flights = flights_in(data)
-    if not flights:
-        raise UsageError(f"{data}: no flight_<NNN>.parquet in this directory", file=data)
+def _plan(flights, *, data, out, aircraft_dir, settings, settings_file, report, force, quiet):
+    """The stamps of every flight, and the flights to run (changed, or all with ``force``)."""
     software = software_hash()
     todo, stamps = [], {}
     for n in flights:
         stamps[n] = flight_stamp(n, data=data, aircraft_dir=aircraft_dir, settings=settings,
                                  settings_file=settings_file, report=report, software=software)
-        if _up_to_date(out, n, stamps[n]):
+        if not force and _up_to_date(out, n, stamps[n]):
             if not quiet:
                 print(f"flight {n:3d}: up to date", flush=True)
             continue
         todo.append(n)
-    kws = [dict(flight_no=n, data_dir=Path(data), out_dir=Path(out), aircraft_dir=aircraft_dir, settings=settings,
-                settings_file=settings_file, report=report, debug=debug) for n in todo]
-    records: list[FlightRecord] = []
-    for rec in _executor(executor, workers, scheduler)(kws):
-        records.append(rec)
-        if not quiet:
-            print(rec.message, flush=True)
-        elif rec.status == "failed":
-            log.error("%s", rec.message)
-        if rec.exit_code == EXIT_OK:  # the stamp of a flight as soon as it is complete
-            atomic_write(_stamp_file(out, rec.flight), (json.dumps({"stamp": stamps[rec.flight]}) + "\n").encode())
+    return todo, stamps
+
+
+def run_campaign(data: Path, out: Path, *, aircraft_dir: Path | None, settings: Settings, settings_file: Path | None,
+                 workers: int = 1, executor: str = "local", scheduler: str | None = None, report: bool = True,
+                 debug: bool = False, quiet: bool = False, force: bool = False) -> int:
+    """Run every flight of ``data`` that changed (all with ``force``); one log row per flight; the exit code."""
+    flights = flights_in(data)
+    if not flights:
+        raise UsageError(f"{data}: no flight_<NNN>.parquet in this directory", file=data)
+    with campaign_lock(out):
+        todo, stamps = _plan(flights, data=data, out=out, aircraft_dir=aircraft_dir, settings=settings,
+                             settings_file=settings_file, report=report, force=force, quiet=quiet)
+        kws = [dict(flight_no=n, data_dir=Path(data), out_dir=Path(out), aircraft_dir=aircraft_dir,
+                    settings=settings, settings_file=settings_file, report=report, debug=debug) for n in todo]
+        records: list[FlightRecord] = []
+        for rec in _executor(executor, workers, scheduler)(kws):
+            records.append(rec)
+            if not quiet:
+                print(rec.message, flush=True)
+            elif rec.status == "failed":
+                log.error("%s", rec.message)
+            if rec.exit_code == EXIT_OK:  # the stamp of a flight as soon as it is complete
+                atomic_write(_stamp_file(out, rec.flight), (json.dumps({"stamp": stamps[rec.flight]}) + "\n").encode())
+            append_run(out, rec, stamp=stamps[rec.flight])
+        if records or not (Path(out) / "campaign.csv").is_file():
+            write_campaign_table(out, flights)
     return EXIT_FAILED if any(r.exit_code != EXIT_OK for r in records) else EXIT_OK
 
 

@@ -65,3 +65,34 @@ def test_software_hash_covers_sub_packages_templates_and_configs(monkeypatch, tm
     assert software_hash() == h  # same content, same hash
     (fake / "report.css").write_text((fake / "report.css").read_text() + "\n/* changed */\n")
     assert software_hash() != h
+
+
+def test_run_log_campaign_table_force_and_lock(campaign_dir, tmp_path, capsys):
+    import json
+    import os
+    import socket
+
+    import pandas as pd
+
+    data, out = tmp_path / "data", tmp_path / "out"
+    data.mkdir()
+    for n in (6, 10):
+        shutil.copy(campaign_dir / f"flight_{n:03d}.parquet", data)
+    args = ["campaign", "--data", str(data), "--out", str(out), "--no-report"]
+    assert main(args) == 0
+    assert main(args) == 0 and "flight  10: up to date" in capsys.readouterr().out
+    assert main(args + ["--force"]) == 0 and "flight  10: 1 segments" in capsys.readouterr().out
+    runs = [json.loads(x) for x in (out / "runs.jsonl").read_text().splitlines()]
+    assert [r["flight"] for r in runs] == [6, 10, 6, 10] and {r["status"] for r in runs} == {"ok"}
+    table = pd.read_parquet(out / "campaign.parquet")
+    n_rows = sum(len((out / f"flight_{n:03d}" / "margins.csv").read_text().splitlines()) - 1 for n in (6, 10))
+    assert len(table) == n_rows == len((out / "campaign.csv").read_text().splitlines()) - 1
+    assert list(table["flight"].unique()) == [6, 10] and table["gm_db"].dtype == float
+    # a live campaign's lock refuses a second one; a stale lock is taken over
+    lock = out / ".campaign.lock"
+    lock.write_text(json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "started": "now"}))
+    assert main(args) == 1
+    assert "another campaign" in capsys.readouterr().err and lock.exists()
+    lock.write_text(json.dumps({"pid": 2 ** 22 + 12345, "host": socket.gethostname(), "started": "long ago"}))
+    assert main(args) == 0 and not lock.exists()
+    assert "stale lock" in capsys.readouterr().err

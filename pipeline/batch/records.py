@@ -1,0 +1,119 @@
+"""What a campaign keeps beside the flights' outputs: the lock, the run log, the campaign table.
+
+* ``OUT/.campaign.lock``: one campaign at a time on an output directory.  The lock
+  holds the PID and host of its owner; a second campaign is refused with a clear
+  message while the owner lives, and a stale lock (its process gone, on this host)
+  is taken over with a warning.
+* ``OUT/runs.jsonl``: one JSON record per flight per run (time, flight, status,
+  stage, kind, seconds, stamp, message, software version and commit), appended,
+  never rewritten.
+* ``OUT/campaign.csv`` and ``OUT/campaign.parquet``: every margins row of every
+  flight, with the flight number first; written atomically whenever a flight was
+  processed or the files are missing.
+"""
+from __future__ import annotations
+
+import contextlib
+import csv
+import datetime as dt
+import io
+import json
+import logging
+import os
+import socket
+from pathlib import Path
+
+from .. import __version__, git_commit
+from ..errors import MarginsError
+from ..io.atomic import atomic_write
+from ..results.table import CSV_COLUMNS
+
+log = logging.getLogger(__name__)
+
+
+class CampaignLockedError(MarginsError):
+    """Another campaign is running on the same output directory."""
+
+    kind = "campaign locked"
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, owned by someone else
+        return True
+    return True
+
+
+@contextlib.contextmanager
+def campaign_lock(out: Path):
+    """Hold ``OUT/.campaign.lock`` for the duration; refuse a live owner's, take over a stale one."""
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    lock = out / ".campaign.lock"
+    me = {"pid": os.getpid(), "host": socket.gethostname(),
+          "started": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")}
+    for _ in range(2):
+        try:
+            fd = os.open(lock, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+        except FileExistsError:
+            try:
+                owner = json.loads(lock.read_text(encoding="utf-8"))
+            except (OSError, ValueError):
+                owner = {}
+            pid, host = owner.get("pid"), owner.get("host")
+            if isinstance(pid, int) and (host != me["host"] or _alive(pid)):
+                raise CampaignLockedError(f"{lock}: another campaign (pid {pid} on {host}, started "
+                                          f"{owner.get('started', '?')}) is running on this output directory; "
+                                          "wait for it, or remove the lock if that process is gone", file=lock)
+            log.warning("%s: taking over a stale lock (pid %s on %s is gone)", lock, pid, host)
+            lock.unlink(missing_ok=True)
+            continue
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(json.dumps(me) + "\n")
+        break
+    try:
+        yield lock
+    finally:
+        lock.unlink(missing_ok=True)
+
+
+def append_run(out: Path, rec, *, stamp: str | None) -> None:
+    """One record of ``runs.jsonl`` for a flight's run (``rec``: a :class:`pipeline.run.FlightRecord`)."""
+    row = {"time": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"), "flight": rec.flight,
+           "status": rec.status, "stage": rec.stage, "kind": rec.kind, "duration_s": round(rec.elapsed_s, 3),
+           "stamp": stamp, "message": rec.message, "version": __version__, "commit": git_commit()}
+    with open(Path(out) / "runs.jsonl", "a", encoding="utf-8") as fh:
+        fh.write(json.dumps(row, sort_keys=True) + "\n")
+
+
+def write_campaign_table(out: Path, flights: list[int]) -> list[Path]:
+    """``campaign.csv`` and ``campaign.parquet``: every flight's ``margins.csv`` rows, with the flight number."""
+    import pandas as pd
+
+    out = Path(out)
+    rows = []
+    for n in flights:
+        p = out / f"flight_{n:03d}" / "margins.csv"
+        if p.is_file():
+            rows += [{"flight": n, **r} for r in csv.DictReader(io.StringIO(p.read_text(encoding="utf-8")))]
+    cols = ["flight"] + CSV_COLUMNS
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n", extrasaction="ignore")
+    w.writeheader()
+    w.writerows(rows)
+    paths = [atomic_write(out / "campaign.csv", buf.getvalue().encode("utf-8"))]
+    df = pd.read_csv(io.StringIO(buf.getvalue()), keep_default_na=False, na_values=["NaN"], dtype=str)
+    for c in df.columns:
+        if c not in ("segment", "source", "method", "status", "on_bound", "gm_flag", "gm_lower_flag", "pm_flag",
+                     "verdict", "verdict_reason", "zone_pass", "gear_down"):
+            df[c] = pd.to_numeric(df[c])
+    for c in ("gear_down", "zone_pass"):
+        df[c] = df[c].map({"true": True, "false": False, "": None})
+    paths.append(atomic_write(out / "campaign.parquet", lambda p: df.to_parquet(p, index=False)))
+    return paths
+
+
+__all__ = ["campaign_lock", "append_run", "write_campaign_table", "CampaignLockedError"]
