@@ -90,15 +90,19 @@ def _replay(flight: Flight, aircraft: Aircraft, seg: Segment, lin_sp, w, setting
     return {"p1": rp["p1_deg"], "p2": rp["p2_deg"], "q": rp["q_dps"], "nz": rp["nz_g"]}
 
 
-def _estimate_source(source: str, w: dict, fs: float, input_start_s: float, aircraft: Aircraft, seg: Segment,
-                     lin_sp, settings: Settings, timer: Timer, table_issues: list[Issue]):
-    """Methods I-III on one source; ``(SourceData, estimates, Method III's dense grid)``."""
-    t0 = time.perf_counter()
-    m = settings.methods
+def _spectra(w: dict, fs: float, input_start_s: float, settings: Settings):
+    """The window's spectra and cut-off bins (one computation for the quality grading and the methods)."""
     # Nz is logged total (trim included): the de-biasing of SegmentSignals removes the trim
     sig = SegmentSignals.from_window(fs=fs, p1=w["p1"], p2=w["p2"], q=w["q"], nz=w["nz"],
-                                     input_start_s=input_start_s, config=m.spectrum)
-    sp, results = run_methods(sig, aircraft, x0=lin_sp, gear_down=seg.gear_down, config=m)
+                                     input_start_s=input_start_s, config=settings.methods.spectrum)
+    return segment_spectra(sig, settings.methods)
+
+
+def _estimate_source(source: str, w: dict, sp, aircraft: Aircraft, seg: Segment, lin_sp, settings: Settings,
+                     timer: Timer, table_issues: list[Issue]):
+    """Methods I-III on one source's spectra ``sp``; ``(SourceData, estimates, Method III's dense grid)``."""
+    t0 = time.perf_counter()
+    results = run_methods(sp, aircraft, x0=lin_sp, gear_down=seg.gear_down, config=settings.methods)
     timer.add("methods", t0)
     fit = results[2].fit
     ests = []
@@ -112,7 +116,7 @@ def _estimate_source(source: str, w: dict, fs: float, input_start_s: float, airc
             quals[1].extend(table_issues)
         ests.append(build.estimate(source, r, fit_plant=plant, qualifiers=quals))
     data = SourceData(source=source, window=build.signals(w), spectra=build.spectra(sp, fit))
-    return data, ests, results[2].f_hz, sp
+    return data, ests, results[2].f_hz
 
 
 def _quality(seg: Segment, w: dict, fs: float, lin, flight_spectra, settings: Settings) -> SegmentQuality:
@@ -164,9 +168,8 @@ def _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, lin_m, settings: Settin
     fs = flight.sample_rate_hz
     input_start = seg.start_s - seg.win_start_s
     t0 = time.perf_counter()
-    flight_sig = SegmentSignals.from_window(fs=fs, p1=w["p1"], p2=w["p2"], q=w["q"], nz=w["nz"],
-                                            input_start_s=input_start, config=settings.methods.spectrum)
-    q = _quality(seg, w, fs, lin_m, segment_spectra(flight_sig, settings.methods), settings)
+    spectra = {"flight": _spectra(w, fs, input_start, settings)}
+    q = _quality(seg, w, fs, lin_m, spectra["flight"], settings)
     timer.add("quality", t0)
     sources, estimates, f_dense = [], [], None
     windows = {"flight": w}
@@ -175,8 +178,10 @@ def _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, lin_m, settings: Settin
         windows["replay"] = _replay(flight, aircraft, seg, lin_sp, w, settings)
         timer.add("replay", t0)
     for source, sw in windows.items():
-        data, ests, f_dense, _ = _estimate_source(source, sw, fs, input_start, aircraft, seg, lin_sp, settings,
-                                                  timer, table_issues)
+        t0 = time.perf_counter()
+        sp = spectra.get(source) or _spectra(sw, fs, input_start, settings)
+        timer.add("methods", t0)
+        data, ests, f_dense = _estimate_source(source, sw, sp, aircraft, seg, lin_sp, settings, timer, table_issues)
         sources.append(data)
         estimates += ests
     hq, hn = lin_loop.plant_freqresp(f_dense)

@@ -262,9 +262,8 @@ def method_iii(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: b
                    f_dense_hz)
 
 
-def run_methods(sig: SegmentSignals, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool,
-                config: MethodConfig = MethodConfig()) -> tuple[Spectra, list[MethodResult]]:
-    """Methods I, II and III on one segment."""
-    sp = segment_spectra(sig, config)
-    return sp, [method_i(sp, config), method_ii(sp, aircraft, gear_down, config),
-                method_iii(sp, aircraft, x0=x0, gear_down=gear_down, config=config)]
+def run_methods(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool,
+                config: MethodConfig = MethodConfig()) -> list[MethodResult]:
+    """Methods I, II and III on one segment's spectra (:func:`segment_spectra`)."""
+    return [method_i(sp, config), method_ii(sp, aircraft, gear_down, config),
+            method_iii(sp, aircraft, x0=x0, gear_down=gear_down, config=config)]
