@@ -11,7 +11,7 @@ SEED   ?= 0
 # current directory on its own (without these it uses its packaged copies, and no overrides).
 CONFIGS := --config configs/methods.toml --aircraft-dir configs/aircraft --overrides-dir configs/segments
 
-.PHONY: setup data reports campaign test test-fast bench clean check-pango
+.PHONY: setup data reports campaign campaign-dask test test-fast bench clean check-pango
 
 setup: $(STAMP)
 
@@ -46,6 +46,17 @@ reports: $(LOGS) check-pango
 
 campaign: $(LOGS) check-pango
 	$(VENV)/bin/margins campaign --data $(DATA) --out $(OUT) $(CONFIGS)
+
+# the same campaign on a Dask cluster started here for a try: a scheduler and two single-threaded
+# workers on this machine, as on a real cluster (README, "A campaign on a Dask cluster")
+DASK_PORT ?= 8786
+campaign-dask: $(LOGS) check-pango
+	@set -e; logs=$$(mktemp -d); addr=tcp://127.0.0.1:$(DASK_PORT); \
+	$(VENV)/bin/dask scheduler --host 127.0.0.1 --port $(DASK_PORT) --no-dashboard >$$logs/scheduler.log 2>&1 & s=$$!; \
+	$(VENV)/bin/dask worker $$addr --nworkers 2 --nthreads 1 --no-dashboard >$$logs/workers.log 2>&1 & w=$$!; \
+	trap 'kill $$w $$s 2>/dev/null || true; wait 2>/dev/null || true; echo "dask logs: $$logs"' EXIT; \
+	echo "dask scheduler $$addr, 2 workers (logs in $$logs)"; sleep 2; \
+	$(VENV)/bin/margins campaign --data $(DATA) --out $(OUT) $(CONFIGS) --executor dask --scheduler $$addr
 
 # everything, slow tests included (wheel install, PDFs): what CI runs
 test: $(STAMP)

@@ -1,31 +1,44 @@
-"""``make bench``: accuracy (Monte Carlo against the simulator's truth) and speed.
+"""``make bench``: accuracy (Monte Carlo against the simulator's truth), speed, and the campaign.
 
-Usage: ``python -m benchmarks [--seeds N] [--workers N] [--only accuracy|speed]``.
-Prints the tables and writes them to ``benchmarks/results/``.
+Usage: ``python -m benchmarks [accuracy|speed|campaign] [--seeds N] [--workers N] [--flights N]
+[--long-segments N]``; without a name (or ``--only NAME``) every benchmark runs.
+Prints the tables and writes them to ``benchmarks/results/``.  The campaign
+benchmark's flight count may also be set with ``BENCH_CAMPAIGN_FLIGHTS``.
 """
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
 from .accuracy import run_accuracy
+from .campaign import run_campaign_bench
 from .speed import run_speed
 
 RESULTS = Path(__file__).resolve().parent / "results"
+BENCHMARKS = ("accuracy", "speed", "campaign")
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(prog="python -m benchmarks")
+    p.add_argument("name", nargs="?", choices=BENCHMARKS, default=None, help="run this benchmark only")
     p.add_argument("--seeds", type=int, default=20, help="Monte Carlo noise seeds (default 20)")
     p.add_argument("--workers", type=int, default=2)
-    p.add_argument("--only", choices=("accuracy", "speed"), default=None)
+    p.add_argument("--only", choices=BENCHMARKS, default=None, help="the same as the positional name")
+    p.add_argument("--flights", type=int, default=int(os.environ.get("BENCH_CAMPAIGN_FLIGHTS", "40")),
+                   help="campaign: generated flights (default 40, or $BENCH_CAMPAIGN_FLIGHTS)")
+    p.add_argument("--long-segments", type=int, default=79,
+                   help="campaign: test points of the long flight whose memory is measured (default 79: ~2 h)")
     a = p.parse_args(argv)
+    only = a.name or a.only
     RESULTS.mkdir(parents=True, exist_ok=True)
-    if a.only in (None, "speed"):
+    if only in (None, "speed"):
         print(run_speed(RESULTS))
-    if a.only in (None, "accuracy"):
+    if only in (None, "accuracy"):
         print(run_accuracy(RESULTS, seeds=a.seeds, workers=a.workers))
+    if only in (None, "campaign"):
+        print(run_campaign_bench(RESULTS, flights=a.flights, long_segments=a.long_segments))
     return 0
 
 

@@ -102,14 +102,16 @@ def _estimate_source(source: str, w: dict, sp, aircraft: Aircraft, seg: Segment,
                      timer: Timer, table_issues: list[Issue]):
     """Methods I-III on one source's spectra ``sp``; ``(SourceData, estimates, Method III's dense grid)``."""
     t0 = time.perf_counter()
-    results = run_methods(sp, aircraft, x0=lin_sp, gear_down=seg.gear_down, config=settings.methods)
+    results = run_methods(sp, aircraft, x0=lin_sp, gear_down=seg.gear_down, mach=seg.mach, alt_ft=seg.alt_ft,
+                          config=settings.methods)
     timer.add("methods", t0)
     fit = results[2].fit
     ests = []
     for r in results:
         plant = None
         if r.fit is not None:  # the fitted model's q/P2 and Nz/P2 on the dense grid (Fig. 8)
-            plant = broken_loop(aircraft, r.fit.x, seg.gear_down).plant_freqresp(r.fit.f_dense_hz)
+            plant = broken_loop(aircraft, r.fit.x, seg.gear_down, mach=seg.mach,
+                                alt_ft=seg.alt_ft).plant_freqresp(r.fit.f_dense_hz)
         quals = ({}, [])
         if r.method == "III":  # the fitted model's margins beyond the identified band are extrapolations
             quals = extrapolation(r.margins, identified_band(sp))
@@ -131,7 +133,7 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, setting
     """Linear-model margins, input quality, Methods I-III on flight data and replay for one segment."""
     lin_sp = aircraft.model_at(seg.mach, seg.alt_ft, seg.gear_down)
     t0 = time.perf_counter()
-    lin_loop = broken_loop(aircraft, lin_sp, seg.gear_down)
+    lin_loop = broken_loop(aircraft, lin_sp, seg.gear_down, mach=seg.mach, alt_ft=seg.alt_ft)
     lin_m = loop_margins(lin_loop, zone=settings.methods.zone)
     timer.add("linear", t0)
     lin = build.linear(lin_sp.as_dict(), lin_m)

@@ -77,9 +77,19 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--out", type=Path, default=Path("data"), metavar="DIR", help="output directory (default: data/)")
     s.add_argument("--seed", type=int, default=0, help="random seed (default: 0); the same seed gives identical files")
     s.add_argument("--campaign", type=Path, default=None, metavar="FILE",
-                   help="campaign definition TOML (default: the packaged configs/campaign/default.toml)")
+                   help="campaign definition TOML (default: the packaged configs/campaign/default.toml); with "
+                        "--n-flights, the base whose test points, durations and [simulator] table are used")
     s.add_argument("--aircraft-dir", type=Path, default=None, metavar="DIR",
                    help="aircraft definitions (default: the packaged aircraft)")
+    s.add_argument("--n-flights", type=int, default=None, metavar="N",
+                   help="instead of the campaign file's flights, generate N flights numbered 1..N, each with "
+                        "test points drawn from the seed inside the envelope of the campaign file's points")
+    s.add_argument("--segments-per-flight", default=None, metavar="N|MIN:MAX",
+                   help="with --n-flights: test points per flight, drawn uniformly in MIN:MAX or exactly N "
+                        "(default: 3:8; e.g. 79 for one ~2-hour flight)")
+    s.add_argument("--write-campaign", type=Path, default=None, metavar="FILE",
+                   help="with --n-flights: write the generated campaign as a campaign TOML FILE and stop (no logs); "
+                        "'--campaign FILE' with the same --seed then writes the same logs")
     r = sub.add_parser("run", help="one flight: segments, quality, Methods I-III, margins, replay, report",
                        description="Process one flight log: label the 3-2-1-1 segments, grade the inputs, run "
                                    "Methods I-III on the flight data and on a replay, and write margins.csv, "
@@ -91,11 +101,13 @@ def parser() -> argparse.ArgumentParser:
                                    "log, aircraft file, settings, segment overrides or the software changed); a "
                                    "flight that fails is recorded and the others go on.", **kw)
     _inputs(c)
-    c.add_argument("--workers", type=int, default=1, metavar="N", help="flights run in parallel (default: 1)")
+    c.add_argument("--workers", type=int, default=None, metavar="N",
+                   help="flights run in parallel, one BLAS thread each (default: the number of cores)")
     c.add_argument("--executor", choices=("local", "dask"), default="local",
-                   help="local processes or dask.distributed (default: local)")
+                   help="local processes, or the same per-flight tasks on dask.distributed (default: local)")
     c.add_argument("--scheduler", default=None, metavar="ADDR",
-                   help="dask scheduler address (with --executor dask; default: a local cluster)")
+                   help="dask scheduler address, e.g. tcp://head:8786 (with --executor dask; default: a "
+                        "LocalCluster of --workers processes); DIR and OUT must be on storage every worker reaches")
     c.add_argument("--force", action="store_true", help="recompute every flight, changed or not")
     return p
 
@@ -123,14 +135,34 @@ def _say(args, text: str) -> None:
 
 def _simulate(args) -> int:
     from .resources import default_aircraft_dir, default_campaign_path
-    from .sim import write_campaign
+    from .sim import load_campaign, write_campaign
     from .threads import single_blas_thread
 
     camp = args.campaign or default_campaign_path()
     adir = args.aircraft_dir or default_aircraft_dir()
     log.info("campaign: %s; aircraft: %s", camp, adir)
+    plan = None
+    if args.n_flights is None:
+        if args.segments_per_flight is not None or args.write_campaign is not None:
+            raise UsageError("--segments-per-flight and --write-campaign need --n-flights")
+    else:
+        from .sim.plan import (SEGMENTS_PER_FLIGHT, envelope_regions, parse_count_range, plan_campaign, plan_header,
+                               write_campaign_file)
+        try:
+            spf = parse_count_range(args.segments_per_flight) if args.segments_per_flight else SEGMENTS_PER_FLIGHT
+        except ValueError as exc:
+            raise UsageError(f"--segments-per-flight: {exc}") from None
+        if not 1 <= args.n_flights <= 999:
+            raise UsageError(f"--n-flights must be 1..999 (flight_<NNN>), got {args.n_flights}")
+        plan = plan_campaign(args.n_flights, seed=args.seed, segments_per_flight=spf, base=camp)
+        log.info("generated: %d flights, %d test points", args.n_flights, len(plan["segment"]))
+        if args.write_campaign is not None:
+            head = plan_header(args.n_flights, seed=args.seed, segments_per_flight=spf, base_name=Path(camp).name,
+                               regions=envelope_regions(load_campaign(camp)["segment"]))
+            _say(args, str(write_campaign_file(args.write_campaign, plan, header=head)))
+            return EXIT_OK
     with single_blas_thread():  # tiny matrices: one BLAS thread (pipeline.threads)
-        paths = write_campaign(args.out, seed=args.seed, campaign_path=camp, aircraft_dir=adir)
+        paths = write_campaign(args.out, seed=args.seed, campaign_path=camp, aircraft_dir=adir, campaign=plan)
     for p in paths:
         _say(args, str(p))
     return EXIT_OK
@@ -171,9 +203,16 @@ def _run(args) -> int:
 def _campaign(args) -> int:
     from .batch.campaign import run_campaign
 
+    from .batch.executors import default_workers
+
     settings, src = _settings(args)  # a bad settings file is a usage error, before any flight runs
+    if args.workers is None:
+        args.workers = default_workers()
     if args.workers < 1:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
+    if args.scheduler and args.executor != "dask":
+        raise UsageError("--scheduler needs --executor dask")
+    log.info("workers: %d (%s)", args.workers, args.executor if args.executor == "dask" else "local processes")
     return run_campaign(args.data, args.out, aircraft_dir=args.aircraft_dir, settings=settings, settings_file=src,
                         workers=args.workers, executor=args.executor, scheduler=args.scheduler,
                         report=not args.no_report, debug=args.debug, quiet=args.quiet, force=args.force)

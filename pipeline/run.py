@@ -36,6 +36,7 @@ from .results import build
 from .results.io import results_json
 from .results.model import FileRef, FlightResults, Provenance, RankEntry
 from .results.table import csv_bytes
+from .record import FlightRecord, flight_log_path
 from .settings import Settings, sha256_file
 from .threads import single_blas_thread
 
@@ -76,27 +77,6 @@ class FlightOutcome:
         warn = f", {len(self.warnings)} log warnings" if self.warnings else ""
         return (f"flight {self.flight:3d}: {n} segments, {rows} margin rows, {self.n_failed} failed{warn}, "
                 f"{t:.1f} s -> {self.out_dir}{note}")
-
-
-@dataclass(frozen=True)
-class FlightRecord:
-    """What the batch layer keeps of one flight's run (never an exception)."""
-
-    flight: int  #: flight number
-    status: str  #: "ok", "partial" (some segment failed) or "failed"
-    exit_code: int  #: the flight's exit code (pipeline.errors)
-    message: str  #: the per-flight log row, or the failure in words
-    stage: str | None = None  #: the stage that failed (None: none)
-    kind: str | None = None  #: what kind of fault (pipeline.errors.MarginsError.kind)
-    n_segments: int = 0
-    n_failed_segments: int = 0
-    elapsed_s: float = 0.0
-    out_dir: str | None = None
-
-
-def flight_log_path(data_dir: Path, flight_no: int) -> Path:
-    """``<data_dir>/flight_<NNN>.parquet``."""
-    return Path(data_dir) / f"flight_{int(flight_no):03d}.parquet"
 
 
 def _ref(path: Path | None, sha: str | None = None) -> FileRef | None:
@@ -185,7 +165,7 @@ def run_flight(flight_no: int, *, data_dir: Path, out_dir: Path, aircraft_dir: P
         with single_blas_thread():
             t0 = time.perf_counter()
             flight = read_flight(flight_log_path(data_dir, flight_no), aircraft_dir=aircraft_dir,
-                                 plausibility=settings.data)
+                                 plausibility=settings.data, extra_columns=False)
             aircraft = flight.aircraft_def
             timer.add("ingest", t0)
             stage = "segments"
@@ -194,6 +174,7 @@ def run_flight(flight_no: int, *, data_dir: Path, out_dir: Path, aircraft_dir: P
             outcomes = _segments(flight, aircraft, settings, timer, debug)
             t0 = time.perf_counter()
             results = _results(flight, aircraft, outcomes, settings, inputs)
+            del flight  # the whole log: not needed for the outputs (a 2-hour log is ~100 MB in memory)
         flight_dir = Path(out_dir) / f"flight_{flight_no:03d}"
         outcome = FlightOutcome(flight_no, flight_dir, results, outcomes, timer.seconds, inputs=inputs)
         stage = "results"

@@ -35,11 +35,8 @@ from typing import Literal
 from pydantic import Field
 
 from .errors import SettingsError
-from .estimate.methods import MethodConfig
-from .estimate.quality import QualityConfig
-from .estimate.segments import SegmentConfig
-from .estimate.verdict import RequirementConfig
-from .io.plausibility import PlausibilityConfig
+from .estimate.config import MethodConfig, QualityConfig, RequirementConfig, SegmentConfig
+from .io.plausibility_config import PlausibilityConfig
 from .io.toml import Section, load_toml_model
 from .resources import default_settings_path
 

@@ -65,8 +65,8 @@ def other(tmp_path_factory):
 def test_other_aircraft_loads_with_its_own_rates(other):
     adir, *_ = other
     ac = load_aircraft("other", adir)
-    assert ac.sample_rate_hz == 100.0 and ac.delay_s == 0.015 and ac.controller(False).q.domain == "s"
-    loop = broken_loop(ac, ac.model_at(0.55, 12000.0, False), False)
+    assert ac.sample_rate_hz == 100.0 and ac.delay_s == 0.015 and ac.controller(False, 0.55, 12000.0).q.domain == "s"
+    loop = broken_loop(ac, ac.model_at(0.55, 12000.0, False), False, mach=0.55, alt_ft=12000.0)
     assert loop.plant.N == 1 and loop.plant.frac_s == pytest.approx(0.005)
     m = loop_margins(loop)
     assert loop.spectral_radius(10 ** ((m.gm_db - 0.2) / 20)) < 1 < loop.spectral_radius(10 ** ((m.gm_db + 0.2) / 20))

@@ -80,13 +80,32 @@ def campaign_lock(out: Path):
         lock.unlink(missing_ok=True)
 
 
-def append_run(out: Path, rec, *, stamp: str | None) -> None:
-    """One record of ``runs.jsonl`` for a flight's run (``rec``: a :class:`pipeline.run.FlightRecord`)."""
-    row = {"time": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"), "flight": rec.flight,
+def append_run(out: Path, rec, *, stamp: str | None, run_id: str | None = None) -> None:
+    """One record of ``runs.jsonl`` for a flight's run (``rec``: a :class:`pipeline.run.FlightRecord`).
+
+    One ``write`` of one line in append mode: records of concurrent writers do not interleave.
+    """
+    row = {"time": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"), "run": run_id, "flight": rec.flight,
            "status": rec.status, "stage": rec.stage, "kind": rec.kind, "duration_s": round(rec.elapsed_s, 3),
            "stamp": stamp, "message": rec.message, "version": __version__, "commit": git_commit()}
-    with open(Path(out) / "runs.jsonl", "a", encoding="utf-8") as fh:
-        fh.write(json.dumps(row, sort_keys=True) + "\n")
+    with open(Path(out) / "runs.jsonl", "ab") as fh:
+        fh.write((json.dumps(row, sort_keys=True) + "\n").encode("utf-8"))
+
+
+def last_runs(out: Path) -> dict[int, dict]:
+    """The latest ``runs.jsonl`` record of each flight (lines that do not parse are skipped)."""
+    last: dict[int, dict] = {}
+    try:
+        lines = (Path(out) / "runs.jsonl").read_text(encoding="utf-8", errors="replace").splitlines()
+    except OSError:
+        return last
+    for line in lines:
+        try:
+            row = json.loads(line)
+            last[int(row["flight"])] = row
+        except (ValueError, KeyError, TypeError):  # a line cut by a kill, or foreign
+            continue
+    return last
 
 
 def write_campaign_table(out: Path, flights: list[int]) -> list[Path]:
@@ -116,4 +135,4 @@ def write_campaign_table(out: Path, flights: list[int]) -> list[Path]:
     return paths
 
 
-__all__ = ["campaign_lock", "append_run", "write_campaign_table", "CampaignLockedError"]
+__all__ = ["campaign_lock", "append_run", "last_runs", "write_campaign_table", "CampaignLockedError"]

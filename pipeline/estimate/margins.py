@@ -23,19 +23,21 @@ all gain crossovers is reported.  A margin of an unstable closed loop is no
 margin (``closed loop unstable``).  python-control's ``stability_margins``
 reports a single gain margin and does not tell the two sides of an unstable
 airframe apart (#784), hence this module.
+
+The ``[methods.zone]`` settings table, :class:`ExclusionZone`, is defined in :mod:`pipeline.estimate.config`
+(importable without numpy or scipy, for :mod:`pipeline.settings`) and re-exported here.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
 from dataclasses import dataclass, field
-from typing import Callable, Literal, Sequence
+from typing import Callable, Sequence
 
 import numpy as np
-from pydantic import Field
 from scipy.optimize import brentq
 
-from ..io.toml import Section
+from .config import ExclusionZone, _wrap180
 from .status import Issue, Status, status_text
 
 
@@ -47,51 +49,6 @@ class Crossing:
     f_hz: float  #: frequency, Hz
     gain_db: float  #: 20 log10 |beta|, dB
     phase_deg: float  #: unwrapped phase of beta, deg
-
-
-class ExclusionZone(Section):
-    """Nichols exclusion template (the ``[methods.zone]`` settings table) about (-180 deg, 0 dB) (MIL-F-9490D / SAE AS94900 style).
-
-    ``shape`` is ``"diamond"`` (the default: vertices at +-gain_db on the
-    -180 deg line and +-phase_deg on the 0 dB line; normalised distances summing
-    to < 1 are inside), ``"ellipse"`` or ``"rectangle"`` (|dB| < gain_db and
-    |phase+180| < phase_deg).  The diamond is the template that enforces exactly
-    "GM >= 6 dB and PM >= 45 deg" on the axes while letting a curve that meets
-    both pass between them; the rectangle also rejects the corners (a stricter
-    reading some programmes use).
-    """
-
-    gain_db: float = Field(6.0, gt=0.0)
-    """Half-height of the zone, dB."""
-    phase_deg: float = Field(45.0, gt=0.0)
-    """Half-width of the zone, deg."""
-    shape: Literal["diamond", "ellipse", "rectangle"] = "diamond"
-    """``"diamond"`` | ``"ellipse"`` | ``"rectangle"``."""
-
-    def metric(self, gain_db, phase_deg) -> np.ndarray:
-        """Normalised distance to the zone boundary (< 1 inside the zone)."""
-        g = np.abs(np.asarray(gain_db, dtype=float)) / self.gain_db
-        p = np.abs(_wrap180(np.asarray(phase_deg, dtype=float) + 180.0)) / self.phase_deg
-        if self.shape == "rectangle":
-            return np.maximum(g, p)
-        if self.shape == "diamond":
-            return g + p
-        if self.shape == "ellipse":
-            return np.hypot(g, p)
-        raise ValueError(f"unknown exclusion-zone shape {self.shape!r}")
-
-    def outline(self, n: int = 200) -> tuple[np.ndarray, np.ndarray]:
-        """(phase_deg, gain_db) of the boundary, for figures."""
-        t = np.linspace(0, 2 * np.pi, n)
-        if self.shape == "rectangle":
-            ph = np.array([-1, 1, 1, -1, -1]) * self.phase_deg - 180.0
-            g = np.array([-1, -1, 1, 1, -1]) * self.gain_db
-            return ph, g
-        if self.shape == "diamond":
-            ph = np.array([-1, 0, 1, 0, -1]) * self.phase_deg - 180.0
-            g = np.array([0, -1, 0, 1, 0]) * self.gain_db
-            return ph, g
-        return self.phase_deg * np.cos(t) - 180.0, self.gain_db * np.sin(t)
 
 
 @dataclass(frozen=True)
@@ -124,11 +81,6 @@ class Margins:
     def status(self) -> str:
         """The status words (:func:`pipeline.estimate.status.status_text`)."""
         return status_text(self.issues)
-
-
-def _wrap180(x):
-    """Wrap degrees into (-180, 180]."""
-    return 180.0 - np.mod(180.0 - np.asarray(x, dtype=float), 360.0)
 
 
 #: Detail of ``no phase crossover``: the upper margin needs a crossover inside the unit circle.

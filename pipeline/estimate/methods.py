@@ -11,6 +11,9 @@
 
 Each method returns a :class:`MethodResult`; a method that cannot produce a
 margin says why in ``status`` and its margins are NaN.  No plotting here.
+
+The ``[methods]`` settings table, :class:`MethodConfig`, is defined in :mod:`pipeline.estimate.config`
+(importable without numpy or scipy, for :mod:`pipeline.settings`) and re-exported here.
 """
 from __future__ import annotations
 
@@ -19,42 +22,18 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydantic import Field
 from scipy.optimize import least_squares
 
 from ..model.aircraft import PARAM_NAMES, Aircraft, ShortPeriod
 from ..model.loop import airframe_ss, broken_loop, discretize_delayed, series, tf_ss
-from ..io.toml import Section
-from .margins import ExclusionZone, Margins, frd_margins, loop_margins
+from .config import MethodConfig
+from .margins import Margins, frd_margins, loop_margins
 from .status import Issue, Status, status_text, usable
 from .spectra import SpectrumConfig, cutoff_masks, db_rel_peak, debias, spectrum
 
 
 #: The paper's methods, in order (the rows of margins.csv per source).
 METHODS: tuple[str, ...] = ("I", "II", "III")
-
-
-class MethodConfig(Section):
-    """Settings of Methods I-III (the ``[methods]`` settings table); the paper's by default.
-
-    The cut-offs are the only ones of the product: the input-quality grading
-    reports the bins these settings select (:func:`pipeline.estimate.spectra.cutoff_masks`).
-    """
-
-    spectrum: SpectrumConfig = SpectrumConfig()
-    """Band, transform, de-biasing (``[methods.spectrum]``)."""
-    q_cutoff_db: float = -35.0
-    """P2 level (dB re its band peak) above which a bin is used for q."""
-    nz_cutoff_db: float = -20.0
-    """P2 level (dB re its band peak) above which a bin is used for Nz."""
-    min_bins: int = Field(4, ge=1)
-    """Fewer usable bins than this: Method III reports NaN (status ``too short``)."""
-    weighted: bool = False
-    """False: the paper's RSS cost; True: each channel normalised by its mean |H|."""
-    max_nfev: int = Field(200, ge=1)
-    """Least-squares evaluation budget."""
-    zone: ExclusionZone = ExclusionZone()
-    """The Nichols requirement (``[methods.zone]``)."""
 
 
 @dataclass(frozen=True)
@@ -160,9 +139,14 @@ def method_i(sp: Spectra, config: MethodConfig = MethodConfig()) -> MethodResult
     return MethodResult("I", m, sp.f_hz, beta, m.issues)
 
 
-def method_ii(sp: Spectra, aircraft: Aircraft, gear_down: bool, config: MethodConfig = MethodConfig()) -> MethodResult:
-    """Open loop with the known (digital) controller at z = exp(j w T)."""
-    ctl = aircraft.controller(gear_down)
+def method_ii(sp: Spectra, aircraft: Aircraft, gear_down: bool, config: MethodConfig = MethodConfig(), *,
+              mach: float, alt_ft: float) -> MethodResult:
+    """Open loop with the known (digital) controller at z = exp(j w T).
+
+    The controller is the law flown at the segment's condition (``mach``, ``alt_ft``:
+    :meth:`Aircraft.controller`, scheduled if the aircraft has a gain schedule).
+    """
+    ctl = aircraft.controller(gear_down, mach, alt_ft)
     dt = aircraft.dt
     cq, cn = ctl.q.discrete(dt), ctl.nz.discrete(dt)
     beta = cq.freqresp(sp.f_hz, dt) * sp.H_q + cn.freqresp(sp.f_hz, dt) * sp.H_nz
@@ -204,17 +188,17 @@ def _residuals(sp: Spectra, model: _PlantModel, iq: np.ndarray, inz: np.ndarray,
 
 
 def _fitted(sol, sp: Spectra, aircraft: Aircraft, x0: ShortPeriod, lo, hi, xs, resid, model, n_bins, gear_down,
-            config: MethodConfig, f_dense_hz) -> MethodResult:
+            config: MethodConfig, f_dense_hz, cond: dict[str, float]) -> MethodResult:
     """Method III's result from the optimum: margins of the fitted loop, bound models, status."""
     x = ShortPeriod.from_vector(sol.x)
     on_bound = tuple(n for n, v, a, b in zip(PARAM_NAMES, sol.x, lo, hi)
                      if min(v - a, b - v) <= 1e-3 * (b - a))
-    loop = broken_loop(aircraft, x, gear_down)
+    loop = broken_loop(aircraft, x, gear_down, **cond)
     # closed-loop stability (and its issue) come with the margins, as for the linear model
     m = loop_margins(loop, zone=config.zone, subject="the fitted model's")
     beta = loop.freqresp(f_dense_hz)
-    beta_lo = broken_loop(aircraft, ShortPeriod.from_vector(lo), gear_down).freqresp(f_dense_hz)
-    beta_hi = broken_loop(aircraft, ShortPeriod.from_vector(hi), gear_down).freqresp(f_dense_hz)
+    beta_lo = broken_loop(aircraft, ShortPeriod.from_vector(lo), gear_down, **cond).freqresp(f_dense_hz)
+    beta_hi = broken_loop(aircraft, ShortPeriod.from_vector(hi), gear_down, **cond).freqresp(f_dense_hz)
     Hq_fit, Hn_fit = model(sol.x, sp.f_hz)
     cost = float(np.sqrt(np.sum(resid(sol.x) ** 2)))
     cost0 = float(np.sqrt(np.sum(resid(xs) ** 2)))
@@ -225,7 +209,7 @@ def _fitted(sol, sp: Spectra, aircraft: Aircraft, x0: ShortPeriod, lo, hi, xs, r
     return MethodResult("III", m, f_dense_hz, beta, m.issues, fit)
 
 
-def method_iii(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool,
+def method_iii(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach: float, alt_ft: float,
                config: MethodConfig = MethodConfig(), f_dense_hz: np.ndarray | None = None) -> MethodResult:
     """Bounded least-squares fit of X (eqs. 2-4) to Method II's H_q and H_nz.
 
@@ -236,6 +220,9 @@ def method_iii(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: b
     x0
         Design-table parameters at the segment's Mach and altitude: the
         centre of the bounds and the starting point.
+    mach, alt_ft
+        The segment's flight condition: the control law of the fitted loop's
+        margins (the gain schedule at that condition).
     """
     nyq = 0.5 * aircraft.sample_rate_hz
     if f_dense_hz is None:
@@ -259,11 +246,11 @@ def method_iii(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: b
         return MethodResult("III", nan_m, f_dense_hz, nan_beta,
                             (Issue(Status.INTERNAL_ERROR, f"Method III fit failed: {exc}"),))
     return _fitted(sol, sp, aircraft, x0, lo, hi, xs, resid, model, (len(iq), len(inz)), gear_down, config,
-                   f_dense_hz)
+                   f_dense_hz, {"mach": mach, "alt_ft": alt_ft})
 
 
-def run_methods(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool,
+def run_methods(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach: float, alt_ft: float,
                 config: MethodConfig = MethodConfig()) -> list[MethodResult]:
-    """Methods I, II and III on one segment's spectra (:func:`segment_spectra`)."""
-    return [method_i(sp, config), method_ii(sp, aircraft, gear_down, config),
-            method_iii(sp, aircraft, x0=x0, gear_down=gear_down, config=config)]
+    """Methods I, II and III on one segment's spectra (:func:`segment_spectra`) at the segment's condition."""
+    return [method_i(sp, config), method_ii(sp, aircraft, gear_down, config, mach=mach, alt_ft=alt_ft),
+            method_iii(sp, aircraft, x0=x0, gear_down=gear_down, mach=mach, alt_ft=alt_ft, config=config)]

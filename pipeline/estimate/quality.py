@@ -53,6 +53,9 @@ shortfall of P2's excitation at the phase crossover below the Nz cut-off
 bounded): a segment whose P2 at ω_pc passes even the Nz cut-off pays nothing.
 Default weights 1, 1, 0.5: one unit of score is one "clearly visible" deficiency (10 % fit residual, 3 dB rms spectral error, or 20 dB missing at
 ω_pc).  :func:`rank_segments` sorts by score, rank 1 = closest to ideal.
+
+The ``[quality]`` settings table, :class:`QualityConfig`, is defined in :mod:`pipeline.estimate.config`
+(importable without numpy or scipy, for :mod:`pipeline.settings`) and re-exported here.
 """
 from __future__ import annotations
 
@@ -60,49 +63,10 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from pydantic import Field
 
-from ..io.toml import Section
+from .config import MethodConfig, QualityConfig
 from .ideal import IdealFit, fit_ideal, held_3211
-from .methods import MethodConfig
 from .spectra import SpectrumConfig, cutoff_masks, db_rel_peak, debias, spectrum
-
-
-# --------------------------------------------------------------------------- config
-
-
-class QualityConfig(Section):
-    """Settings of the input-quality grading (the ``[quality]`` settings table; defaults: the paper's).
-
-    The spectra (band, transform, trim) and the cut-offs are not here: the grading
-    uses those of ``[methods]`` (:class:`pipeline.estimate.methods.MethodConfig`),
-    the very numbers Method III uses.
-    """
-
-    pulse_bounds_s: tuple[float, float] = (0.5, 2.0)
-    """Search range of the pulse unit T, s."""
-    start_search_s: float = Field(1.0, gt=0.0)
-    """Start searched within ± this of the labelled start, s."""
-    grid_start_step_s: float = Field(0.02, gt=0.0)
-    """Coarse-grid step of the start, s."""
-    grid_pulse_step_s: float = Field(0.01, gt=0.0)
-    """Coarse-grid step of T, s."""
-    f_gc_hz: float = Field(1.0, gt=0.0)
-    """Gain-crossover frequency for the excitation check (the 1/T null)."""
-    f_pc_hz: float = Field(3.0, gt=0.0)
-    """Phase-crossover frequency for the excitation check."""
-    bandwidth_energy_fraction: float = Field(0.90, gt=0.0, lt=1.0)
-    """Bandwidth = frequency holding this energy fraction."""
-    spectral_floor_db: float = -40.0
-    """Floor of the dB levels in the spectral distance."""
-    score_weights: tuple[float, float, float] = (1.0, 1.0, 0.5)
-    """Weights of terms (a), (b), (c)."""
-    fit_scale_pct: float = Field(10.0, gt=0.0)
-    """Residual_pct counting one unit of score."""
-    spectrum_scale_db: float = Field(3.0, gt=0.0)
-    """Spectral distance (dB rms) counting one unit."""
-    excitation_scale_db: float = Field(10.0, gt=0.0)
-    """P2 shortfall at w_pc (dB) counting one unit."""
 
 
 # --------------------------------------------------------------------------- spectra helpers

@@ -19,6 +19,9 @@ format is documented in ``configs/segments/README.md`` and read by
 ``retime`` name segments by their *detected* names; after the overrides, all segments are
 renumbered in time order, so the final names are those of the list returned (and of every
 report).
+
+The ``[segments]`` settings table, :class:`SegmentConfig`, is defined in :mod:`pipeline.estimate.config`
+(importable without numpy or scipy, for :mod:`pipeline.settings`) and re-exported here.
 """
 from __future__ import annotations
 
@@ -27,68 +30,15 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from pydantic import Field, model_validator
 
 from ..errors import SegmentOverrideError
 from ..io.flightlog import Flight
 from ..io.overrides import load_overrides, override_path
-from ..io.toml import Section
+from .config import SegmentConfig
 from .detect import PATTERN, Candidate, detect_3211
 
 __all__ = ["PATTERN", "Segment", "SegmentConfig", "SegmentOverrideError", "find_segments", "load_overrides",
            "override_path"]
-
-
-class SegmentConfig(Section):
-    """Labelling settings of :func:`find_segments` (the ``[segments]`` settings table).
-
-    Times in s, fractions of the amplitude.
-    """
-
-    pre_s: float = Field(3.0, ge=0.0)
-    """Trim before the input included in the analysis window."""
-    post_s: float = Field(9.0, ge=0.0)
-    """Settling after the input included in the analysis window."""
-    min_pulse_s: float = Field(0.5, gt=0.0)
-    """Smallest nominal pulse unit T (the 1 of 3-2-1-1)."""
-    max_pulse_s: float = Field(2.0, gt=0.0)
-    """Largest nominal pulse unit T."""
-    timing_tol: float = Field(0.4, ge=0.0)
-    """Accepted relative error of each pulse duration vs r_i*T (pilot timing errors ~25 %)."""
-    amp_ratio_max: float = Field(3.0, ge=1.0)
-    """Largest ratio between pulse amplitudes of one 3-2-1-1."""
-    max_pause_frac: float = Field(0.5, ge=0.0)
-    """Longest pause near trim between two pulses, in units of T."""
-    noise_k: float = Field(6.0, ge=0.0)
-    """Activity threshold: at least noise_k x the stick noise level."""
-    activity_frac: float = Field(0.08, ge=0.0, le=1.0)
-    """... and at least this fraction of the flight's largest stick input."""
-    min_activity: float = Field(0.0, ge=0.0)
-    """... and at least this (stick units); 0: no absolute floor."""
-    pulse_frac: float = Field(0.3, gt=0.0, lt=1.0)
-    """A pulse is a run beyond this fraction of the burst amplitude."""
-    edge_frac: float = Field(0.1, gt=0.0, lt=0.5)
-    """Departure / return to trim: within this fraction of the amplitude of trim."""
-    merge_quiet_s: float = Field(1.0, ge=0.0)
-    """Activity separated by less quiet than this is one burst."""
-    min_run_s: float = Field(0.12, ge=0.0)
-    """Runs shorter than this are spikes, not pulses."""
-    smooth_s: float = Field(0.05, ge=0.0)
-    """Moving-average length applied to the stick before detection."""
-    trim_window_s: float = Field(30.0, gt=0.0)
-    """Running-median length used for the stick trim."""
-    p1_min_corr: float = Field(0.8, ge=0.0, le=1.0)
-    """P1 cross-check: smallest |correlation| of P1 with the stick over the segment."""
-    neighbour_margin_s: float = Field(0.0, ge=0.0)
-    """Windows stop this long before neighbouring stick activity."""
-    max_residual: float = Field(0.15, gt=0.0)
-    """Largest rms misfit of the plateaus-and-ramps model, over the amplitude."""
-
-    @model_validator(mode="after")
-    def _pulse_range(self):
-        if self.min_pulse_s > self.max_pulse_s:
-            raise ValueError(f"min_pulse_s ({self.min_pulse_s}) must not exceed max_pulse_s ({self.max_pulse_s})")
-        return self
 
 
 @dataclass(frozen=True)

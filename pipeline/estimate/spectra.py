@@ -14,35 +14,15 @@ Conventions, used by Methods I-III, the quality grading and the reports alike:
   the spectrum relative to its own peak.  The paper's cut-offs (-35 dB on P2 for
   the q bins, -20 dB for the Nz bins) are applied in this sense, which makes
   them independent of the pilot's amplitude and of the signal's unit.
+
+The ``[methods.spectrum]`` settings table, :class:`SpectrumConfig`, is defined in :mod:`pipeline.estimate.config`
+(importable without numpy or scipy, for :mod:`pipeline.settings`) and re-exported here.
 """
 from __future__ import annotations
 
-from typing import Literal
-
 import numpy as np
-from pydantic import Field, model_validator
 
-from ..io.toml import Section
-
-
-class SpectrumConfig(Section):
-    """How segment spectra are taken (the ``[methods.spectrum]`` settings table)."""
-
-    band_hz: tuple[float, float] = (0.1, 5.0)
-    """Analysis band [low, high], Hz (paper: up to ~4.5-5 Hz); 0 < low < high."""
-    method: Literal["fft", "czt"] = "fft"
-    """``"fft"`` (bins of the whole segment) or ``"czt"`` (zoom transform over the band)."""
-    n_freq: int = Field(200, ge=2)
-    """Number of frequencies for ``method = "czt"``."""
-    trim_s: float = Field(1.5, ge=0.0)
-    """Seconds of trim before the input used to de-bias (0: the segment mean)."""
-
-    @model_validator(mode="after")
-    def _band(self):
-        lo, hi = self.band_hz
-        if not 0 < lo < hi:
-            raise ValueError(f"band_hz must be [low, high] with 0 < low < high, got {list(self.band_hz)}")
-        return self
+from .config import SpectrumConfig
 
 
 def debias(x: np.ndarray, *, fs: float, trim_end_s: float | None, trim_s: float) -> np.ndarray:

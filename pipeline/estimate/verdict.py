@@ -7,28 +7,20 @@ curve stays outside the exclusion zone (``[methods.zone]``); otherwise it is
 ``not cleared``, and ``verdict_reason`` says why in words, e.g. ``lower GM -3.40
 dB, needs <= -6.00 dB``.  A test point's verdict is that of its headline method
 on flight data (Method III).
+
+The ``[requirement]`` settings table, :class:`RequirementConfig`, is defined in :mod:`pipeline.estimate.config`
+(importable without numpy or scipy, for :mod:`pipeline.settings`) and re-exported here.
 """
 from __future__ import annotations
 
 from typing import Literal
 
-from ..io.toml import Section
+from .config import RequirementConfig
 
 #: the method whose flight-data verdict is the test point's
 HEADLINE_METHOD = "III"
 
 Verdict = Literal["cleared", "not cleared"]
-
-
-class RequirementConfig(Section):
-    """The stability requirement (the ``[requirement]`` settings table; MIL-F-9490D style defaults)."""
-
-    gm_db_min: float = 6.0
-    """Smallest upper gain margin that clears a test point, dB."""
-    gm_lower_db_max: float = -6.0
-    """Largest (least negative) lower gain margin that clears a test point, dB."""
-    pm_deg_min: float = 45.0
-    """Smallest phase margin that clears a test point, deg."""
 
 
 def verdict(*, usable: bool, status: str, gm_db, gm_lower_db, pm_deg, zone_passed: bool | None,

@@ -18,7 +18,8 @@ import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from ..errors import AircraftConfigError
-from ..model.aircraft import (PARAM_NAMES, Aircraft, Bounds, Controller, ModelTable, TransferFunction)
+from ..model.aircraft import (PARAM_NAMES, SCHEDULE_PATHS, Aircraft, Bounds, Controller, Envelope, GainSchedule,
+                              ModelTable, TransferFunction)
 from .toml import Section, read_toml, validate_model
 
 Coeffs = tuple[float, ...]
@@ -72,6 +73,25 @@ class FeedbackPaths(Section):
         return self
 
 
+def _check_grid(table, names) -> None:
+    """The grid rules of every Mach x altitude table: axes strictly increasing (>= 2 points), every
+    table ``names`` of shape (len(mach), len(alt_ft)) with finite entries."""
+    for name in ("mach", "alt_ft"):
+        ax = np.array(getattr(table, name))
+        if len(ax) < 2 or np.any(np.diff(ax) <= 0) or not np.all(np.isfinite(ax)):
+            raise ValueError(f"{name} must be strictly increasing with >= 2 points")
+    shape = (len(table.mach), len(table.alt_ft))
+    for n in names:
+        rows = getattr(table, n)
+        if rows is None:
+            continue
+        if len(rows) != shape[0] or any(len(r) != shape[1] for r in rows):
+            got = (len(rows), len(rows[0]) if rows else 0)
+            raise ValueError(f"{n} has shape {got}, expected (len(mach), len(alt_ft)) = {shape}")
+        if not np.all(np.isfinite(np.array(rows))):
+            raise ValueError(f"{n} has non-finite entries")
+
+
 class ShortPeriodTable(Section):
     """The short-period look-up table of one configuration (rows: Mach, columns: altitude)."""
 
@@ -96,18 +116,7 @@ class ShortPeriodTable(Section):
 
     @model_validator(mode="after")
     def _shapes(self):
-        for name in ("mach", "alt_ft"):
-            ax = np.array(getattr(self, name))
-            if len(ax) < 2 or np.any(np.diff(ax) <= 0) or not np.all(np.isfinite(ax)):
-                raise ValueError(f"{name} must be strictly increasing with >= 2 points")
-        shape = (len(self.mach), len(self.alt_ft))
-        for n in PARAM_NAMES:
-            rows = getattr(self, n)
-            if len(rows) != shape[0] or any(len(r) != shape[1] for r in rows):
-                got = (len(rows), len(rows[0]) if rows else 0)
-                raise ValueError(f"{n} has shape {got}, expected (len(mach), len(alt_ft)) = {shape}")
-            if not np.all(np.isfinite(np.array(rows))):
-                raise ValueError(f"{n} has non-finite entries")
+        _check_grid(self, PARAM_NAMES)
         return self
 
     def table(self) -> ModelTable:
@@ -131,6 +140,79 @@ class ModelTables(Section):
     """Short-period table with the undercarriage up."""
     gear_down: ShortPeriodTable
     """Short-period table with the undercarriage down."""
+
+
+class GainScheduleTable(Section):
+    """The gain schedule of one configuration: factors on the feedback paths over Mach x altitude."""
+
+    mach: Coeffs
+    """Mach breakpoints, strictly increasing (at least 2)."""
+    alt_ft: Coeffs
+    """Altitude breakpoints, ft, strictly increasing (at least 2)."""
+    q: tuple[Coeffs, ...] | None = None
+    """Factor on the pitch-rate path C_q (rows: Mach, columns: altitude), > 0; absent: 1 everywhere."""
+    nz: tuple[Coeffs, ...] | None = None
+    """Factor on the normal-acceleration path C_nz, > 0; absent: 1 everywhere."""
+
+    @model_validator(mode="after")
+    def _shapes(self):
+        if self.q is None and self.nz is None:
+            raise ValueError("a schedule needs at least one of the gain tables q, nz")
+        _check_grid(self, SCHEDULE_PATHS)
+        for n in SCHEDULE_PATHS:
+            rows = getattr(self, n)
+            if rows is not None and not np.all(np.array(rows) > 0):
+                raise ValueError(f"{n} must hold factors > 0 (a factor <= 0 cuts or reverses the feedback)")
+        return self
+
+    def schedule(self) -> GainSchedule:
+        ones = np.ones((len(self.mach), len(self.alt_ft)))
+        vals = {n: ones.copy() if getattr(self, n) is None else np.array(getattr(self, n), dtype=float)
+                for n in SCHEDULE_PATHS}
+        return GainSchedule(np.array(self.mach), np.array(self.alt_ft), vals)
+
+
+class GainSchedules(Section):
+    """The gain schedule per undercarriage configuration (a configuration without one flies a fixed law)."""
+
+    gear_up: GainScheduleTable | None = None
+    """Schedule with the undercarriage up."""
+    gear_down: GainScheduleTable | None = None
+    """Schedule with the undercarriage down."""
+
+
+Range = tuple[float, float]
+
+
+class EnvelopeTable(Section):
+    """The declared flight envelope of one configuration: a Mach x altitude box, optionally cut by q-bar."""
+
+    mach: Range
+    """[min, max] Mach."""
+    alt_ft: Range
+    """[min, max] pressure altitude, ft."""
+    qbar_kpa: Range | None = None
+    """[min, max] dynamic pressure (ISA, 0.5 rho V²), kPa; absent: no limit."""
+
+    @model_validator(mode="after")
+    def _ranges(self):
+        for n in ("mach", "alt_ft", "qbar_kpa"):
+            r = getattr(self, n)
+            if r is not None and not (all(math.isfinite(v) for v in r) and r[0] < r[1]):
+                raise ValueError(f"{n} must be [min, max] with min < max, got {list(r)}")
+        return self
+
+    def envelope(self) -> Envelope:
+        return Envelope(self.mach, self.alt_ft, self.qbar_kpa)
+
+
+class Envelopes(Section):
+    """The declared flight envelope per undercarriage configuration."""
+
+    gear_up: EnvelopeTable | None = None
+    """Envelope with the undercarriage up."""
+    gear_down: EnvelopeTable | None = None
+    """Envelope with the undercarriage down."""
 
 
 class FcsTable(Section):
@@ -194,6 +276,10 @@ class AircraftFile(Section):
     """Method III's bound rules."""
     channels: dict[str, str] = {}
     """Raw log channel name -> contract name."""
+    schedule: GainSchedules = GainSchedules()
+    """Gain schedule of the control law per configuration (optional)."""
+    envelope: Envelopes = Envelopes()
+    """Declared flight envelope per configuration (optional)."""
 
     @model_validator(mode="after")
     def _actuator(self):
@@ -236,6 +322,20 @@ def aircraft_path(name_or_path: str | Path, aircraft_dir: str | Path | None = No
     return Path(aircraft_dir) / f"{name_or_path}.toml"
 
 
+def _envelopes_in_tables(f: AircraftFile, path: Path) -> None:
+    """A declared envelope must lie inside its configuration's short-period table (no clamped corner)."""
+    for cfg in ("gear_up", "gear_down"):
+        env, t = getattr(f.envelope, cfg), getattr(f.model, cfg)
+        for n in ("mach", "alt_ft"):
+            if env is None:
+                continue
+            (lo, hi), ax = getattr(env, n), getattr(t, n)
+            if lo < ax[0] or hi > ax[-1]:
+                key = f"envelope.{cfg}.{n}"
+                raise AircraftConfigError(f"{path}: '{key}': {[lo, hi]} leaves the model table "
+                                          f"(model.{cfg}.{n} spans {ax[0]:g} .. {ax[-1]:g})", file=path, key=key)
+
+
 def load_aircraft(name_or_path: str | Path, aircraft_dir: str | Path | None = None) -> Aircraft:
     """Read and validate an aircraft TOML.
 
@@ -254,13 +354,16 @@ def load_aircraft(name_or_path: str | Path, aircraft_dir: str | Path | None = No
     p = aircraft_path(name_or_path, aircraft_dir)
     raw = read_toml(p, AircraftConfigError, "aircraft definition")
     f: AircraftFile = validate_model(raw, AircraftFile, path=p, error=AircraftConfigError)
+    _envelopes_in_tables(f, p)
     controllers = {c: Controller(q=getattr(f.controller, c).q.tf(None), nz=getattr(f.controller, c).nz.tf(None))
                    for c in ("gear_up", "gear_down")}
     return Aircraft(
         name=p.stem, path=p, sample_rate_hz=f.fcs.sample_rate_hz, delay_s=f.fcs.delay_s,
         nz_offset_m=f.sensor.nz_offset_m, actuator=f.actuator.tf("s"), controllers=controllers,
         stick_filter=f.stick_filter.tf("s"), models={c: getattr(f.model, c).table() for c in ("gear_up", "gear_down")},
-        bounds=Bounds(**f.bounds.model_dump()), channel_map=dict(f.channels), raw=raw)
+        bounds=Bounds(**f.bounds.model_dump()), channel_map=dict(f.channels), raw=raw,
+        schedules={c: t.schedule() for c in ("gear_up", "gear_down") if (t := getattr(f.schedule, c)) is not None},
+        envelopes={c: t.envelope() for c in ("gear_up", "gear_down") if (t := getattr(f.envelope, c)) is not None})
 
 
 __all__ = ["AIRCRAFT_NAME", "AircraftFile", "load_aircraft", "aircraft_path"]

@@ -177,38 +177,41 @@ def _apply_channel_map(df: pd.DataFrame, cmap: dict[str, str], path: Path) -> pd
 # --------------------------------------------------------------------------- reading
 
 
-def _read_table(path: Path) -> tuple[pa.Table, str]:
-    """The file's Parquet table and the SHA-256 of its bytes."""
+def _read_blob(path: Path) -> tuple[bytes, str]:
+    """The file's bytes and their SHA-256."""
     try:
         blob = path.read_bytes()
     except OSError as exc:
         raise FlightLogError(f"{path}: cannot read file: {exc.strerror or exc}") from exc
-    if not blob:
-        raise FlightLogError(f"{path}: file is empty")
-    sha = hashlib.sha256(blob).hexdigest()
+    if blob:
+        return blob, hashlib.sha256(blob).hexdigest()
+    raise FlightLogError(f"{path}: file is empty")
+
+
+def _parquet(blob: bytes, path: Path, columns: list[str] | None = None, *, schema: bool = False):
+    """The file's schema (``schema``), or only ``columns`` of it: a long log is read without its other channels."""
     try:
-        table = pq.read_table(io.BytesIO(blob))
+        return pq.read_schema(io.BytesIO(blob)) if schema else pq.read_table(io.BytesIO(blob), columns=columns)
     except Exception as exc:  # pyarrow raises several types for a bad file
         raise FlightLogError(f"{path}: not a readable Parquet file: {exc}") from exc
-    return table, sha
 
 
-def _frame(table: pa.Table, cmap: dict[str, str], path: Path) -> pd.DataFrame:
+def _frame(table: pa.Table, cmap: dict[str, str], path: Path, found: list[str]) -> pd.DataFrame:
     """The table as a DataFrame with the contract channel names; every contract channel present."""
     if table.num_rows == 0:
         raise FlightLogError(f"{path}: log has no samples")
     try:
-        df = table.to_pandas()
+        # self_destruct: each column's Arrow buffers are released as it is converted (a lower peak)
+        df = table.to_pandas(self_destruct=True, split_blocks=True)
     except Exception as exc:
         raise FlightLogError(f"{path}: cannot convert to a table: {exc}") from exc
-    df = df.reset_index(drop=True)
-    df.columns = [str(c) for c in df.columns]
+    df = df.reset_index(drop=True).rename(columns=str)
     df = _apply_channel_map(df, cmap, path)
     missing = [c for c in CHANNELS if c not in df.columns]
     if missing:
         raise FlightLogError(
             f"{path}: missing channel(s) {', '.join(repr(c) for c in missing)} "
-            f"(found: {', '.join(df.columns)}; channel map: {cmap or 'none'})")
+            f"(found: {', '.join(found)}; channel map: {cmap or 'none'})")
     return df
 
 
@@ -300,7 +303,7 @@ def _aircraft(name: str, aircraft_dir, path: Path):
 
 
 def read_flight(path, *, aircraft_dir=None, channel_map: dict[str, str] | None = None,
-                plausibility: PlausibilityConfig | None = None) -> Flight:
+                plausibility: PlausibilityConfig | None = None, extra_columns: bool = True) -> Flight:
     """Read and check a flight log (DESIGN.md §5).
 
     Parameters
@@ -313,6 +316,10 @@ def read_flight(path, *, aircraft_dir=None, channel_map: dict[str, str] | None =
         ``{raw name: contract name}``; replaces the aircraft's ``[channels]`` map when given.
     plausibility
         The physical limits of the values (default: :class:`PlausibilityConfig`'s).
+    extra_columns
+        Keep the log's columns outside the contract in ``data`` (the default: they are kept and
+        ignored); False reads only the contract's channels (and the raw names mapped onto them),
+        which is what a run does: less memory on a long log with many other channels.
 
     Returns
     -------
@@ -325,12 +332,16 @@ def read_flight(path, *, aircraft_dir=None, channel_map: dict[str, str] | None =
         For a fatal contract violation (see the module docstring).
     """
     path = Path(path)
-    table, sha = _read_table(path)
-    md = _metadata(table.schema, path)
+    blob, sha = _read_blob(path)
+    schema = _parquet(blob, path, schema=True)
+    md = _metadata(schema, path)
     flight, aircraft_name, fs = _parse_metadata(md, path)
     ac = _aircraft(aircraft_name, aircraft_dir, path)
     cmap = dict(ac.channel_map if channel_map is None else channel_map)
-    df = _frame(table, cmap, path)
+    cols = [n for n in schema.names if extra_columns or n in CHANNELS or n in cmap]  # the contract's, and mapped
+    df = _frame(_parquet(blob, path, cols), cmap, path, found=schema.names)
+    del blob
+    pa.default_memory_pool().release_unused()  # the Arrow buffers just freed, back to the system
     warnings: list[str] = []
     bad: list[tuple[float, float, str, str]] = []
     _check_float_dtypes(df, path, warnings)

@@ -71,4 +71,41 @@ def publish(staging: Path, final: Path) -> None:
     shutil.rmtree(old, ignore_errors=True)
 
 
-__all__ = ["check_output_dir", "staged", "publish"]
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:  # exists, someone else's
+        return True
+    return True
+
+
+def recover(parent: Path) -> list[str]:
+    """Undo what a killed run left in ``parent``; what was done, in words.
+
+    A run killed inside :func:`publish`, between its two renames, leaves the
+    previous results as ``.<name>.old-<pid>`` and no ``<name>``: they are put
+    back.  Staging directories ``.<name>.tmp-<pid>`` of a process that is gone
+    are removed, and so are ``.old-`` copies whose directory is in place.  The
+    directories of a live process are left alone.
+    """
+    done: list[str] = []
+    parent = Path(parent)
+    if not parent.is_dir():
+        return done
+    for p in sorted(parent.glob(".*.old-*")) + sorted(parent.glob(".*.tmp-*")):
+        name, _, pid = p.name[1:].rpartition(".old-" if ".old-" in p.name else ".tmp-")
+        if not pid.isdigit() or _pid_alive(int(pid)) and int(pid) != os.getpid():
+            continue
+        final = parent / name
+        if ".old-" in p.name and not final.exists():
+            os.replace(p, final)
+            done.append(f"{final.name}: previous results restored from an interrupted run")
+        elif p.is_dir():
+            shutil.rmtree(p, ignore_errors=True)
+            done.append(f"{p.name}: left by an interrupted run, removed")
+    return done
+
+
+__all__ = ["check_output_dir", "staged", "publish", "recover"]

@@ -140,15 +140,81 @@ class ModelTable:
 
     def at(self, mach: float, alt_ft: float) -> ShortPeriod:
         """Bilinear interpolation at (``mach``, ``alt_ft``), clamped to the table edge."""
-        from scipy.interpolate import RegularGridInterpolator
+        return ShortPeriod(**grid_interpolate(self.mach, self.alt_ft, self.values, PARAM_NAMES, mach, alt_ft))
 
-        pt = np.array([[np.clip(mach, self.mach[0], self.mach[-1]),
-                        np.clip(alt_ft, self.alt_ft[0], self.alt_ft[-1])]])
-        out = {}
-        for n in PARAM_NAMES:
-            f = RegularGridInterpolator((self.mach, self.alt_ft), self.values[n], method="linear")
-            out[n] = float(f(pt)[0])
-        return ShortPeriod(**out)
+
+def grid_interpolate(mach_grid: np.ndarray, alt_grid: np.ndarray, values: dict[str, np.ndarray], names,
+                     mach: float, alt_ft: float) -> dict[str, float]:
+    """Bilinear interpolation of the tables ``values[n]`` (rows: Mach, columns: altitude) at a condition.
+
+    The one rule of every Mach x altitude table of the aircraft (the short-period
+    tables and the gain schedule): the point is clamped to the table edge (no
+    extrapolation), then interpolated bilinearly between the four nodes around it.
+    """
+    from scipy.interpolate import RegularGridInterpolator
+
+    pt = np.array([[np.clip(mach, mach_grid[0], mach_grid[-1]), np.clip(alt_ft, alt_grid[0], alt_grid[-1])]])
+    out = {}
+    for n in names:
+        f = RegularGridInterpolator((mach_grid, alt_grid), values[n], method="linear")
+        out[n] = float(f(pt)[0])
+    return out
+
+
+#: The feedback paths a gain schedule may scale, in the order of :class:`Controller`'s fields.
+SCHEDULE_PATHS: tuple[str, ...] = ("q", "nz")
+
+
+@dataclass(frozen=True)
+class GainSchedule:
+    """Gain schedule of one configuration: multiplicative factors on the q and Nz feedback paths.
+
+    ``values["q"]`` and ``values["nz"]`` are dimensionless gain factors over the
+    Mach x altitude grid (rows: Mach, columns: altitude), interpolated exactly like
+    the short-period tables (:func:`grid_interpolate`: bilinear, clamped to the
+    edge).  At a flight condition the controller flown is ``f_q(M, h) C_q`` and
+    ``f_nz(M, h) C_nz``: the dynamic filters are those of ``[controller]``, only
+    their gains are scheduled.
+    """
+
+    mach: np.ndarray
+    alt_ft: np.ndarray
+    values: dict[str, np.ndarray]  #: "q" / "nz" -> array (len(mach), len(alt_ft))
+
+    def at(self, mach: float, alt_ft: float) -> tuple[float, float]:
+        """``(f_q, f_nz)`` at (``mach``, ``alt_ft``)."""
+        f = grid_interpolate(self.mach, self.alt_ft, self.values, SCHEDULE_PATHS, mach, alt_ft)
+        return f["q"], f["nz"]
+
+
+def dynamic_pressure_kpa(mach: float, alt_ft: float) -> float:
+    """Dynamic pressure 0.5 rho V^2 in the ISA at (``mach``, pressure altitude ``alt_ft``), kPa."""
+    from ..sim.atmosphere import isa  # the one ISA of the product
+
+    rho, a = isa(alt_ft)
+    return 0.5 * rho * (mach * a) ** 2 / 1000.0
+
+
+@dataclass(frozen=True)
+class Envelope:
+    """Declared flight envelope of one configuration: a Mach x altitude box, optionally cut by q-bar limits."""
+
+    mach: tuple[float, float]  #: (min, max) Mach
+    alt_ft: tuple[float, float]  #: (min, max) pressure altitude, ft
+    qbar_kpa: tuple[float, float] | None = None  #: (min, max) ISA dynamic pressure, kPa; None: no limit
+
+    def contains(self, mach: float, alt_ft: float) -> bool:
+        """Whether (``mach``, ``alt_ft``) is inside the envelope (its boundary included)."""
+        if not (self.mach[0] <= mach <= self.mach[1] and self.alt_ft[0] <= alt_ft <= self.alt_ft[1]):
+            return False
+        if self.qbar_kpa is None:
+            return True
+        return self.qbar_kpa[0] <= dynamic_pressure_kpa(mach, alt_ft) <= self.qbar_kpa[1]
+
+    def grid(self, n_mach: int, n_alt: int) -> list[tuple[float, float]]:
+        """The points of an ``n_mach`` x ``n_alt`` grid over the box that are inside the envelope."""
+        return [(float(m), float(h)) for m in np.linspace(*self.mach, n_mach)
+                for h in np.linspace(*self.alt_ft, n_alt) if self.contains(float(m), float(h))]
 
 
 
@@ -158,6 +224,11 @@ class Controller:
 
     q: TransferFunction  #: deg of P2 per deg/s of pitch rate
     nz: TransferFunction  #: deg of P2 per g of normal acceleration
+
+    def scaled(self, f_q: float, f_nz: float) -> "Controller":
+        """The same paths with their gains multiplied by ``f_q`` and ``f_nz`` (numerators scaled)."""
+        return Controller(TransferFunction(tuple(f_q * c for c in self.q.num), self.q.den, self.q.domain),
+                          TransferFunction(tuple(f_nz * c for c in self.nz.num), self.nz.den, self.nz.domain))
 
 
 @dataclass(frozen=True)
@@ -201,6 +272,8 @@ class Aircraft:
     bounds: Bounds = field(default_factory=Bounds)
     channel_map: dict[str, str] = field(default_factory=dict)  #: raw log name -> contract name
     raw: dict = field(default_factory=dict, repr=False)  #: the TOML as read
+    schedules: dict[str, GainSchedule] = field(default_factory=dict)  #: per configuration; absent: fixed law
+    envelopes: dict[str, Envelope] = field(default_factory=dict)  #: declared flight envelope per configuration
 
     @property
     def dt(self) -> float:
@@ -210,8 +283,22 @@ class Aircraft:
     def config(self, gear_down: bool) -> str:
         return "gear_down" if gear_down else "gear_up"
 
-    def controller(self, gear_down: bool) -> Controller:
-        return self.controllers[self.config(gear_down)]
+    def controller(self, gear_down: bool, mach: float, alt_ft: float) -> Controller:
+        """The control law flown at (``mach``, ``alt_ft``) in configuration ``gear_down``.
+
+        Without a gain schedule for the configuration this is ``controllers[config]``
+        itself, whatever the condition; with one, its paths scaled by the schedule's
+        factors at the condition (:meth:`GainSchedule.at`).
+        """
+        cfg = self.config(gear_down)
+        sched = self.schedules.get(cfg)
+        if sched is None:
+            return self.controllers[cfg]
+        return self.controllers[cfg].scaled(*sched.at(mach, alt_ft))
+
+    def envelope(self, gear_down: bool) -> Envelope | None:
+        """The declared flight envelope of the configuration (None when the file declares none)."""
+        return self.envelopes.get(self.config(gear_down))
 
     def model_at(self, mach: float, alt_ft: float, gear_down: bool) -> ShortPeriod:
         """Design-table short-period parameters at a flight condition."""

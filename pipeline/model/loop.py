@@ -375,8 +375,13 @@ class BrokenLoop:
         return float(np.max(np.abs(np.linalg.eigvals(self.closed_loop_matrix(gain)))))
 
 
-def broken_loop(aircraft: Aircraft, sp: ShortPeriod, gear_down: bool) -> BrokenLoop:
-    """The exact sampled-data broken loop of ``aircraft`` with airframe ``sp``."""
-    ctl: Controller = aircraft.controller(gear_down)
+def broken_loop(aircraft: Aircraft, sp: ShortPeriod, gear_down: bool, *, mach: float, alt_ft: float) -> BrokenLoop:
+    """The exact sampled-data broken loop of ``aircraft`` with airframe ``sp``.
+
+    ``mach`` and ``alt_ft`` are the flight condition whose control law is flown
+    (:meth:`Aircraft.controller`: the gain schedule, if the aircraft has one); they are
+    required so that no caller silently gets an unscheduled law.
+    """
+    ctl: Controller = aircraft.controller(gear_down, mach, alt_ft)
     plant = discretize_delayed(actuated_airframe(aircraft, sp), aircraft.dt, aircraft.delay_s)
     return BrokenLoop(plant, ctl.q.discrete(aircraft.dt), ctl.nz.discrete(aircraft.dt), aircraft.dt)

@@ -75,15 +75,20 @@ def write_report(results: FlightResults, out_dir: Path, *, aircraft=None, timing
     t0 = time.perf_counter()
     figs = render_all(results, out_dir / "figures")
     t1 = time.perf_counter()
-    html = render_html(results, aircraft=aircraft, figures=figs)
-    page = atomic_write(out_dir / "report.html", html.encode("utf-8"))
+    page = atomic_write(out_dir / "report.html", render_html(results, aircraft=aircraft, figures=figs).encode("utf-8"))
+    files = {k: str(p.relative_to(out_dir)) for k, (p, _) in figs.items()}
+    del figs  # the data URIs: as large as the figures, not needed any more
     t2 = time.perf_counter()
     timings.update(figures=t1 - t0, html=t2 - t1, pdf=0.0)
     paths = [page]
     if results.settings.report.pdf:
+        # The same template and context; the images are read from the figure files just written rather
+        # than decoded again from base64 (WeasyPrint would otherwise hold the whole base64 page too:
+        # about 100 MB on a 2-hour flight).  Same PNG bytes, same PDF.
+        html = render_html(results, aircraft=aircraft, figures=files)
         paths.append(pdf.write_report_pdf(html, out_dir / "report.pdf", html_path=page))
         timings["pdf"] = time.perf_counter() - t2
-    return paths + [p for p, _ in figs.values()]
+    return paths + [out_dir / f for f in files.values()]
 
 
 __all__ = ["render_html", "write_report"]

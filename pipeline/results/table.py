@@ -9,9 +9,10 @@ from __future__ import annotations
 
 import csv
 import io
+from typing import TYPE_CHECKING
 
-from . import fmt
-from .model import Estimate, FlightResults, SegmentResult
+if TYPE_CHECKING:  # annotations only: CSV_COLUMNS is read without the results model (numpy, pydantic)
+    from .model import Estimate, FlightResults, SegmentResult
 
 #: margins.csv columns: the contract first, then the product's own (append only).
 CSV_COLUMNS = [
@@ -47,6 +48,8 @@ def rows(results: FlightResults) -> list[dict]:
 
 def csv_bytes(results: FlightResults) -> bytes:
     """``margins.csv`` of a flight, as bytes."""
+    from . import fmt  # numpy: imported when a CSV is written
+
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=CSV_COLUMNS, lineterminator="\n")
     w.writeheader()

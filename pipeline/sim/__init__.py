@@ -13,6 +13,7 @@ What is simulated
 * Hand-flown pilot inputs (3-2-1-1, doublets, pulses, corrections, quiet trim:
   :mod:`.pilot`) and whole-flight logs with a truth sidecar (:mod:`.flight`,
   :mod:`.campaign`), Parquet per DESIGN.md §5.
+* Generated campaigns of N flights inside the base campaign's envelope (:mod:`.plan`).
 
 Settings are a :class:`SimConfig` (:mod:`.config`).  Nothing here plots.
 
@@ -25,8 +26,10 @@ from .closed_loop import simulate_closed_loop
 from .config import SimConfig, sim_config_from
 from .flight import flight_seed, simulate_flight
 from .pilot import Manoeuvre, pilot_3211, pilot_corrections, pilot_doublet, pilot_pulse, quiet_trim
+from .plan import Region, campaign_toml, envelope_regions, plan_campaign, write_campaign_file
 
-__all__ = ["CAMPAIGN_FLIGHTS", "Manoeuvre", "SimConfig", "flight_aircraft", "flight_seed", "isa", "load_campaign",
-           "physical_derivatives", "pilot_3211", "pilot_corrections", "pilot_doublet", "pilot_pulse", "quiet_trim",
+__all__ = ["CAMPAIGN_FLIGHTS", "Manoeuvre", "Region", "SimConfig", "campaign_toml", "envelope_regions",
+           "flight_aircraft", "flight_seed", "isa", "load_campaign", "physical_derivatives", "pilot_3211",
+           "pilot_corrections", "pilot_doublet", "pilot_pulse", "plan_campaign", "quiet_trim",
            "short_period_from_derivatives", "sim_config_from", "simulate_closed_loop", "simulate_flight",
-           "true_airspeed_mps", "write_campaign"]
+           "true_airspeed_mps", "write_campaign", "write_campaign_file"]

@@ -108,18 +108,22 @@ def write_flight_files(out_dir: str | Path, df, truth: dict) -> tuple[Path, Path
 
 def write_campaign(out_dir: str | Path, *, seed: int = 0,
                    campaign_path: str | Path | None = None, aircraft_dir: str | Path | None = None,
-                   config: SimConfig | None = None, flights=None) -> list[Path]:
+                   config: SimConfig | None = None, flights=None, campaign: dict | None = None) -> list[Path]:
     """Write the synthetic campaign: ``flight_<NNN>.parquet`` + ``.truth.json`` per flight.
 
     Deterministic: the same seed gives byte-identical files.  ``flights`` restricts
     the flights written (default: every flight of the campaign, in order).
     ``config`` defaults to :class:`SimConfig` updated by the campaign file's
     ``[simulator]`` table (noise, turbulence, mismatch, pilot: any SimConfig field).
+    ``campaign``, a campaign already read or generated (:func:`pipeline.sim.plan.plan_campaign`),
+    is used instead of ``campaign_path``.  One flight is simulated and written at a time,
+    so memory follows the longest flight, not the campaign.
     Returns the paths written (parquet, truth, parquet, truth, ...).
     """
-    camp = load_campaign(campaign_path)
+    camp = campaign if campaign is not None else load_campaign(campaign_path)
+    where = "generated campaign" if campaign is not None else str(campaign_path or default_campaign_path())
     if config is None:
-        config = sim_config_from(camp.get("simulator", {}), where=str(campaign_path or default_campaign_path()))
+        config = sim_config_from(camp.get("simulator", {}), where=where)
     ac = load_aircraft(camp.get("aircraft", "lca-like"), aircraft_dir)
     segs = camp["segment"]
     order = []
@@ -132,4 +136,5 @@ def write_campaign(out_dir: str | Path, *, seed: int = 0,
     for f in order:
         df, truth = simulate_flight(ac, f, segs, config=config, seed=seed)
         paths.extend(write_flight_files(out_dir, df, truth))
+        del df, truth  # the next flight is simulated without this one's log in memory
     return paths

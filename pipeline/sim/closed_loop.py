@@ -1,7 +1,7 @@
 """The sampled-data closed loop at the FCS rate (DESIGN.md §2), integrated frame by frame.
 
 Sensors q and Nz are sampled at ``t = kT`` (plus white sensor noise), the
-digital controller (the aircraft's ``controller(gear).q/.nz`` in its
+digital controller (the aircraft's ``controller(gear, mach, alt_ft).q/.nz`` in its
 ``.discrete(dt)`` form) and the stick-path filter (``stick_filter.discrete(dt)``)
 give ``P2 = P1 - g (C_q q + C_nz Nz)``, which leaves through a zero-order hold,
 waits the computation delay ``tau = N T + t_f`` (the actuator input switches at
@@ -13,6 +13,15 @@ turbulence ``w_g`` (held per sub-step) enters as an angle-of-attack disturbance
 limits an approximate sub-step loop is used instead; the linear path is exact.
 
 All signals are deviations from trim.
+
+Gain schedule: the control law of a chunk is the aircraft's schedule evaluated
+once, at the chunk's nominal ``mach`` / ``alt_ft`` (the test point), not
+continuously along the flight.  The simulator holds the airframe (the design
+table at the point, perturbed) and the gust's airspeed at that same condition for
+the whole chunk, transition included, so the law must be the one of that
+condition too: the loop flown is then exactly the loop whose truth margins
+(:func:`pipeline.model.loop.broken_loop` at the point) the truth sidecar records,
+and a linear time-invariant loop is what Methods I-III assume over a segment.
 """
 from __future__ import annotations
 
@@ -53,9 +62,9 @@ class _Controller(NamedTuple):
     D: np.ndarray  #: (2,)
 
 
-def _controller_ss(aircraft: Aircraft, gear_down: bool) -> _Controller:
-    """The discrete controller of ``gear_down`` as one :class:`_Controller`."""
-    ctl = aircraft.controller(gear_down)
+def _controller_ss(aircraft: Aircraft, gear_down: bool, mach: float, alt_ft: float) -> _Controller:
+    """The discrete controller of ``gear_down`` at (``mach``, ``alt_ft``) as one :class:`_Controller`."""
+    ctl = aircraft.controller(gear_down, mach, alt_ft)
     cq, cn = tf_ss(ctl.q.discrete(aircraft.dt)), tf_ss(ctl.nz.discrete(aircraft.dt))
     nq, nn = cq.A.shape[0], cn.A.shape[0]
     A = np.zeros((nq + nn, nq + nn))
@@ -221,7 +230,7 @@ def simulate_chunk(aircraft: Aircraft, sp: ShortPeriod, *, gear_down: bool, stic
         raise ValueError("substeps must be >= 1")
     g = config.loop_gain if loop_gain is None else float(loop_gain)
     fm = frame_maps(aircraft, sp, S)
-    ctl = _controller_ss(aircraft, gear_down)
+    ctl = _controller_ss(aircraft, gear_down, mach, alt_ft)
     # stick filter (open loop: P1 does not depend on the loop)
     bs, as_ = _padded(aircraft.stick_filter.discrete(dt))
     if state is None:
@@ -267,11 +276,11 @@ def simulate_closed_loop(aircraft: Aircraft, sp: ShortPeriod, *, gear_down: bool
     sp
         The airframe actually flown (e.g. :func:`flight_aircraft` of the design table).
     gear_down
-        Selects the controller.
+        Selects the controller (scheduled at ``mach``, ``alt_ft`` if the aircraft has a gain schedule).
     stick
         Stick samples, ``stick[k]`` read by the computer at ``t = kT``.
     mach, alt_ft
-        Flight condition (true airspeed for the gust, ISA).
+        Flight condition (true airspeed for the gust, ISA; the gain schedule's condition, held for the run).
     config
         :class:`SimConfig` (noise, turbulence, sub-steps, limits, default loop gain).
     rng

@@ -173,8 +173,9 @@ def _truth_segment(aircraft: Aircraft, name: str, seg: dict, blk: _Block, sp: Sh
     gd = bool(seg["gear_down"])
     mach, alt = float(seg["mach"]), float(seg["alt_ft"])
     dur = float(seg["duration_s"])
-    ml = _margins_dict(loop_margins(broken_loop(aircraft, design, gd)))
-    mt = _margins_dict(loop_margins(broken_loop(aircraft, sp, gd)))
+    # the law flown at the point (scheduled at its nominal condition, as in the simulation)
+    ml = _margins_dict(loop_margins(broken_loop(aircraft, design, gd, mach=mach, alt_ft=alt)))
+    mt = _margins_dict(loop_margins(broken_loop(aircraft, sp, gd, mach=mach, alt_ft=alt)))
     start_s, pre, man = blk.start_s, blk.pre_s, blk.manoeuvre
     return {
         "name": name, "start_s": start_s, "end_s": blk.end_s,

@@ -83,7 +83,7 @@ def test_run_log_campaign_table_force_and_lock(campaign_dir, tmp_path, capsys):
     assert main(args) == 0 and "flight  10: up to date" in capsys.readouterr().out
     assert main(args + ["--force"]) == 0 and "flight  10: 1 segments" in capsys.readouterr().out
     runs = [json.loads(x) for x in (out / "runs.jsonl").read_text().splitlines()]
-    assert [r["flight"] for r in runs] == [6, 10, 6, 10] and {r["status"] for r in runs} == {"ok"}
+    assert sorted(r["flight"] for r in runs) == [6, 6, 10, 10] and {r["status"] for r in runs} == {"ok"}
     table = pd.read_parquet(out / "campaign.parquet")
     n_rows = sum(len((out / f"flight_{n:03d}" / "margins.csv").read_text().splitlines()) - 1 for n in (6, 10))
     assert len(table) == n_rows == len((out / "campaign.csv").read_text().splitlines()) - 1

@@ -66,7 +66,7 @@ def test_exclusion_zone():
 @pytest.mark.parametrize("name,mach,alt,gd", [("F8_seg4", 0.538, 9500.0, False), ("F8_seg5", 0.409, 11000.0, True)])
 def test_linear_model_clears_the_default_zone(name, mach, alt, gd):
     ac = load_aircraft("lca-like", ROOT / "configs" / "aircraft")
-    loop = broken_loop(ac, ac.model_at(mach, alt, gd), gd)
+    loop = broken_loop(ac, ac.model_at(mach, alt, gd), gd, mach=mach, alt_ft=alt)
     m = loop_margins(loop)
     assert m.zone.passed and m.zone.min_metric > 1.0
     # the same loop with its gain raised to leave only 3 dB of upper margin enters it
@@ -86,7 +86,7 @@ def test_gain_flip_changes_closed_loop_stability(name, mach, alt, gd):
     """Scaling the loop gain across each predicted margin flips the stability of the
     discrete closed loop (pole magnitudes): an independent check of gm_db and gm_lower_db."""
     ac = load_aircraft("lca-like", ROOT / "configs" / "aircraft")
-    loop = broken_loop(ac, ac.model_at(mach, alt, gd), gd)
+    loop = broken_loop(ac, ac.model_at(mach, alt, gd), gd, mach=mach, alt_ft=alt)
     m = loop_margins(loop)
     assert loop.spectral_radius(1.0) < 1.0 and m.closed_loop_stable is True
     up = lambda db: loop.spectral_radius(10 ** (db / 20))  # noqa: E731
@@ -101,7 +101,7 @@ def test_table3_linear_match():
     ac = load_aircraft("lca-like", ROOT / "configs" / "aircraft")
     rows = {r["segment"]: r for r in csv.DictReader(open(ROOT / "tests" / "data" / "paper_tables.csv"))}
     for name, mach, alt, gd in _points():
-        m = loop_margins(broken_loop(ac, ac.model_at(mach, alt, gd), gd))
+        m = loop_margins(broken_loop(ac, ac.model_at(mach, alt, gd), gd, mach=mach, alt_ft=alt))
         assert m.gm_db == pytest.approx(-float(rows[name]["t3_gm_linear_db"]), abs=1.5), name
         assert m.pm_deg == pytest.approx(float(rows[name]["t3_pm_linear_deg"]), abs=3.0), name
         assert 2.0 < m.wpc_hz < 4.0, name  # the ~3 Hz phase crossover of the paper

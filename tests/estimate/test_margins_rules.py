@@ -96,7 +96,7 @@ def test_unstable_real_pole_has_its_lower_margin_at_zero_frequency():
 
 def _proportional(kq: float, kn: float, sp=None) -> BrokenLoop:
     """The design aircraft's exact sampled-data plant with static (proportional) q and Nz feedback."""
-    base = broken_loop(AC, sp or AC.model_at(0.5, 10000.0, False), False)
+    base = broken_loop(AC, sp or AC.model_at(0.5, 10000.0, False), False, mach=0.5, alt_ft=10000.0)
     return BrokenLoop(base.plant, TransferFunction((kq,), (1.0,), "z"), TransferFunction((kn,), (1.0,), "z"), base.dt)
 
 
@@ -119,7 +119,7 @@ def test_broken_loop_ends_are_exact_and_bound_the_margins():
 def test_design_loop_ends_are_a_pole_and_a_zero():
     """The design controllers: an Nz integrator (pole at z = 1) and Tustin (z + 1)^2 filters (zero at Nyquist):
     no crossover at either end, whatever rounding would make of them."""
-    loop = broken_loop(AC, AC.model_at(0.538, 9500.0, False), False)
+    loop = broken_loop(AC, AC.model_at(0.538, 9500.0, False), False, mach=0.538, alt_ft=9500.0)
     assert loop.real_response(1.0) is None and loop.real_response(-1.0) == 0.0
     m = loop_margins(loop)
     assert [c.kind for c in m.crossings] == ["phase", "gain", "phase"]
@@ -135,7 +135,7 @@ def test_real_polyval_rounding_rule():
 
 
 def test_loop_margins_say_the_closed_loop_is_stable():
-    m = loop_margins(broken_loop(AC, AC.model_at(0.538, 9500.0, False), False))
+    m = loop_margins(broken_loop(AC, AC.model_at(0.538, 9500.0, False), False, mach=0.538, alt_ft=9500.0))
     assert m.closed_loop_stable is True and m.status == "ok"
 
 

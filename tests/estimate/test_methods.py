@@ -34,18 +34,18 @@ def _noise_free(mach, alt, gd, *, lead=3.0, tail=80.0, seed=3):
 @pytest.mark.parametrize("mach,alt,gd", POINTS)
 def test_noise_free_method_ii_and_iii_recover_the_true_margins(mach, alt, gd):
     sp, sig = _noise_free(mach, alt, gd)
-    truth = loop_margins(broken_loop(AC, sp, gd))
+    truth = loop_margins(broken_loop(AC, sp, gd, mach=mach, alt_ft=alt))
     spec = segment_spectra(sig)
     # Method II: the exact frequency response of the sampled-data loop, bin by bin
-    ii = method_ii(spec, AC, gd)
-    beta_true = broken_loop(AC, sp, gd).freqresp(spec.f_hz)
+    ii = method_ii(spec, AC, gd, mach=mach, alt_ft=alt)
+    beta_true = broken_loop(AC, sp, gd, mach=mach, alt_ft=alt).freqresp(spec.f_hz)
     ok = spec.q_bins
     np.testing.assert_allclose(ii.beta[ok], beta_true[ok], rtol=2e-3)
     assert ii.margins.gm_db == pytest.approx(truth.gm_db, abs=0.05)
     assert ii.margins.pm_deg == pytest.approx(truth.pm_deg, abs=0.1)
     # Method III from a start 10 % off the truth (the table of a neighbouring condition)
     x0 = AC.model_at(mach + 0.03, alt + 1500.0, gd)
-    iii = method_iii(spec, AC, x0=x0, gear_down=gd)
+    iii = method_iii(spec, AC, x0=x0, gear_down=gd, mach=mach, alt_ft=alt)
     assert iii.status == "ok"
     assert iii.margins.gm_db == pytest.approx(truth.gm_db, abs=0.05)
     assert iii.margins.pm_deg == pytest.approx(truth.pm_deg, abs=0.1)
@@ -57,7 +57,7 @@ def test_noise_free_method_i_is_exact_where_p2_is_excited():
     sp, sig = _noise_free(mach, alt, gd)
     spec = segment_spectra(sig)
     i = method_i(spec)
-    beta_true = broken_loop(AC, sp, gd).freqresp(spec.f_hz)
+    beta_true = broken_loop(AC, sp, gd, mach=mach, alt_ft=alt).freqresp(spec.f_hz)
     ok = spec.q_bins
     np.testing.assert_allclose(i.beta[ok], beta_true[ok], rtol=5e-3)
 
@@ -66,7 +66,7 @@ def test_method_iii_says_why_without_excitation():
     mach, alt, gd = POINTS[0]
     sp, sig = _noise_free(mach, alt, gd)
     spec = segment_spectra(sig, MethodConfig(q_cutoff_db=-0.01, nz_cutoff_db=-0.01))
-    r = method_iii(spec, AC, x0=sp, gear_down=gd, config=MethodConfig(q_cutoff_db=-0.01, nz_cutoff_db=-0.01))
+    r = method_iii(spec, AC, x0=sp, gear_down=gd, mach=mach, alt_ft=alt, config=MethodConfig(q_cutoff_db=-0.01, nz_cutoff_db=-0.01))
     assert math.isnan(r.margins.gm_db) and math.isnan(r.margins.pm_deg)
     assert "too few excited bins" in r.status
 

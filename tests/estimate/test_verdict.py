@@ -37,9 +37,9 @@ def test_the_test_point_verdict_is_method_iii_on_flight_data(campaign_dir, tmp_p
     for s in o.results.segments:
         head = s.estimate("flight", "III")
         assert (s.verdict, s.verdict_reason) == (head.verdict, head.verdict_reason)
-    # the synthetic design misses its own requirement at F8_seg2 (lower GM about -3 dB)
+    # the gain-scheduled design clears F8_seg2, where the fixed law's lower GM was about -3 dB
     r = next(r for r in rows if (r["segment"], r["source"], r["method"]) == ("F8_seg2", "flight", "III"))
-    assert r["verdict"] == "not cleared" and r["verdict_reason"].startswith("lower GM -3.")
+    assert r["verdict"] == "cleared" and float(r["gm_lower_db"]) <= -6.0
     assert all(r["verdict"] == "not cleared" and r["verdict_reason"].startswith("no usable margin: noisy")
                for r in rows if r["method"] in ("I", "II"))
-    assert sum(s.verdict == "cleared" for s in o.results.segments) == 4
+    assert sum(s.verdict == "cleared" for s in o.results.segments) == 5

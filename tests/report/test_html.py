@@ -86,8 +86,10 @@ def pdf_run(results8, aircraft8, tmp_path_factory):
     out = tmp_path_factory.mktemp("report8pdf")
     timings = {}
     paths = write_report(results8, out, aircraft=aircraft8, timings=timings)
-    pages = [_norm(p.extract_text() or "") for p in PdfReader(str(out / "report.pdf")).pages]
-    return {"dir": out, "paths": paths, "timings": timings, "pages": pages}
+    reader = PdfReader(str(out / "report.pdf"))
+    pages = [_norm(p.extract_text() or "") for p in reader.pages]
+    n_images = len({img.name for p in reader.pages for img in p.images})  # pages may share one resource dict
+    return {"dir": out, "paths": paths, "timings": timings, "pages": pages, "n_images": n_images}
 
 
 def test_files_written_without_pdf(html_run, results8):
@@ -112,6 +114,7 @@ def test_files_written_with_pdf(pdf_run):
     assert len(paths) == 2 + 31 and all(p.exists() for p in paths)
     assert pdf_run["timings"]["pdf"] > 0
     assert pdf_run["pages"] and len(pdf_run["pages"]) > 5
+    assert pdf_run["n_images"] == 31  # every figure, read from its file
     assert not list(d.rglob(".*")), "temporary files left"
 
 
@@ -166,6 +169,12 @@ def test_html_self_contained(html_run):
     assert re.findall(r"url\(", h) == []
     assert h.count('src="data:image/png;base64,') == 31
     assert "figure not drawn" not in h
+
+
+def test_every_segment_has_an_anchor_for_the_campaign_overview(html_run, results8):
+    h = html_run["html"]
+    for s in results8.segments:
+        assert h.count(f'id="seg-{s.segment.name}"') == 1
 
 
 def test_title_block_and_content(html_run, results8):

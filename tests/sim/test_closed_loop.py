@@ -61,7 +61,7 @@ def _growth(ac, sp, seg, gain, n, probe):
 def test_upper_gain_margin_is_where_the_loop_diverges(ac, points, name):
     seg = points[name]
     sp = _sp(ac, seg)
-    m = loop_margins(broken_loop(ac, sp, seg["gear_down"]))
+    m = loop_margins(broken_loop(ac, sp, seg["gear_down"], mach=seg["mach"], alt_ft=seg["alt_ft"]))
     n = 80 * 30
     r_up, q = _growth(ac, sp, seg, 10 ** ((m.gm_db + 0.5) / 20), n, 4)
     r_dn, _ = _growth(ac, sp, seg, 10 ** ((m.gm_db - 0.5) / 20), n, 4)
@@ -78,7 +78,7 @@ def test_upper_gain_margin_is_where_the_loop_diverges(ac, points, name):
 def test_lower_gain_margin_is_where_the_loop_diverges(ac, points, name):
     seg = points[name]
     sp = _sp(ac, seg)
-    m = loop_margins(broken_loop(ac, sp, seg["gear_down"]))
+    m = loop_margins(broken_loop(ac, sp, seg["gear_down"], mach=seg["mach"], alt_ft=seg["alt_ft"]))
     n = 80 * 240
     r_lo, _ = _growth(ac, sp, seg, 10 ** ((m.gm_lower_db - 0.5) / 20), n, 80)
     r_hi, _ = _growth(ac, sp, seg, 10 ** ((m.gm_lower_db + 0.5) / 20), n, 80)
@@ -90,7 +90,7 @@ def test_time_domain_stability_agrees_with_the_exact_loop(ac, points):
     """Away from the margins the simulator and BrokenLoop.spectral_radius agree on stability."""
     seg = points["F7_seg4"]
     sp = _sp(ac, seg)
-    bl = broken_loop(ac, sp, True)
+    bl = broken_loop(ac, sp, True, mach=seg["mach"], alt_ft=seg["alt_ft"])
     for g in (0.5, 1.0, 2.0):
         assert bl.spectral_radius(g) < 1
         r, _ = _growth(ac, sp, seg, g, 80 * 20, 4)

@@ -1,0 +1,156 @@
+"""The campaign overview's figures: the test points in the envelope, the margins against the flight condition.
+
+Each function takes the test points of a
+:class:`~pipeline.batch.overview.CampaignOverview` (and the requirement) and
+only draws them: the numbers, verdicts and normalised margins come from
+:mod:`pipeline.batch.overview`.  The figures are bare Agg figures in the
+report's style (:mod:`pipeline.report.style`); :func:`pipeline.report.render.png_bytes`
+encodes them without metadata, so the same campaign gives the same PNG bytes.
+
+* :func:`fig_campaign_envelope`: Mach × altitude, every test point coloured by
+  its normalised margin (≥ 1 meets the requirement), ● cleared, ✖ not cleared,
+  ◆ any other verdict; grey where there is no margin.
+* :func:`fig_margins_vs_condition`: gm_db, gm_lower_db and pm_deg (rows) against
+  Mach, altitude and dynamic pressure (columns): the flight-data Method III
+  estimates as points, the linear model as a line through its values sorted by
+  the abscissa, the requirement as a horizontal line.
+"""
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+from matplotlib import colormaps
+from matplotlib.cm import ScalarMappable
+from matplotlib.colors import TwoSlopeNorm
+from matplotlib.figure import Figure
+
+from ..batch.overview import PointRow
+from ..estimate.verdict import RequirementConfig
+from .style import C_FLIGHT, C_III, C_LIN, C_UNUSED, legend, new_figure, note, num, styled
+
+#: marker, size, and label of each verdict word (others: ``_OTHER``)
+_VERDICT_MARK = {"cleared": ("o", 7, "cleared"), "not cleared": ("X", 9, "not cleared")}
+_OTHER = ("D", 7, "other verdict")
+#: the abscissae of the margins figure: (PointRow field, axis label, scale)
+ABSCISSAE = (("mach", "Mach number", 1.0), ("alt_ft", "pressure altitude (kft)", 1e-3),
+             ("q_kpa", "dynamic pressure q (kPa, ISA)", 1.0))
+#: the ordinates of the margins figure: (margin, axis label, the requirement's field)
+ORDINATES = (("gm_db", "upper GM gm_db (dB)", "gm_db_min"), ("gm_lower_db", "lower GM gm_lower_db (dB)",
+                                                             "gm_lower_db_max"),
+             ("pm_deg", "phase margin pm_deg (deg)", "pm_deg_min"))
+_CMAP = "RdYlGn"
+
+
+def _mark(verdict: str) -> tuple[str, int, str]:
+    return _VERDICT_MARK.get(verdict, _OTHER)
+
+
+def _norm(points: Sequence[PointRow]) -> TwoSlopeNorm:
+    """Colour scale of the normalised margin: centred on 1 (the requirement), at least 0.5 … 1.5."""
+    v = [p.normalised for p in points if p.normalised is not None]
+    lo, hi = (min(v), max(v)) if v else (0.5, 1.5)
+    return TwoSlopeNorm(vcenter=1.0, vmin=min(0.5, lo - 1e-6), vmax=max(1.5, hi + 1e-6))
+
+
+def _limits(ax, x: np.ndarray, y: np.ndarray, xlim: tuple[float, float], ylim: tuple[float, float]) -> None:
+    """The envelope's usual limits, widened to show every point."""
+    def pad(a, lo, hi, m):
+        return (min(lo, np.nanmin(a) - m), max(hi, np.nanmax(a) + m)) if a.size else (lo, hi)
+    ax.set_xlim(*pad(x, *xlim, 0.02))
+    ax.set_ylim(*pad(y, *ylim, 1.0))
+
+
+@styled
+def fig_campaign_envelope(points: Sequence[PointRow], *, headline_method: str = "III") -> Figure:
+    """The campaign's test points in the envelope, coloured by their normalised margin, marked pass / fail."""
+    fig = new_figure(6.4, 3.9, left=0.09, right=0.9, bottom=0.12, top=0.92)
+    ax = fig.add_subplot()
+    cax = fig.add_axes((0.915, 0.12, 0.02, 0.8))
+    norm, cmap = _norm(points), colormaps[_CMAP]
+    placed = [p for p in points if p.mach is not None and p.alt_ft is not None]
+    seen = set()
+    for p in placed:
+        mk, ms, lab = _mark(p.verdict)
+        colour = C_UNUSED if p.normalised is None else cmap(norm(p.normalised))
+        ax.plot(p.mach, p.alt_ft / 1000.0, ls="none", marker=mk, ms=ms, mfc=colour, mec="#222", mew=0.7,
+                label=None if lab in seen else lab, zorder=3)
+        seen.add(lab)
+        if len(placed) <= 40:
+            ax.annotate(p.segment, (p.mach, p.alt_ft / 1000.0), xytext=(4, 4), textcoords="offset points",
+                        fontsize=5.5, color="#333")
+    if any(p.normalised is None for p in placed):
+        ax.plot([], [], ls="none", marker="s", ms=6, mfc=C_UNUSED, mec="#222", label="no margin")
+    x = np.array([p.mach for p in placed], dtype=float)
+    y = np.array([p.alt_ft / 1000.0 for p in placed], dtype=float)
+    _limits(ax, x, y, (0.2, 1.0), (0.0, 45.0))
+    ax.set_xlabel("Mach number")
+    ax.set_ylabel("pressure altitude (kft)")
+    ax.set_title(f"Test points of the campaign: Method {headline_method}, flight data")
+    cb = fig.colorbar(ScalarMappable(norm=norm, cmap=cmap), cax=cax)
+    cb.set_label("normalised margin (≥ 1 meets the requirement)", fontsize=7)
+    if placed:
+        legend(ax, loc="upper left", fontsize=6.5, framealpha=0.9)
+    else:
+        note(ax, "no test point with a flight condition")
+    return fig
+
+
+def _column(points: Sequence[PointRow], field: str, scale: float) -> np.ndarray:
+    return np.array([num(getattr(p, field)) * scale for p in points], dtype=float)
+
+
+def _margin(points: Sequence[PointRow], margin: str, *, linear: bool) -> np.ndarray:
+    """A margin of every point (NaN where missing): its flight-data headline estimate or its linear model."""
+    return np.array([num(getattr(p.linear if linear else p.flight_iii, margin) if (linear or p.flight_iii)
+                         else None) for p in points], dtype=float)
+
+
+def _margin_panel(ax, points: Sequence[PointRow], x: np.ndarray, margin: str, level: float) -> None:
+    """One panel: the estimates (by verdict), the linear model sorted by x, the requirement line."""
+    lin = _margin(points, margin, linear=True)
+    k = np.isfinite(x) & np.isfinite(lin)
+    order = np.argsort(x[k], kind="stable")
+    ax.plot(x[k][order], lin[k][order], color=C_LIN, ls="--", lw=0.9, marker=".", ms=3, label="linear model")
+    est = _margin(points, margin, linear=False)
+    for word, colour in (("cleared", C_FLIGHT), ("not cleared", C_III), (None, C_UNUSED)):
+        sel = np.array([(p.verdict == word) if word else p.verdict not in _VERDICT_MARK for p in points], dtype=bool)
+        sel &= np.isfinite(x) & np.isfinite(est)
+        if sel.any():
+            mk, ms, lab = _mark(word or "")
+            ax.plot(x[sel], est[sel], ls="none", marker=mk, ms=ms - 2, mfc=colour, mec="#222", mew=0.5,
+                    label=f"Method III, flight: {lab}", zorder=3)
+    ax.axhline(level, color=C_III, ls=":", lw=1.1, label="requirement")
+
+
+@styled
+def fig_margins_vs_condition(points: Sequence[PointRow], requirement: RequirementConfig) -> Figure:
+    """gm_db, gm_lower_db and pm_deg against Mach, altitude and dynamic pressure; estimates, linear model,
+    requirement."""
+    fig = new_figure(7.6, 6.6, left=0.085, right=0.985, bottom=0.075, top=0.9, wspace=0.08, hspace=0.32)
+    axs = fig.subplots(len(ORDINATES), len(ABSCISSAE), sharex="col", sharey="row")
+    for j, (field, xlabel, scale) in enumerate(ABSCISSAE):
+        x = _column(points, field, scale)
+        for i, (margin, ylabel, req) in enumerate(ORDINATES):
+            ax = axs[i, j]
+            _margin_panel(ax, points, x, margin, float(getattr(requirement, req)))
+            if i == len(ORDINATES) - 1:
+                ax.set_xlabel(xlabel)
+            if j == 0:
+                ax.set_ylabel(ylabel)
+    if not points:
+        note(axs[1, 1], "no test point")
+    handles, labels = axs[0, 0].get_legend_handles_labels()
+    for ax in axs.flat[1:]:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    if handles:
+        fig.legend(handles, labels, loc="upper center", ncols=min(4, len(handles)), fontsize=6.8,
+                   bbox_to_anchor=(0.5, 0.995), frameon=False)
+    fig.suptitle("Margins against the flight condition", y=0.945, fontsize=8.5, fontweight="bold")
+    return fig
+
+
+__all__ = ["fig_campaign_envelope", "fig_margins_vs_condition", "ABSCISSAE", "ORDINATES"]
