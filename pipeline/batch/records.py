@@ -127,7 +127,7 @@ def write_campaign_table(out: Path, flights: list[int]) -> list[Path]:
     df = pd.read_csv(io.StringIO(buf.getvalue()), keep_default_na=False, na_values=["NaN"], dtype=str)
     for c in df.columns:
         if c not in ("segment", "source", "method", "status", "on_bound", "gm_flag", "gm_lower_flag", "pm_flag",
-                     "verdict", "verdict_reason", "zone_pass", "gear_down"):
+                     "verdict", "verdict_reason", "zone_pass", "gear_down", "settings_hash", "input_hash"):
             df[c] = pd.to_numeric(df[c])
     for c in ("gear_down", "zone_pass"):
         df[c] = df[c].map({"true": True, "false": False, "": None})

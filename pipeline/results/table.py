@@ -20,6 +20,7 @@ CSV_COLUMNS = [
     "gm_db", "wpc_hz", "gm_lower_db", "pm_deg", "wgc_hz", "linear_gm_db", "linear_pm_deg", "status",
     "linear_gm_lower_db", "linear_wpc_hz", "linear_wgc_hz", "n_gain_crossings", "n_phase_crossings",
     "zone_pass", "zone_min_metric", "on_bound", "gm_flag", "gm_lower_flag", "pm_flag", "verdict", "verdict_reason",
+    "settings_hash", "input_hash",
 ]
 
 
@@ -42,8 +43,15 @@ def row(seg: SegmentResult, e: Estimate) -> dict:
 
 
 def rows(results: FlightResults) -> list[dict]:
-    """Every row of the flight, segments in time order, then source and method as estimated."""
-    return [row(s, e) for s in results.segments for e in s.estimates]
+    """Every row of the flight, segments in time order, then source and method as estimated.
+
+    Each row ends with what traces it (:mod:`pipeline.trace`): the settings hash and the input
+    hash of the run (with ``start_s`` / ``end_s``, the segment's window in the log).
+    """
+    from ..trace import input_hash, settings_hash
+
+    trace = {"settings_hash": settings_hash(results.settings), "input_hash": input_hash(results)}
+    return [{**row(s, e), **trace} for s in results.segments for e in s.estimates]
 
 
 def csv_bytes(results: FlightResults) -> bytes:

@@ -1,0 +1,39 @@
+"""What traces a result to its inputs: the settings hash and the input hash of a flight's run.
+
+* **settings hash**: SHA-256 of the settings *used* (their canonical JSON, the file's
+  comments and layout aside), so two runs with the same effective settings share it.
+* **input hash**: SHA-256 over everything a flight's results are derived from: the
+  flight log, the aircraft TOML, the settings used, the segment override file (or its
+  absence) and the software version.  It names the flight's evidence pack
+  (``flight_<NNN>_<first 12 hex digits>.zip``) and stands in the report's title block.
+
+Both are computed from a :class:`~pipeline.results.model.FlightResults` alone (its
+provenance holds the files' SHA-256), so a reader of ``results.json`` can re-derive them.
+"""
+from __future__ import annotations
+
+import hashlib
+
+#: Hex digits of the input hash in names (evidence pack file names, the report's document identifier).
+SHORT = 12
+
+
+def settings_hash(settings) -> str:
+    """SHA-256 (hex) of the canonical JSON of the settings used (a :class:`pipeline.settings.Settings`)."""
+    return hashlib.sha256(settings.model_dump_json().encode("utf-8")).hexdigest()
+
+
+def input_hash(results) -> str:
+    """SHA-256 (hex) over log, aircraft file, settings, overrides and software version of ``results``.
+
+    The lines hashed, in order: ``log <sha256>``, ``aircraft <sha256>``, ``settings <settings hash>``,
+    ``overrides <sha256 | none>``, ``version <software version>``, each ending in a newline.
+    """
+    p = results.provenance
+    lines = [f"log {p.input.sha256}", f"aircraft {p.aircraft_file.sha256}",
+             f"settings {settings_hash(results.settings)}",
+             f"overrides {p.overrides_file.sha256 if p.overrides_file else 'none'}", f"version {p.version}"]
+    return hashlib.sha256("".join(x + "\n" for x in lines).encode("utf-8")).hexdigest()
+
+
+__all__ = ["settings_hash", "input_hash", "SHORT"]
