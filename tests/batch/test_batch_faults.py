@@ -27,6 +27,8 @@ def _bad_campaign(campaign_dir: Path, data: Path) -> None:
     t = pq.read_table(campaign_dir / "flight_010.parquet")
     pq.write_table(t.drop_columns(["nz_g"]).replace_schema_metadata({**t.schema.metadata, b"flight": b"12"}),
                    data / "flight_012.parquet")  # a log missing a contract channel
+    pq.write_table(t.replace_schema_metadata({**t.schema.metadata, b"flight": b"15", b"aircraft": b"no-such-jet"}),
+                   data / "flight_015.parquet")  # a log whose aircraft file is missing
     (data / "flight_013.parquet").mkdir()  # a directory with a log's name
     (data / "flight_014.parquet").symlink_to(data / "nowhere.parquet")  # a dangling symlink
 
@@ -40,15 +42,16 @@ def test_bad_logs_are_recorded_the_rest_completes_and_a_rerun_touches_nothing(ca
     text = capsys.readouterr().out
     for n in (6, 10):
         assert (out / f"flight_{n:03d}" / "report.html").is_file() and (out / f"flight_{n:03d}" / "report.pdf").is_file()
-    for n in (11, 12, 13, 14):
+    for n in (11, 12, 13, 14, 15):
         assert f"flight  {n}: FAILED at ingest" in text and not (out / f"flight_{n:03d}").exists()
     runs = {r["flight"]: r for r in map(json.loads, (out / "runs.jsonl").read_text().splitlines())}
     assert {n: runs[n]["status"] for n in runs} == {6: "ok", 10: "ok", 11: "failed", 12: "failed", 13: "failed",
-                                                    14: "failed"}
+                                                    14: "failed", 15: "failed"}
     assert runs[12]["stage"] == "ingest" and "nz_g" in runs[12]["message"]
     index = (out / "index.html").read_text(encoding="utf-8")
     for name, why in (("flight_011.parquet", "Parquet"), ("flight_012.parquet", "nz_g"),
-                      ("flight_013.parquet", "directory"), ("flight_014.parquet", "No such file")):
+                      ("flight_013.parquet", "directory"), ("flight_014.parquet", "No such file"),
+                      ("flight_015.parquet", "no-such-jet")):
         assert name in index and why in index, name
     assert (out / "index.pdf").read_bytes()[:4] == b"%PDF"
     # a rerun: the good flights' outputs are not touched (the bad ones are tried again and fail again)
