@@ -62,9 +62,10 @@ campaign-dask: $(LOGS) check-pango
 test: $(STAMP)
 	$(PY) -m pytest -q
 
-# the development loop: the tests not marked slow
+# the development loop: the tests not marked slow, on both cores (pytest-xdist; a module's tests
+# stay together in one worker, so module fixtures are built once)
 test-fast: $(STAMP)
-	$(PY) -m pytest -q -m "not slow"
+	$(PY) -m pytest -q -m "not slow" -n 2 --dist loadfile
 
 bench: $(STAMP)
 	$(PY) -m benchmarks
