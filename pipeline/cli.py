@@ -212,7 +212,10 @@ def _campaign(args) -> int:
         raise UsageError(f"--workers must be at least 1, got {args.workers}")
     if args.scheduler and args.executor != "dask":
         raise UsageError("--scheduler needs --executor dask")
-    log.info("workers: %d (%s)", args.workers, args.executor if args.executor == "dask" else "local processes")
+    if args.scheduler:
+        log.info("executor: the Dask cluster at %s (its own workers)", args.scheduler)
+    else:
+        log.info("workers: %d (%s)", args.workers, "a Dask LocalCluster" if args.executor == "dask" else "local processes")
     return run_campaign(args.data, args.out, aircraft_dir=args.aircraft_dir, settings=settings, settings_file=src,
                         workers=args.workers, executor=args.executor, scheduler=args.scheduler,
                         report=not args.no_report, debug=args.debug, quiet=args.quiet, force=args.force)
