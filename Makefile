@@ -47,6 +47,14 @@ reports: $(LOGS) check-pango
 campaign: $(LOGS) check-pango
 	$(VENV)/bin/margins campaign --data $(DATA) --out $(OUT) $(CONFIGS)
 
+# one certification evidence pack, EVIDENCE/flight_<NNN>_<hash>.zip (docs/evidence.md); its SHA-256 is
+# printed for the test log.  KEY=path/signing.key signs it (make a key pair with: margins keygen --out DIR)
+EVIDENCE ?= evidence
+KEY      ?=
+.PHONY: evidence
+evidence: $(LOGS) check-pango
+	$(VENV)/bin/margins evidence --flight $(FLIGHT) --data $(DATA) --out $(EVIDENCE) $(CONFIGS) $(if $(KEY),--sign $(KEY))
+
 # the same campaign on a Dask cluster started here for a try: a scheduler and two single-threaded
 # workers on this machine, as on a real cluster (README, "A campaign on a Dask cluster")
 DASK_PORT ?= 8786
@@ -71,4 +79,4 @@ bench: $(STAMP)
 	$(PY) -m benchmarks
 
 clean:
-	rm -rf $(VENV) data reports benchmarks/results build *.egg-info   # never DATA=/your/logs or OUT=...
+	rm -rf $(VENV) data reports evidence benchmarks/results build *.egg-info   # never DATA=/your/logs, OUT=, EVIDENCE=

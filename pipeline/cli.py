@@ -109,7 +109,53 @@ def parser() -> argparse.ArgumentParser:
                    help="dask scheduler address, e.g. tcp://head:8786 (with --executor dask; default: a "
                         "LocalCluster of --workers processes); DIR and OUT must be on storage every worker reaches")
     c.add_argument("--force", action="store_true", help="recompute every flight, changed or not")
+    _evidence_parsers(sub, kw)
     return p
+
+
+def _evidence_parsers(sub, kw: dict) -> None:
+    """``margins evidence``, ``margins verify``, ``margins keygen`` (docs/evidence.md)."""
+    e = sub.add_parser("evidence", help="one certification evidence pack per flight (a signed, reproducible zip)",
+                       description="Run the flight afresh from copies of its inputs and write OUT/flight_<NNN>_<short "
+                                   "input hash>.zip: reports, margins.csv, results.json and its schema, figures, the "
+                                   "inputs and configuration, the software (version, commit, source, locked "
+                                   "dependencies, platform) and MANIFEST.json (optionally signed). Prints the zip's "
+                                   "SHA-256 and path on stdout (sha256sum format), also with --quiet.", **kw)
+    which = e.add_mutually_exclusive_group(required=True)
+    which.add_argument("--flight", type=int, metavar="N", help="flight number N (reads flight_<NNN>.parquet)")
+    which.add_argument("--all", action="store_true", help="every flight_<NNN>.parquet of DIR, one pack each")
+    e.add_argument("--data", type=Path, default=Path("data"), metavar="DIR",
+                   help="directory of flight logs flight_<NNN>.parquet (default: data/)")
+    e.add_argument("--out", type=Path, default=Path("evidence"), metavar="DIR",
+                   help="where the packs are written (default: evidence/)")
+    e.add_argument("--aircraft-dir", type=Path, default=None, metavar="DIR",
+                   help="aircraft definitions <name>.toml (default: the packaged aircraft)")
+    e.add_argument("--config", type=Path, default=None, metavar="FILE",
+                   help="run settings TOML (default: the packaged configs/methods.toml, the paper's settings)")
+    e.add_argument("--overrides-dir", type=Path, default=None, metavar="DIR",
+                   help="manual segment overrides flight_<NNN>.toml (default: the settings' [run] overrides_dir)")
+    e.add_argument("--no-inputs", action="store_true",
+                   help="leave the flight log out of the pack: only its SHA-256 and size ('margins verify --data "
+                        "DIR' re-runs from DIR)")
+    e.add_argument("--sign", type=Path, default=None, metavar="KEY",
+                   help="sign MANIFEST.json with this Ed25519 private key (from 'margins keygen') into MANIFEST.sig")
+    v = sub.add_parser("verify", help="check an evidence pack: files, signature, and re-derive every number",
+                       description="Re-hash every file of PACK against MANIFEST.json, check its signature (with "
+                                   "--pubkey), re-run the estimation from the packed inputs and configuration and "
+                                   "compare every number of margins.csv (bit for bit in the same environment, else "
+                                   "within the stated tolerance). Exit 0 only when all of it holds.", **kw)
+    v.add_argument("pack", type=Path, metavar="PACK", help="the evidence pack flight_<NNN>_<hash>.zip")
+    v.add_argument("--pubkey", type=Path, default=None, metavar="KEY",
+                   help="the signer's public key (signing.pub): the signature must be valid (an unsigned pack fails)")
+    v.add_argument("--data", type=Path, default=None, metavar="DIR",
+                   help="for a pack made with --no-inputs: the directory holding its flight log flight_<NNN>.parquet")
+    v.add_argument("--no-rerun", action="store_true",
+                   help="check the files and the signature only (the numbers are not re-derived)")
+    k = sub.add_parser("keygen", help="a new Ed25519 key pair for signing evidence packs",
+                       description="Write DIR/signing.key (the private key, mode 0600: keep it secret) and "
+                                   "DIR/signing.pub (the public key: give it to whoever verifies). Never "
+                                   "overwrites a key.", **kw)
+    k.add_argument("--out", type=Path, required=True, metavar="DIR", help="directory of the new key pair")
 
 
 class _Format(logging.Formatter):
@@ -221,6 +267,59 @@ def _campaign(args) -> int:
                         report=not args.no_report, debug=args.debug, quiet=args.quiet, force=args.force)
 
 
+def _evidence(args) -> int:
+    from .batch.campaign import flights_in
+    from .evidence.pack import build_pack
+
+    _settings(args)  # a bad settings file or signing key is a usage error, before any flight runs
+    if args.sign is not None:
+        from .evidence.signing import load_private_key
+
+        load_private_key(args.sign)
+    flights = flights_in(args.data) if args.all else [args.flight]
+    if args.all and not flights:
+        raise UsageError(f"{args.data}: no flight logs flight_<NNN>.parquet", file=args.data)
+    code = EXIT_OK
+    for n in flights:
+        try:
+            pk = build_pack(n, data_dir=args.data, out_dir=args.out, aircraft_dir=args.aircraft_dir,
+                            config=args.config, overrides_dir=args.overrides_dir, no_inputs=args.no_inputs,
+                            sign_key=args.sign, debug=args.debug)
+        except MarginsError as exc:
+            if not args.all:
+                raise
+            print(f"margins evidence: flight {n}: {exc}", file=sys.stderr)
+            code = EXIT_FAILED
+            continue
+        log.info("%s", pk.outcome.log_row().split(" -> ")[0] + f" -> {pk.path}"
+                 + (f" (signed, key {pk.signed_by})" if pk.signed_by else ""))
+        if pk.outcome.n_failed:
+            log.error("flight %d: %d segment(s) failed (the pack records them)", n, pk.outcome.n_failed)
+            code = EXIT_FAILED
+        print(f"{pk.sha256}  {pk.path}", flush=True)
+    return code
+
+
+def _verify(args) -> int:
+    from .evidence.verify import verify_pack
+
+    res = verify_pack(args.pack, pubkey=args.pubkey, data=args.data, rerun=not args.no_rerun)
+    for line in res.lines():
+        if not args.quiet or line.startswith("FAILED") or line.endswith("VERIFIED."):
+            print(line, flush=True)
+    return EXIT_OK if res.ok else EXIT_FAILED
+
+
+def _keygen(args) -> int:
+    from .evidence.signing import keygen
+
+    key, pub, fp = keygen(args.out)
+    _say(args, f"private key: {key} (mode 0600: keep it secret, never in a pack or a repository)")
+    _say(args, f"public key:  {pub} (give it to whoever verifies: margins verify PACK --pubkey {pub})")
+    _say(args, f"fingerprint: {fp}")
+    return EXIT_OK
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; the exit code."""
     try:
@@ -230,7 +329,8 @@ def main(argv: list[str] | None = None) -> int:
     args.debug = debug_enabled(args.debug)
     _logging(args)
     try:
-        return {"simulate": _simulate, "run": _run, "campaign": _campaign}[args.command](args)
+        return {"simulate": _simulate, "run": _run, "campaign": _campaign, "evidence": _evidence, "verify": _verify,
+                "keygen": _keygen}[args.command](args)
     except MarginsError as exc:
         print(f"margins {args.command}: {exc}", file=sys.stderr)
         return exit_code(exc)

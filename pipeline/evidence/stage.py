@@ -1,0 +1,110 @@
+"""A flight run inside a directory of its own, with relative paths only.
+
+The pack is built, and ``margins verify`` re-runs it, the same way: the inputs laid out as
+
+    inputs/flight_<NNN>.parquet         the flight log
+    inputs/aircraft/<name>.toml         the aircraft file the log names
+    inputs/settings.toml                the settings file
+    inputs/overrides/flight_<NNN>.toml  the segment override file (when there is one)
+
+and the flight run from that directory (the current directory for the time of the run) into
+``<out>/flight_<NNN>/``, so that every path the results record (``results.json``'s provenance,
+the settings' ``[run] overrides_dir``) is relative to the pack and the same on every machine.
+The settings' ``overrides_dir`` is always ``inputs/overrides`` there, whatever the settings file
+says: the override file used is the packed one.  ``SOURCE_DATE_EPOCH`` is set (to 1980-01-01)
+for the run when it is not set already, so that dated outputs (the PDF) are reproducible.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+from pathlib import Path
+
+from ..errors import UsageError
+
+INPUTS = "inputs"
+LOG_REF_SUFFIX = ".parquet.json"  #: with --no-inputs: inputs/flight_<NNN>.parquet.json (SHA-256 and size)
+SETTINGS = f"{INPUTS}/settings.toml"
+AIRCRAFT_DIR = f"{INPUTS}/aircraft"
+OVERRIDES_DIR = f"{INPUTS}/overrides"
+
+
+def log_name(flight: int) -> str:
+    return f"{INPUTS}/flight_{flight:03d}.parquet"
+
+
+def log_ref_name(flight: int) -> str:
+    return f"{INPUTS}/flight_{flight:03d}{LOG_REF_SUFFIX}"
+
+
+def overrides_name(flight: int) -> str:
+    return f"{OVERRIDES_DIR}/flight_{flight:03d}.toml"
+
+
+@contextlib.contextmanager
+def inside(root: Path):
+    """The current directory is ``root`` (and ``SOURCE_DATE_EPOCH`` set) for the ``with`` block."""
+    here = os.getcwd()
+    had = "SOURCE_DATE_EPOCH" in os.environ
+    if not had:
+        from .zipio import EPOCH_1980
+
+        os.environ["SOURCE_DATE_EPOCH"] = str(EPOCH_1980)
+    os.chdir(root)
+    try:
+        yield
+    finally:
+        os.chdir(here)
+        if not had:
+            os.environ.pop("SOURCE_DATE_EPOCH", None)
+
+
+def aircraft_name(log: Path) -> str | None:
+    """The aircraft the log's schema metadata names (None when it cannot be read)."""
+    try:
+        import pyarrow.parquet as pq
+
+        md = pq.read_schema(log).metadata or {}
+        return md.get(b"aircraft", b"").decode("utf-8").strip() or None
+    except Exception:  # noqa: BLE001 - the run itself reports an unreadable log
+        return None
+
+
+def aircraft_file(log: Path, aircraft_dir: Path | None) -> Path:
+    """The aircraft file the log names, looked up as the run would; the run's own error when there is none."""
+    from ..io.aircraft_file import aircraft_path
+    from ..resources import default_aircraft_dir
+
+    name = aircraft_name(log)
+    p = None
+    if name is not None:
+        with contextlib.suppress(ValueError):
+            p = aircraft_path(name, aircraft_dir or default_aircraft_dir(), name_only=True)
+    if p is None or not p.is_file():
+        from ..io.flightlog import read_flight
+
+        read_flight(log, aircraft_dir=aircraft_dir)  # raises the run's own message (log, aircraft named)
+        raise UsageError(f"{log}: cannot tell its aircraft file (aircraft {name!r} in {aircraft_dir})", file=log)
+    return p
+
+
+def staged_settings():
+    """The settings of ``inputs/settings.toml`` (of the current directory), ``overrides_dir`` = ``inputs/overrides``."""
+    from ..settings import load_settings
+
+    s = load_settings(Path(SETTINGS))
+    return s.model_copy(update={"run": s.run.model_copy(update={"overrides_dir": Path(OVERRIDES_DIR)})})
+
+
+def run_inside(root: Path, flight: int, out: str, *, report: bool, debug: bool = False):
+    """Run ``flight`` from the inputs laid out in ``root`` into ``root/<out>/flight_<NNN>/``; the outcome."""
+    from ..run import run_flight
+
+    with inside(root):
+        settings = staged_settings()
+        return run_flight(flight, data_dir=Path(INPUTS), out_dir=Path(out), aircraft_dir=Path(AIRCRAFT_DIR),
+                          settings=settings, settings_file=Path(SETTINGS), report=report, debug=debug)
+
+
+__all__ = ["inside", "aircraft_file", "aircraft_name", "staged_settings", "run_inside", "log_name", "log_ref_name",
+           "overrides_name", "INPUTS", "SETTINGS", "AIRCRAFT_DIR", "OVERRIDES_DIR"]
