@@ -36,9 +36,9 @@ _OTHER = ("D", 7, "other verdict")
 ABSCISSAE = (("mach", "Mach number", 1.0), ("alt_ft", "pressure altitude (kft)", 1e-3),
              ("q_kpa", "dynamic pressure q (kPa, ISA)", 1.0))
 #: the ordinates of the margins figure: (margin, axis label, the requirement's field)
-ORDINATES = (("gm_db", "upper GM gm_db (dB)", "gm_db_min"), ("gm_lower_db", "lower GM gm_lower_db (dB)",
-                                                             "gm_lower_db_max"),
-             ("pm_deg", "phase margin pm_deg (deg)", "pm_deg_min"))
+ORDINATES = (("gm_db", "upper gain margin (dB)", "gm_db_min"), ("gm_lower_db", "lower gain margin (dB)",
+                                                                 "gm_lower_db_max"),
+             ("pm_deg", "phase margin (deg)", "pm_deg_min"))
 _CMAP = "RdYlGn"
 
 

@@ -23,6 +23,8 @@ from .style import (C_FLIGHT, C_III, C_LB, C_LIN, C_REPLAY, C_UB, C_ZONE, GAIN_L
                     styled, wrap_phase)
 
 _PHASE_TICKS = np.arange(-360, 1, 45)
+#: the frequencies marked (a dot and its value) along the Method III and linear-model curves of Figs. 9, 10, Hz
+MARK_F_HZ = (0.1, 0.2, 0.5, 1.0, 2.0, 5.0)
 _SOURCES = (("flight", C_FLIGHT, "o"), ("replay", C_REPLAY, "s"))
 
 
@@ -60,6 +62,40 @@ def nichols_points(ax, r: FreqResponse | None, **kw) -> bool:
         return False
     ax.plot(wrap_phase(p[ok]), g[ok], ls="none", **kw)
     return True
+
+
+def frequency_points(r: FreqResponse | None, marks=MARK_F_HZ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(f, phase wrapped, gain) of the response ``r`` at the ``marks`` within its frequency range.
+
+    Read off the curve as given (linear in log frequency between its two neighbouring points; the phase is
+    the model's, unwrapped, so it is interpolated before it is wrapped): the chart's marks, nothing else.
+    """
+    f, g, p = fresp(r)
+    ok = np.isfinite(f) & np.isfinite(g) & np.isfinite(p) & (f > 0)
+    f, g, p = f[ok], g[ok], p[ok]
+    e = np.array([], dtype=float)
+    if f.size < 2:
+        return e, e, e
+    k = np.argsort(f, kind="stable")
+    f, g, p = f[k], g[k], p[k]
+    m = np.array([x for x in marks if f[0] <= x <= f[-1]], dtype=float)
+    if not m.size:
+        return e, e, e
+    lf, lm = np.log10(f), np.log10(m)
+    return m, wrap_phase(np.interp(lm, lf, p)), np.interp(lm, lf, g)
+
+
+def frequency_marks(ax, r: FreqResponse | None, *, color: str, filled: bool, label: str | None = None,
+                    offset: tuple[float, float] = (4, 3), ha: str = "left") -> None:
+    """Dots at :data:`MARK_F_HZ` along a curve, each with its frequency (Hz) written beside it."""
+    m, x, y = frequency_points(r)
+    if not m.size:
+        return
+    ax.plot(x, y, ls="none", marker="o", ms=3.0, mfc=color if filled else "white", mec=color, mew=0.8, zorder=8,
+            label=label)
+    for f, xi, yi in zip(m, x, y):
+        ax.annotate(f"{f:g}", (xi, yi), xytext=offset, textcoords="offset points", fontsize=5.5, color=color,
+                    ha=ha, zorder=8)
 
 
 def crossing_marks(ax, crossings: list[Crossing], *, color: str, label: str, filled: bool) -> None:
@@ -144,7 +180,10 @@ def fill_nichols(fig: Figure, seg: SegmentResult, source: str = "flight") -> Fig
         nichols_line(ax, e.beta, color=C_III, lw=1.5, label="Method III")
         crossing_marks(ax, e.margins.crossings, color=C_III, label="Method III crossings", filled=True)
     crossing_marks(ax, lin.margins.crossings, color=C_LIN, label="linear-model crossings", filled=False)
+    frequency_marks(ax, lin.beta, color=C_LIN, filled=False, offset=(-4, -7), ha="right",
+                    label=None if curve else "frequency marks (Hz)")
     if curve:
+        frequency_marks(ax, e.beta, color=C_III, filled=True, label="frequency marks (Hz)")
         closest_approach(ax, e.margins.zone)
         if not e.usable:  # drawn, but not a margin to rely on: say why
             note(ax, f"Method III: {e.status}", loc="lower left")
@@ -157,9 +196,11 @@ def fill_nichols(fig: Figure, seg: SegmentResult, source: str = "flight") -> Fig
 @styled
 def fig_nichols(seg: SegmentResult, source: str = "flight", *, zone: ExclusionZone | None = None) -> Figure:
     """Figs. 9 (replay) and 10 (flight data): the broken loop from Method III, the linear model,
-    the XLB / XUB bound models, the exclusion zone and the crossings."""
+    the XLB / XUB bound models, the exclusion zone, the crossings, and dots at 0.1, 0.2, 0.5, 1, 2 and 5 Hz
+    along the Method III and linear-model curves (:data:`MARK_F_HZ`)."""
     return fill_nichols(layout_nichols(zone), seg, source)
 
 
-__all__ = ["nichols_axes", "nichols_line", "nichols_points", "crossing_marks", "closest_approach",
+__all__ = ["MARK_F_HZ", "nichols_axes", "nichols_line", "nichols_points", "frequency_points", "frequency_marks",
+           "crossing_marks", "closest_approach",
            "layout_methods", "fill_methods", "fig_methods_nichols", "layout_nichols", "fill_nichols", "fig_nichols"]

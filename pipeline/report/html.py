@@ -10,13 +10,25 @@ reference.  What the tables show comes from :mod:`pipeline.report.view`; every
 number is printed through the ``num`` filter (:func:`pipeline.results.fmt.number`),
 so margins.csv, the HTML and the PDF agree digit for digit.
 
-Content, in the paper's order: title block (flight, aircraft, software version
-and commit, the input files with their SHA-256, configuration, requirement), the
-flight's segments (Table 1) and envelope (Fig. 1), the input quality ranking,
-then per segment: input spectral quality (Fig. A1), Methods I and II (Figs. 4,
-5), the Fourier transforms (Figs. 6, 7), the q and Nz responses (Fig. 8), the
-Nichols charts of replay and flight data (Figs. 9, 10) each beside its margin
-table (Tables 2, 4); last, the flight summary (Tables 3, 5).
+Content: first the document's page 1, the verdict first: the title block (document
+identifier ``SM-F<NNN>-<input hash[:12]>``, revision ``<version>+<commit>``, the input
+hash, the software version and commit, the evidence pack's name; :func:`pipeline.report.view.title_block`),
+the flight's verdict with every test point cleared / not cleared against the requirement
+and, for each one not cleared, why in words (:func:`pipeline.report.view.verdict_reasons`),
+the approval block (prepared / checked / approved, blank to sign) and the contents (a link
+to every segment's section ``#seg-<name>``).  Then, in the paper's order: flight, aircraft,
+the input files with their SHA-256, configuration and requirement; the flight's segments
+(Table 1) and envelope (Fig. 1), the input quality ranking, then per segment: input
+spectral quality (Fig. A1), Methods I and II (Figs. 4, 5), the Fourier transforms
+(Figs. 6, 7), the q and Nz responses (Fig. 8), the Nichols charts of replay and flight
+data (Figs. 9, 10) each beside its margin table (Tables 2, 4); last, the flight summary
+(Tables 3, 5).  Column headers are words with units (the margins.csv name in the
+header's ``title``).
+
+Reproducible: the same results give the same HTML, figures and PDF bytes
+(:mod:`pipeline.report.pdf` for the PDF's dates and variant; the PNGs carry no
+metadata); with ``SOURCE_DATE_EPOCH`` set, the HTML and PDF carry that date as the
+document's, and nothing else of the clock.
 """
 from __future__ import annotations
 
@@ -43,8 +55,9 @@ def _env() -> Environment:
     return env
 
 
-def _css() -> str:
-    return (templates_dir() / "report.css").read_text(encoding="utf-8")
+def _css(name: str = "report.css") -> str:
+    """A packaged stylesheet: ``report.css`` (screen and print) or ``screen.css`` (screen only)."""
+    return (templates_dir() / name).read_text(encoding="utf-8")
 
 
 def render_html(results: FlightResults, *, aircraft=None, figures: dict | None = None) -> str:
@@ -55,7 +68,17 @@ def render_html(results: FlightResults, *, aircraft=None, figures: dict | None =
     ``(path, data_uri)``; figures missing from it are left out with a note.
     """
     figs = {k: (v[1] if isinstance(v, tuple) else v) for k, v in (figures or {}).items()}
-    return _env().get_template("report.html.j2").render(css=_css(), **context(results, aircraft, figs))
+    return _env().get_template("report.html.j2").render(css=_css(), screen_css=_css("screen.css"),
+                                                        pdf_date=pdf.w3c_date(), **context(results, aircraft, figs))
+
+
+def attached_files(results: FlightResults) -> dict[str, bytes]:
+    """The files attached to the report's PDF: ``results.json`` and ``margins.csv``, the very bytes the run
+    writes beside it (:func:`pipeline.results.io.results_json`, :func:`pipeline.results.table.csv_bytes`)."""
+    from ..results.io import results_json
+    from ..results.table import csv_bytes
+
+    return {"results.json": results_json(results), "margins.csv": csv_bytes(results)}
 
 
 def write_report(results: FlightResults, out_dir: Path, *, aircraft=None, timings: dict | None = None) -> list[Path]:
@@ -86,9 +109,10 @@ def write_report(results: FlightResults, out_dir: Path, *, aircraft=None, timing
         # than decoded again from base64 (WeasyPrint would otherwise hold the whole base64 page too:
         # about 100 MB on a 2-hour flight).  Same PNG bytes, same PDF.
         html = render_html(results, aircraft=aircraft, figures=files)
-        paths.append(pdf.write_report_pdf(html, out_dir / "report.pdf", html_path=page))
+        paths.append(pdf.write_report_pdf(html, out_dir / "report.pdf", html_path=page,
+                                          files=attached_files(results)))
         timings["pdf"] = time.perf_counter() - t2
     return paths + [out_dir / f for f in files.values()]
 
 
-__all__ = ["render_html", "write_report"]
+__all__ = ["render_html", "write_report", "attached_files"]

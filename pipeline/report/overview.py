@@ -13,9 +13,12 @@ moved with ``OUT``, the links still work.  For the same reason the PDF is made
 without a base URL, so that WeasyPrint keeps those links relative instead of
 turning them into ``file://`` addresses of this machine.
 
-Content, in order: the campaign verdict; what is new in this run (and every
-flight of it); the failures in words; the table of every test point; the
-envelope figure; the margins against the flight condition.
+Content, in order: the campaign verdict; the contents (links to each section);
+what is new in this run (and every flight of it); the failures in words; the table
+of every test point; the envelope figure; the margins against the flight condition.
+Column headers are words with units (:data:`pipeline.report.front.HEADERS`); tables
+scroll sideways on a narrow screen.  The PDF is the flight report's kind
+(:mod:`pipeline.report.pdf`: PDF/A-3b, tagged, reproducible; nothing attached).
 """
 from __future__ import annotations
 
@@ -31,6 +34,7 @@ from ..resources import templates_dir
 from ..results import fmt
 from . import pdf as _pdf
 from .fig_campaign import fig_campaign_envelope, fig_margins_vs_condition
+from .front import HEADERS
 from .render import data_uri, png_bytes
 from .style import DPI
 
@@ -52,8 +56,8 @@ def _env() -> Environment:
     return env
 
 
-def _css() -> str:
-    return (templates_dir() / "report.css").read_text(encoding="utf-8")
+def _css(name: str = "report.css") -> str:
+    return (templates_dir() / name).read_text(encoding="utf-8")
 
 
 def figures(overview: CampaignOverview, *, dpi: int = DPI) -> dict[str, str]:
@@ -68,8 +72,10 @@ def render_overview(overview: CampaignOverview, *, figs: dict[str, str] | None =
     with a note)."""
     figs = figs or {}
     return _env().get_template("overview.html.j2").render(
-        css=_css(), o=overview, r=overview.requirement, fig={k: figs.get(k) for k in ("envelope", "margins")},
-        software="stability-margins", version=__version__, commit=git_commit())
+        css=_css(), screen_css=_css("screen.css"), o=overview, r=overview.requirement,
+        fig={k: figs.get(k) for k in ("envelope", "margins")},
+        software="stability-margins", version=__version__, commit=git_commit(), pdf_date=_pdf.w3c_date(),
+        headers=HEADERS)
 
 
 def write_overview_pdf(html: str, path: Path, *, html_path: Path) -> Path:

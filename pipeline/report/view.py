@@ -22,17 +22,18 @@ from ..results import fmt
 from ..results.model import Estimate, FileRef, FlightResults, MarginSet, Quality, SegmentResult
 from ..results.table import row as csv_row
 from ..settings import Settings
+from .front import HEADERS, title_block, verdict_rows, verdict_summary
 
 #: the sources of a segment, in report order
 SOURCES = ("flight", "replay")
 #: rows of the margin tables (Tables 2-5): (label, MarginSet field, its flag field or None)
 MARGIN_ROWS = [
-    ("upper gain margin gm_db (dB)", "gm_db", "gm_flag"),
-    ("  at phase crossover wpc (Hz)", "wpc_hz", None),
-    ("lower gain margin gm_lower_db (dB)", "gm_lower_db", "gm_lower_flag"),
-    ("  at lower phase crossover (Hz)", "wpc_lower_hz", None),
-    ("phase margin pm_deg (deg)", "pm_deg", "pm_flag"),
-    ("  at gain crossover wgc (Hz)", "wgc_hz", None),
+    ("upper gain margin (dB)", "gm_db", "gm_flag"),
+    ("  at the phase crossover (Hz)", "wpc_hz", None),
+    ("lower gain margin (dB)", "gm_lower_db", "gm_lower_flag"),
+    ("  at the lower phase crossover (Hz)", "wpc_lower_hz", None),
+    ("phase margin (deg)", "pm_deg", "pm_flag"),
+    ("  at the gain crossover (Hz)", "wgc_hz", None),
 ]
 #: the per-margin qualification flags of a MarginSet: (field, the margin it qualifies)
 FLAG_FIELDS = (("gm_flag", "gm_db"), ("gm_lower_flag", "gm_lower_db"), ("pm_flag", "pm_deg"))
@@ -66,6 +67,13 @@ def status_words(e: Estimate | None) -> str:
 def margin_flags(m: MarginSet) -> list[str]:
     """The non-empty per-margin flags, e.g. ``gm_db: extrapolated: …``."""
     return [f"{name}: {getattr(m, f)}" for f, name in FLAG_FIELDS if getattr(m, f)]
+
+
+def unsaid_flags(e: Estimate) -> list[str]:
+    """:func:`margin_flags` of an estimate less those its status words already say (a qualifier is usually
+    both a flag and an issue: printed once beside the status)."""
+    return [f"{name}: {getattr(e.margins, f)}" for f, name in FLAG_FIELDS
+            if getattr(e.margins, f) and getattr(e.margins, f) not in e.status]
 
 
 def stability_words(stable: bool | None) -> str | None:
@@ -134,12 +142,13 @@ def meta(results: FlightResults, aircraft) -> dict:
 # --------------------------------------------------------------------------- per segment
 
 def method_rows(seg: SegmentResult) -> list[dict]:
-    """The segment's rows of margins.csv (flight first, then replay), with status words and flags."""
+    """The segment's rows of margins.csv (flight first, then replay), with status words and the flags
+    that the status words do not already say (a qualifier is usually both: said once here)."""
     out = []
     for source in SOURCES:
         for e in seg.estimates:
             if e.source == source:
-                out.append(csv_row(seg, e) | {"status_words": status_words(e), "flags": margin_flags(e.margins)})
+                out.append(csv_row(seg, e) | {"status_words": status_words(e), "flags": unsaid_flags(e)})
     return out
 
 
@@ -221,7 +230,7 @@ def summary(results: FlightResults, source: str) -> list[dict]:
         if e is not None:
             r = csv_row(seg, e)
             out.append(r | {"d_gm": diff(r["gm_db"], r["linear_gm_db"]), "d_pm": diff(r["pm_deg"], r["linear_pm_deg"]),
-                            "status_words": status_words(e), "flags": margin_flags(e.margins)})
+                            "status_words": status_words(e), "flags": unsaid_flags(e)})
     return out
 
 
@@ -234,9 +243,12 @@ def context(results: FlightResults, aircraft, figs: dict[str, str]) -> dict:
         "segments": [segment_view(s, rank, figs) for s in results.segments],
         "envelope": figs.get(f"F{results.flight}_envelope"),
         "summary": {s: summary(results, s) for s in ("replay", "flight")},
+        "title": title_block(results), "verdict": verdict_summary(results), "verdict_rows": verdict_rows(results),
+        "req": results.settings.requirement, "headers": HEADERS,
     }
 
 
-__all__ = ["SOURCES", "MARGIN_ROWS", "diff", "neg", "status_words", "margin_flags", "stability_words",
+__all__ = ["SOURCES", "MARGIN_ROWS", "diff", "neg", "status_words", "margin_flags", "unsaid_flags",
+           "stability_words",
            "requirement", "config_rows", "meta", "method_rows", "margin_table", "param_table", "quality_rows",
            "segment_view", "summary", "context"]

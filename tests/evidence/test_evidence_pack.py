@@ -135,9 +135,6 @@ def test_full_pack_from_the_command_line_prints_its_sha256_and_verifies(campaign
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(strict=False, reason="report.pdf is not yet byte-reproducible across output directories: "
-                   "WeasyPrint names each image after the MD5 of its URL, and the PDF reads the figures from "
-                   "<staging dir>/figures/ (pipeline/report, issue 10 item 4, the report helper's part)")
 def test_full_packs_with_the_pdf_are_byte_identical(campaign_dir, tmp_path, keys, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
     (sha0, p0), (sha1, p1) = (_cli_pack(campaign_dir, f"ev{k}", keys[0], capsys) for k in range(2))

@@ -44,3 +44,23 @@ def test_joined_parts_have_the_pages_numbers_and_title_of_the_whole(report8, tmp
         assert f"page {i} of {len(b)}" in page and "Flight 8" in page
     assert a == b  # the same text on every page
     assert len({img.name for p in PdfReader(str(joined)).pages for img in p.images}) >= 31 - 1
+
+
+@pytest.mark.slow
+def test_a_report_written_into_a_relative_directory_has_every_figure(results8, aircraft8, tmp_path, monkeypatch):
+    from pypdf import PdfReader
+
+    from pipeline.report.html import write_report
+
+    monkeypatch.chdir(tmp_path)
+    write_report(results8, __import__("pathlib").Path("out"), aircraft=aircraft8)  # as an evidence pack runs it
+    reader = PdfReader(str(tmp_path / "out" / "report.pdf"))
+    assert len({img.name for p in reader.pages for img in p.images}) == 1 + 6 * len(results8.segments)
+
+
+def test_a_figure_missing_from_the_pdf_is_an_error_naming_it(tmp_path):
+    from pipeline.errors import ReportError
+
+    html = '<html><head></head><body><p>x</p><img src="figures/gone.png"></body></html>'
+    with pytest.raises(ReportError, match="gone.png"):
+        pdf.write_pdf(html, tmp_path / "x.pdf", base_url=str(tmp_path))

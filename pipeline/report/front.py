@@ -1,0 +1,146 @@
+"""Page 1 of the flight report: the title block and the verdict, read from the typed results.
+
+* :func:`title_block`: the document identifier ``SM-F<NNN>-<input hash[:12]>``, its revision
+  ``<software version>+<commit>``, the input hash (:func:`pipeline.trace.input_hash`), the software
+  version and commit, the name of the flight's evidence pack, the roles of the approval block.
+* :func:`verdict_summary`, :func:`verdict_rows`: the flight's verdict and every test point cleared /
+  not cleared against the requirement, with the reasons in words (:func:`verdict_reasons`).
+* :data:`HEADERS`: the margins.csv columns in words with their units, the column headers of the
+  report and the campaign overview.
+
+Plain values for the templates, no formatting beyond the reasons' sentences (whose numbers are
+printed by :func:`pipeline.results.fmt.number`, as margins.csv prints them).
+"""
+from __future__ import annotations
+
+from ..estimate.config import RequirementConfig
+from ..estimate.verdict import HEADLINE_METHOD
+from ..results import fmt
+from ..results.model import FlightResults, SegmentResult
+from ..trace import SHORT
+
+#: the margins.csv columns in words, with their units: the report's and the overview's column headers
+#: (the CSV name is kept in the header's ``title`` attribute, shown on hover)
+HEADERS = {
+    "gm_db": "upper gain margin (dB)", "wpc_hz": "phase crossover (Hz)",
+    "gm_lower_db": "lower gain margin (dB)", "wpc_lower_hz": "lower phase crossover (Hz)",
+    "pm_deg": "phase margin (deg)", "wgc_hz": "gain crossover (Hz)",
+    "n_crossings": "crossings (gain / phase)", "zone_pass": "exclusion zone",
+}
+#: the approval block: the roles that sign the report, in order
+APPROVALS = ("prepared", "checked", "approved")
+
+
+def document_id(results: FlightResults, ihash: str) -> str:
+    """The report's document identifier: ``SM-F<NNN>-<first 12 hex digits of the input hash>``.
+
+    The same inputs (log, aircraft, settings, overrides, software version) give the same identifier, and
+    it names the same run as the evidence pack ``flight_<NNN>_<hash[:12]>.zip``.
+    """
+    return f"SM-F{results.flight:03d}-{ihash[:SHORT]}"
+
+
+def revision(results: FlightResults) -> str:
+    """The document's revision: ``<software version>+<commit>`` of the software that made the results.
+
+    The document identifier already changes with every input and with the software version (both are in
+    the input hash); what else changes the document is the build of the software, so the revision is its
+    commit (``unknown`` when not recorded).  Derived, never counted: the same results always give the
+    same revision, and two renders of them the same document.
+    """
+    p = results.provenance
+    return f"{p.version}+{p.commit or 'unknown'}"
+
+
+def title_block(results: FlightResults) -> dict:
+    """What the title block shows: document identifier, revision, input hash, software version and commit."""
+    from ..trace import input_hash, settings_hash
+
+    ih = input_hash(results)
+    p = results.provenance
+    return {"document_id": document_id(results, ih), "revision": revision(results), "input_hash": ih,
+            "input_hash_short": ih[:SHORT], "settings_hash": settings_hash(results.settings),
+            "software": f"{p.software} {p.version}", "commit": p.commit or "unknown",
+            "pack": f"flight_{results.flight:03d}_{ih[:SHORT]}.zip", "approvals": list(APPROVALS)}
+
+
+# --------------------------------------------------------------------------- the verdict in words
+
+def _req(x: float, name: str) -> str:
+    return fmt.number(x, name)
+
+
+def verdict_reasons(seg: SegmentResult, req: RequirementConfig) -> list[str]:
+    """Why a test point is not cleared, in words, one reason per requirement it misses, e.g.
+    ``lower gain margin -3.40 dB; the requirement is ≤ -6.00 dB``.
+
+    Read from the headline estimate (Method III on flight data) and the requirement the verdict was made
+    against (the same rules as :func:`pipeline.estimate.verdict.verdict`); the numbers are printed as
+    margins.csv prints them.  Empty for a cleared test point.  Should the words found here not explain a
+    ``not cleared`` (a verdict made by other rules), the results' own ``verdict_reason`` is given.
+    """
+    if seg.verdict == "cleared":
+        return []
+    if seg.failed:
+        return [f"the segment could not be analysed: {seg.failed}"]
+    e = seg.estimate("flight", HEADLINE_METHOD)
+    if e is None:
+        return [f"no Method {HEADLINE_METHOD} estimate on flight data"]
+    if not e.usable:
+        return [f"Method {HEADLINE_METHOD} on flight data gives no usable margin: {e.status}"]
+    m, why = e.margins, []
+    if m.gm_db is None:
+        why.append("no upper gain margin (no phase crossover); "
+                   f"the requirement is ≥ {_req(req.gm_db_min, 'gm_db')} dB")
+    elif m.gm_db < req.gm_db_min:
+        why.append(f"upper gain margin {fmt.number(m.gm_db, 'gm_db')} dB; "
+                   f"the requirement is ≥ {_req(req.gm_db_min, 'gm_db')} dB")
+    if m.gm_lower_db is not None and m.gm_lower_db > req.gm_lower_db_max:
+        why.append(f"lower gain margin {fmt.number(m.gm_lower_db, 'gm_lower_db')} dB; "
+                   f"the requirement is ≤ {_req(req.gm_lower_db_max, 'gm_lower_db')} dB")
+    if m.pm_deg is None:
+        why.append(f"no phase margin (no gain crossover); the requirement is ≥ {_req(req.pm_deg_min, 'pm_deg')}°")
+    elif m.pm_deg < req.pm_deg_min:
+        why.append(f"phase margin {fmt.number(m.pm_deg, 'pm_deg')}°; "
+                   f"the requirement is ≥ {_req(req.pm_deg_min, 'pm_deg')}°")
+    if m.zone is not None and not m.zone.passed:
+        at = "" if m.zone.min_metric is None else (f" (closest approach {fmt.number(m.zone.min_metric, 'metric')}"
+                                                   f" < 1, at {fmt.number(m.zone.f_hz, 'f_hz')} Hz)")
+        why.append(f"the Nichols curve enters the exclusion zone{at}; the requirement is that it stays outside")
+    return why or [seg.verdict_reason or "not cleared"]
+
+
+def verdict_rows(results: FlightResults) -> list[dict]:
+    """The page-1 summary table: every test point, its headline margins, its verdict and why in words."""
+    req = results.settings.requirement
+    out = []
+    for seg in results.segments:
+        g, e = seg.segment, seg.estimate("flight", HEADLINE_METHOD)
+        m = e.margins if e is not None else None
+        out.append({"name": g.name, "mach": g.mach, "alt_ft": g.alt_ft, "gear_down": g.gear_down,
+                    "gm_db": m.gm_db if m else None, "gm_lower_db": m.gm_lower_db if m else None,
+                    "pm_deg": m.pm_deg if m else None, "zone": m.zone if m else None,
+                    "cleared": seg.verdict == "cleared", "verdict": seg.verdict,
+                    "reasons": verdict_reasons(seg, req)})
+    return out
+
+
+def verdict_summary(results: FlightResults) -> dict:
+    """The flight's verdict: ``CLEARED`` when it has test points and every one is cleared, else ``NOT CLEARED``;
+    the counts and the headline sentence."""
+    n = len(results.segments)
+    bad = [s.segment.name for s in results.segments if s.verdict != "cleared"]
+    if n == 0:
+        return {"word": "NOT CLEARED", "cleared": False, "n": 0, "n_cleared": 0, "not_cleared": [],
+                "headline": "NOT CLEARED: no test point in this flight"}
+    if not bad:
+        what = "the test point" if n == 1 else f"all {n} test points"
+        return {"word": "CLEARED", "cleared": True, "n": n, "n_cleared": n, "not_cleared": [],
+                "headline": f"CLEARED: {what} cleared"}
+    names = ", ".join(bad[:6]) + (f" and {len(bad) - 6} more" if len(bad) > 6 else "")
+    return {"word": "NOT CLEARED", "cleared": False, "n": n, "n_cleared": n - len(bad), "not_cleared": bad,
+            "headline": f"NOT CLEARED: {len(bad)} of {n} test points not cleared ({names})"}
+
+
+__all__ = ["HEADERS", "APPROVALS", "document_id", "revision", "title_block", "verdict_reasons", "verdict_rows",
+           "verdict_summary"]
