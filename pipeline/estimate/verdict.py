@@ -4,8 +4,8 @@ A margins row is ``cleared`` when its margins are usable (nothing worse than a
 qualifier in its status), ``gm_db ≥ gm_db_min``, ``gm_lower_db ≤ gm_lower_db_max``
 (when the loop has a lower gain margin), ``pm_deg ≥ pm_deg_min`` and its Nichols
 curve stays outside the exclusion zone (``[methods.zone]``); otherwise it is
-``not cleared``, and ``verdict_reason`` says why in words, e.g. ``lower GM -3.40
-dB, needs <= -6.00 dB``.  A test point's verdict is that of its headline method
+``not cleared``, and ``verdict_reason`` says why in words, e.g. ``lower gain margin
+-3.40 dB, the requirement is ≤ -6.00 dB``.  A test point's verdict is that of its headline method
 on flight data (Method III).
 
 The ``[requirement]`` settings table, :class:`RequirementConfig`, is defined in :mod:`pipeline.estimate.config`
@@ -23,28 +23,43 @@ HEADLINE_METHOD = "III"
 Verdict = Literal["cleared", "not cleared"]
 
 
+def _reasons(gm_db, gm_lower_db, pm_deg, zone_passed, zone_metric, zone_f_hz, r: RequirementConfig) -> list[str]:
+    why = []
+    if gm_db is None:
+        why.append(f"no upper gain margin (no phase crossover), the requirement is ≥ {r.gm_db_min:.2f} dB")
+    elif gm_db < r.gm_db_min:
+        why.append(f"upper gain margin {gm_db:.2f} dB, the requirement is ≥ {r.gm_db_min:.2f} dB")
+    if gm_lower_db is not None and gm_lower_db > r.gm_lower_db_max:
+        why.append(f"lower gain margin {gm_lower_db:.2f} dB, the requirement is ≤ {r.gm_lower_db_max:.2f} dB")
+    if pm_deg is None:
+        why.append(f"no phase margin (no gain crossover), the requirement is ≥ {r.pm_deg_min:.2f}°")
+    elif pm_deg < r.pm_deg_min:
+        why.append(f"phase margin {pm_deg:.2f}°, the requirement is ≥ {r.pm_deg_min:.2f}°")
+    if zone_passed is False:
+        at = "" if zone_metric is None else (f" (closest approach {zone_metric:.3f} < 1"
+                                             + ("" if zone_f_hz is None else f", at {zone_f_hz:.3f} Hz") + ")")
+        why.append(f"the Nichols curve enters the exclusion zone{at}, the requirement is that it stays outside")
+    return why
+
+
 def verdict(*, usable: bool, status: str, gm_db, gm_lower_db, pm_deg, zone_passed: bool | None,
-            zone_metric=None, requirement: RequirementConfig) -> tuple[Verdict, str]:
-    """``(verdict, reason in words)`` of one set of margins against the requirement."""
+            zone_metric=None, zone_f_hz=None, requirement: RequirementConfig) -> tuple[Verdict, str]:
+    """``(verdict, reason in words)`` of one set of margins against the requirement.
+
+    The one wording of every verdict, used alike by margins.csv, the overview, page 1 of the flight
+    report and the console: one clause per requirement missed, e.g. ``lower gain margin -3.40 dB,
+    the requirement is ≤ -6.00 dB``, clauses joined by ``; `` (numbers with the CSV's decimals).
+    """
     r = requirement
     if not usable:
         return "not cleared", f"no usable margin: {status}"
-    why = []
-    if gm_db is None or gm_db < r.gm_db_min:
-        why.append("no upper GM" if gm_db is None else f"upper GM {gm_db:.2f} dB, needs >= {r.gm_db_min:.2f} dB")
-    if gm_lower_db is not None and gm_lower_db > r.gm_lower_db_max:
-        why.append(f"lower GM {gm_lower_db:.2f} dB, needs <= {r.gm_lower_db_max:.2f} dB")
-    if pm_deg is None or pm_deg < r.pm_deg_min:
-        why.append("no PM" if pm_deg is None else f"PM {pm_deg:.2f} deg, needs >= {r.pm_deg_min:.2f} deg")
-    if zone_passed is False:
-        m = "" if zone_metric is None else f" (closest approach {zone_metric:.3f} < 1)"
-        why.append(f"the Nichols curve enters the exclusion zone{m}")
+    why = _reasons(gm_db, gm_lower_db, pm_deg, zone_passed, zone_metric, zone_f_hz, r)
     if why:
         return "not cleared", "; ".join(why)
-    return "cleared", (f"upper GM {gm_db:.2f} dB >= {r.gm_db_min:.2f}, "
-                       + (f"lower GM {gm_lower_db:.2f} dB <= {r.gm_lower_db_max:.2f}, " if gm_lower_db is not None
-                          else "no lower GM, ")
-                       + f"PM {pm_deg:.2f} deg >= {r.pm_deg_min:.2f}, outside the exclusion zone")
+    lower = (f"lower gain margin {gm_lower_db:.2f} dB ≤ {r.gm_lower_db_max:.2f} dB" if gm_lower_db is not None
+             else "no lower gain margin")
+    return "cleared", (f"upper gain margin {gm_db:.2f} dB ≥ {r.gm_db_min:.2f} dB, {lower}, "
+                       f"phase margin {pm_deg:.2f}° ≥ {r.pm_deg_min:.2f}°, outside the exclusion zone")
 
 
 __all__ = ["RequirementConfig", "verdict", "HEADLINE_METHOD", "Verdict"]

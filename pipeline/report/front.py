@@ -66,48 +66,18 @@ def title_block(results: FlightResults) -> dict:
 
 # --------------------------------------------------------------------------- the verdict in words
 
-def _req(x: float, name: str) -> str:
-    return fmt.number(x, name)
+def verdict_reasons(seg: SegmentResult, req: RequirementConfig | None = None) -> list[str]:
+    """Why a test point is not cleared, one clause per requirement it misses, e.g.
+    ``lower gain margin -3.40 dB, the requirement is ≤ -6.00 dB``; empty for a cleared test point.
 
-
-def verdict_reasons(seg: SegmentResult, req: RequirementConfig) -> list[str]:
-    """Why a test point is not cleared, in words, one reason per requirement it misses, e.g.
-    ``lower gain margin -3.40 dB; the requirement is ≤ -6.00 dB``.
-
-    Read from the headline estimate (Method III on flight data) and the requirement the verdict was made
-    against (the same rules as :func:`pipeline.estimate.verdict.verdict`); the numbers are printed as
-    margins.csv prints them.  Empty for a cleared test point.  Should the words found here not explain a
-    ``not cleared`` (a verdict made by other rules), the results' own ``verdict_reason`` is given.
+    These are the results' own words (:func:`pipeline.estimate.verdict.verdict`, the test point's
+    ``verdict_reason``): the same in margins.csv, the campaign overview and the console.  ``req`` is
+    accepted for the callers' convenience and not used: the verdict was made against the settings
+    the results carry.
     """
     if seg.verdict == "cleared":
         return []
-    if seg.failed:
-        return [f"the segment could not be analysed: {seg.failed}"]
-    e = seg.estimate("flight", HEADLINE_METHOD)
-    if e is None:
-        return [f"no Method {HEADLINE_METHOD} estimate on flight data"]
-    if not e.usable:
-        return [f"Method {HEADLINE_METHOD} on flight data gives no usable margin: {e.status}"]
-    m, why = e.margins, []
-    if m.gm_db is None:
-        why.append("no upper gain margin (no phase crossover); "
-                   f"the requirement is ≥ {_req(req.gm_db_min, 'gm_db')} dB")
-    elif m.gm_db < req.gm_db_min:
-        why.append(f"upper gain margin {fmt.number(m.gm_db, 'gm_db')} dB; "
-                   f"the requirement is ≥ {_req(req.gm_db_min, 'gm_db')} dB")
-    if m.gm_lower_db is not None and m.gm_lower_db > req.gm_lower_db_max:
-        why.append(f"lower gain margin {fmt.number(m.gm_lower_db, 'gm_lower_db')} dB; "
-                   f"the requirement is ≤ {_req(req.gm_lower_db_max, 'gm_lower_db')} dB")
-    if m.pm_deg is None:
-        why.append(f"no phase margin (no gain crossover); the requirement is ≥ {_req(req.pm_deg_min, 'pm_deg')}°")
-    elif m.pm_deg < req.pm_deg_min:
-        why.append(f"phase margin {fmt.number(m.pm_deg, 'pm_deg')}°; "
-                   f"the requirement is ≥ {_req(req.pm_deg_min, 'pm_deg')}°")
-    if m.zone is not None and not m.zone.passed:
-        at = "" if m.zone.min_metric is None else (f" (closest approach {fmt.number(m.zone.min_metric, 'metric')}"
-                                                   f" < 1, at {fmt.number(m.zone.f_hz, 'f_hz')} Hz)")
-        why.append(f"the Nichols curve enters the exclusion zone{at}; the requirement is that it stays outside")
-    return why or [seg.verdict_reason or "not cleared"]
+    return [w for w in (seg.verdict_reason or "not cleared").split("; ") if w]
 
 
 def verdict_rows(results: FlightResults) -> list[dict]:

@@ -125,7 +125,8 @@ def with_verdicts(res: rm.SegmentResult, requirement: RequirementConfig) -> rm.S
         m = e.margins
         v, why = verdict(usable=e.usable, status=e.status, gm_db=m.gm_db, gm_lower_db=m.gm_lower_db,
                          pm_deg=m.pm_deg, zone_passed=None if m.zone is None else m.zone.passed,
-                         zone_metric=None if m.zone is None else m.zone.min_metric, requirement=requirement)
+                         zone_metric=None if m.zone is None else m.zone.min_metric,
+                         zone_f_hz=None if m.zone is None else m.zone.f_hz, requirement=requirement)
         ests.append(e.model_copy(update={"verdict": v, "verdict_reason": why}))
     head = next((e for e in ests if e.source == "flight" and e.method == HEADLINE_METHOD), None)
     v, why = ((head.verdict, head.verdict_reason) if head is not None

@@ -101,7 +101,7 @@ class Estimate(Record):
     verdict: Literal["cleared", "not cleared"] = "not cleared"
     """Against the requirement (``[requirement]`` and the exclusion zone): ``cleared`` or ``not cleared``."""
     verdict_reason: str = ""
-    """Why, in words (e.g. ``lower GM -3.40 dB, needs <= -6.00 dB``)."""
+    """Why, in words (e.g. ``lower gain margin -3.40 dB, the requirement is ≤ -6.00 dB``)."""
 
 
 class Spectra(Record):

@@ -12,8 +12,9 @@ from pipeline.estimate.verdict import RequirementConfig
 from pipeline.results.table import CSV_COLUMNS
 
 REQ = RequirementConfig()
-WHY_OK = "upper GM 10.00 dB >= 6.00, lower GM -8.00 dB <= -6.00, PM 60.00 deg >= 45.00, outside the exclusion zone"
-WHY_LOW = "lower GM -3.90 dB, needs <= -6.00 dB"
+WHY_OK = ("upper gain margin 10.00 dB ≥ 6.00 dB, lower gain margin -8.00 dB ≤ -6.00 dB, phase margin 60.00° ≥ 45.00°, "
+          "outside the exclusion zone")
+WHY_LOW = "lower gain margin -3.90 dB, the requirement is ≤ -6.00 dB"
 
 
 def _row(flight, segment, source, method, *, gm="10.00", gml="-8.00", pm="60.00", verdict="cleared", why=WHY_OK,

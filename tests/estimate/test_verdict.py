@@ -17,12 +17,18 @@ def _v(**kw):
 
 def test_each_requirement_in_words():
     assert _v()[0] == "cleared"
-    assert _v(gm_lower_db=-3.4) == ("not cleared", "lower GM -3.40 dB, needs <= -6.00 dB")
-    assert _v(gm_db=5.9) == ("not cleared", "upper GM 5.90 dB, needs >= 6.00 dB")
-    assert _v(pm_deg=44.0) == ("not cleared", "PM 44.00 deg, needs >= 45.00 deg")
-    assert _v(zone_passed=False, zone_metric=0.8)[1] == "the Nichols curve enters the exclusion zone (closest approach 0.800 < 1)"
+    assert _v(gm_lower_db=-3.4) == ("not cleared", "lower gain margin -3.40 dB, the requirement is ≤ -6.00 dB")
+    assert _v(gm_db=5.9) == ("not cleared", "upper gain margin 5.90 dB, the requirement is ≥ 6.00 dB")
+    assert _v(pm_deg=44.0) == ("not cleared", "phase margin 44.00°, the requirement is ≥ 45.00°")
+    assert _v(zone_passed=False, zone_metric=0.8, zone_f_hz=0.066)[1] == (
+        "the Nichols curve enters the exclusion zone (closest approach 0.800 < 1, at 0.066 Hz), "
+        "the requirement is that it stays outside")
     assert _v(gm_lower_db=None)[0] == "cleared"  # a loop without a lower gain margin has nothing to limit
-    assert _v(gm_db=None)[1] == "no upper GM"
+    assert _v(gm_db=None)[1] == "no upper gain margin (no phase crossover), the requirement is ≥ 6.00 dB"
+    assert _v(gm_db=5.0, pm_deg=40.0)[1] == ("upper gain margin 5.00 dB, the requirement is ≥ 6.00 dB; "
+                                            "phase margin 40.00°, the requirement is ≥ 45.00°")
+    assert _v()[1] == ("upper gain margin 9.00 dB ≥ 6.00 dB, lower gain margin -9.00 dB ≤ -6.00 dB, "
+                       "phase margin 60.00° ≥ 45.00°, outside the exclusion zone")
     assert _v(usable=False, status="noisy: 9 gain and 23 phase crossings") == (
         "not cleared", "no usable margin: noisy: 9 gain and 23 phase crossings")
     strict = RequirementConfig(gm_db_min=10.0)

@@ -144,7 +144,7 @@ def test_rewritten_results_without_pubkey_fail_on_the_rerun(signed_pack, rewrite
     import hashlib
 
     man = json.loads(zipfile.ZipFile(signed_pack.path).read(MANIFEST))
-    man["files"]["results/margins.csv"] = {"sha256": hashlib.sha256(new.encode()).hexdigest(), "size": len(new)}
+    man["files"]["results/margins.csv"] = {"sha256": hashlib.sha256(new.encode()).hexdigest(), "size": len(new.encode())}
     bad = rewrite(signed_pack.path, change={"results/margins.csv": new.encode(),
                                             MANIFEST: json.dumps(man, indent=1, sort_keys=True).encode()})
     res = verify_pack(bad)

@@ -61,7 +61,7 @@ def _tightened(results):
     settings = results.settings.model_copy(update={"requirement": req})
     res = results.model_copy(update={"settings": settings,
                                      "segments": [with_verdicts(s, req) for s in results.segments]})
-    why = (f"phase margin {fmt.number(pms[worst], 'pm_deg')}°; "
+    why = (f"phase margin {fmt.number(pms[worst], 'pm_deg')}°, "
            f"the requirement is ≥ {fmt.number(req.pm_deg_min, 'pm_deg')}°")
     return res, worst, why
 
@@ -99,15 +99,17 @@ def test_reasons_in_words_for_each_requirement(results8):
     m = e.margins
     req = RequirementConfig(gm_db_min=m.gm_db + 1, gm_lower_db_max=m.gm_lower_db - 1, pm_deg_min=m.pm_deg + 1)
     why = verdict_reasons(with_verdicts(seg, req), req)
-    assert why == [f"upper gain margin {fmt.number(m.gm_db, 'gm_db')} dB; the requirement is ≥ "
+    assert why == [f"upper gain margin {fmt.number(m.gm_db, 'gm_db')} dB, the requirement is ≥ "
                    f"{fmt.number(req.gm_db_min, 'gm_db')} dB",
-                   f"lower gain margin {fmt.number(m.gm_lower_db, 'gm_lower_db')} dB; the requirement is ≤ "
+                   f"lower gain margin {fmt.number(m.gm_lower_db, 'gm_lower_db')} dB, the requirement is ≤ "
                    f"{fmt.number(req.gm_lower_db_max, 'gm_lower_db')} dB",
-                   f"phase margin {fmt.number(m.pm_deg, 'pm_deg')}°; the requirement is ≥ "
+                   f"phase margin {fmt.number(m.pm_deg, 'pm_deg')}°, the requirement is ≥ "
                    f"{fmt.number(req.pm_deg_min, 'pm_deg')}°"]
     lax = RequirementConfig(gm_db_min=-100.0, gm_lower_db_max=100.0, pm_deg_min=-100.0)
     cleared = with_verdicts(seg, lax)
     assert m.zone.passed and cleared.verdict == "cleared" and verdict_reasons(cleared, lax) == []
+    # page 1 says it in the very words of margins.csv's verdict_reason
+    assert "; ".join(why) == with_verdicts(seg, req).estimate("flight", "III").verdict_reason
 
 
 def test_title_block_and_approval_block(results8, aircraft8):

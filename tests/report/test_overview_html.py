@@ -48,17 +48,19 @@ def _text(h: str) -> str:
 
 
 #: flight-data / replay Method III and linear margins of the hand-made test points (as margins.csv prints them)
-WHY_NOT = ("lower GM -3.90 dB, needs <= -6.00 dB; "
+WHY_NOT = ("lower gain margin -3.90 dB, the requirement is ≤ -6.00 dB; "
            "the Nichols curve enters the exclusion zone (closest approach 0.652 < 1)")
 POINTS = {  # (flight, segment): (mach, alt_ft, gear_down, flight III, replay III, linear, verdict, reason)
     (6, "F6_seg1"): ("0.546", "12000", "false", ("10.06", "-8.79", "64.40"), ("9.88", "-9.52", "64.99"),
-                     ("9.93", "-9.54", "64.61"), "cleared", "upper GM 10.06 dB >= 6.00, lower GM -8.79 dB <= -6.00, "
-                                                           "PM 64.40 deg >= 45.00, outside the exclusion zone"),
+                     ("9.93", "-9.54", "64.61"), "cleared", "upper gain margin 10.06 dB ≥ 6.00 dB, "
+                                                           "lower gain margin -8.79 dB ≤ -6.00 dB, "
+                                                           "phase margin 64.40° ≥ 45.00°, outside the exclusion zone"),
     (6, "F6_seg2"): ("0.521", "27000", "false", ("15.95", "-3.90", "66.27"), ("16.06", "-3.15", "62.95"),
                      ("16.17", "-3.06", "62.63"), "not cleared", WHY_NOT),
     (8, "F8_seg1"): ("0.373", "6000", "true", ("13.44", "-7.23", "55.76"), ("12.29", "-7.97", "57.10"),
-                     ("12.23", "-7.88", "56.71"), "cleared", "upper GM 13.44 dB >= 6.00, lower GM -7.23 dB <= -6.00, "
-                                                           "PM 55.76 deg >= 45.00, outside the exclusion zone"),
+                     ("12.23", "-7.88", "56.71"), "cleared", "upper gain margin 13.44 dB ≥ 6.00 dB, "
+                                                           "lower gain margin -7.23 dB ≤ -6.00 dB, "
+                                                           "phase margin 55.76° ≥ 45.00°, outside the exclusion zone"),
 }
 
 
