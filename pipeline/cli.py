@@ -46,11 +46,12 @@ def _common(default) -> argparse.ArgumentParser:
     return c
 
 
-def _inputs(p: argparse.ArgumentParser) -> None:
+def _inputs(p: argparse.ArgumentParser, *, out: str = "reports",
+            out_help: str = "output directory; each flight writes OUT/flight_<NNN>/", report: bool = True) -> None:
+    """The options every command that runs flights takes (``report``: also ``--no-report``)."""
     p.add_argument("--data", type=Path, default=Path("data"), metavar="DIR",
                    help="directory of flight logs flight_<NNN>.parquet (default: data/)")
-    p.add_argument("--out", type=Path, default=Path("reports"), metavar="DIR",
-                   help="output directory; each flight writes OUT/flight_<NNN>/ (default: reports/)")
+    p.add_argument("--out", type=Path, default=Path(out), metavar="DIR", help=f"{out_help} (default: {out}/)")
     p.add_argument("--aircraft-dir", type=Path, default=None, metavar="DIR",
                    help="aircraft definitions <name>.toml (default: the packaged aircraft)")
     p.add_argument("--config", type=Path, default=None, metavar="FILE",
@@ -58,8 +59,9 @@ def _inputs(p: argparse.ArgumentParser) -> None:
     p.add_argument("--overrides-dir", type=Path, default=None, metavar="DIR",
                    help="manual segment overrides flight_<NNN>.toml (default: the settings' [run] overrides_dir; "
                         "unset: none)")
-    p.add_argument("--no-report", action="store_true",
-                   help="write margins.csv and results.json only (no HTML, PDF or figures)")
+    if report:
+        p.add_argument("--no-report", action="store_true",
+                       help="write margins.csv and results.json only (no HTML, PDF or figures)")
 
 
 def parser() -> argparse.ArgumentParser:
@@ -124,16 +126,7 @@ def _evidence_parsers(sub, kw: dict) -> None:
     which = e.add_mutually_exclusive_group(required=True)
     which.add_argument("--flight", type=int, metavar="N", help="flight number N (reads flight_<NNN>.parquet)")
     which.add_argument("--all", action="store_true", help="every flight_<NNN>.parquet of DIR, one pack each")
-    e.add_argument("--data", type=Path, default=Path("data"), metavar="DIR",
-                   help="directory of flight logs flight_<NNN>.parquet (default: data/)")
-    e.add_argument("--out", type=Path, default=Path("evidence"), metavar="DIR",
-                   help="where the packs are written (default: evidence/)")
-    e.add_argument("--aircraft-dir", type=Path, default=None, metavar="DIR",
-                   help="aircraft definitions <name>.toml (default: the packaged aircraft)")
-    e.add_argument("--config", type=Path, default=None, metavar="FILE",
-                   help="run settings TOML (default: the packaged configs/methods.toml, the paper's settings)")
-    e.add_argument("--overrides-dir", type=Path, default=None, metavar="DIR",
-                   help="manual segment overrides flight_<NNN>.toml (default: the settings' [run] overrides_dir)")
+    _inputs(e, out="evidence", out_help="where the packs are written", report=False)
     e.add_argument("--no-inputs", action="store_true",
                    help="leave the flight log out of the pack: only its SHA-256 and size ('margins verify --data "
                         "DIR' re-runs from DIR)")

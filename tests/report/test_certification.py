@@ -4,7 +4,6 @@ input hash, software) and the approval block; headers in words with units; a tab
 linking every segment; a viewport for phones; an archival, tagged PDF with the results attached;
 byte-identical figures, HTML and PDF from two renders of the same results, with and without
 SOURCE_DATE_EPOCH, on the single-document and the joined-parts paths alike."""
-import html.parser
 import io
 import re
 
@@ -24,22 +23,7 @@ from pipeline.results.build import with_verdicts
 from pipeline.results.model import FreqResponse
 from pipeline.trace import input_hash
 from report_cases import with_segments
-
-
-class _Text(html.parser.HTMLParser):
-    def __init__(self):
-        super().__init__()
-        self.parts, self._skip = [], 0
-
-    def handle_starttag(self, tag, attrs):
-        self._skip += tag in ("style", "script")
-
-    def handle_endtag(self, tag):
-        self._skip -= tag in ("style", "script")
-
-    def handle_data(self, data):
-        if not self._skip:
-            self.parts.append(data)
+from page_text import visible_parts
 
 
 def _norm(s: str) -> str:
@@ -47,9 +31,7 @@ def _norm(s: str) -> str:
 
 
 def _text(h: str) -> str:
-    p = _Text()
-    p.feed(h)
-    return _norm(" ".join(p.parts))
+    return _norm(" ".join(visible_parts(h)))
 
 
 def _tightened(results):

@@ -2,7 +2,6 @@
 read from the typed results; every number of margins.csv verbatim in both, autoescaped, figures
 beside it, the input files with their hashes, statuses from the issue codes."""
 import csv
-import html.parser
 import re
 
 import pytest
@@ -21,27 +20,10 @@ from pipeline.results.model import (FileRef, FlightResults, LinearModel, MarginS
 from pipeline.results.table import CSV_COLUMNS, rows
 from pipeline.settings import Settings
 from report_cases import REASON, with_segments, without_method_iii
+from page_text import visible_parts
 
 NUMBER_COLUMNS = ("gm_db", "pm_deg", "linear_gm_db", "linear_pm_deg")
 METHOD_COLUMNS = ("gm_db", "wpc_hz", "gm_lower_db", "pm_deg", "wgc_hz")
-
-
-class _Text(html.parser.HTMLParser):
-    """The visible text of an HTML page (no tags, no <style>)."""
-
-    def __init__(self):
-        super().__init__()
-        self.parts, self._skip = [], 0
-
-    def handle_starttag(self, tag, attrs):
-        self._skip += tag in ("style", "script")
-
-    def handle_endtag(self, tag):
-        self._skip -= tag in ("style", "script")
-
-    def handle_data(self, data):
-        if not self._skip:
-            self.parts.append(data)
 
 
 def _norm(s: str) -> str:
@@ -49,9 +31,7 @@ def _norm(s: str) -> str:
 
 
 def _html_text(h: str) -> str:
-    p = _Text()
-    p.feed(h)
-    return _norm(" ".join(p.parts))
+    return _norm(" ".join(visible_parts(h)))
 
 
 def _has_number(text: str, s: str) -> bool:

@@ -2,11 +2,11 @@
 first, what is new, the failures, every test point with the numbers of campaign.csv, the figures
 embedded) and the same HTML as index.pdf, its links to the flight reports relative."""
 import csv
-import html.parser
 import re
 import zlib
 
 import pytest
+from page_text import visible_parts
 
 from pipeline.batch.overview import FlightState, build_overview
 from pipeline.errors import ReportError
@@ -23,28 +23,8 @@ REQ = Settings().requirement
 REPORT_LINK = re.compile(r"^flight_\d{3}/report\.html(#seg-[\w\-.~%]+)?$")
 
 
-class _Text(html.parser.HTMLParser):
-    """The visible text of an HTML page (no tags, no <style>)."""
-
-    def __init__(self):
-        super().__init__()
-        self.parts, self._skip = [], 0
-
-    def handle_starttag(self, tag, attrs):
-        self._skip += tag in ("style", "script")
-
-    def handle_endtag(self, tag):
-        self._skip -= tag in ("style", "script")
-
-    def handle_data(self, data):
-        if not self._skip:
-            self.parts.append(data)
-
-
 def _text(h: str) -> str:
-    p = _Text()
-    p.feed(h)
-    return re.sub(r"\s+", " ", " ".join(p.parts))
+    return re.sub(r"\s+", " ", " ".join(visible_parts(h)))
 
 
 #: flight-data / replay Method III and linear margins of the hand-made test points (as margins.csv prints them)
