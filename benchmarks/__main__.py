@@ -1,7 +1,7 @@
 """``make bench``: accuracy (Monte Carlo against the simulator's truth), speed, and the campaign.
 
-Usage: ``python -m benchmarks [accuracy|speed|campaign] [--seeds N] [--workers N] [--flights N]
-[--long-segments N]``; without a name (or ``--only NAME``) every benchmark runs.
+Usage: ``python -m benchmarks [accuracy|estimators|speed|campaign] [--seeds N] [--workers N]
+[--flights N] [--long-segments N] [--trials N] [--cache DIR]``; without a name (or ``--only NAME``) every benchmark runs.
 Prints the tables and writes them to ``benchmarks/results/``.  The campaign
 benchmark's flight count may also be set with ``BENCH_CAMPAIGN_FLIGHTS``.
 """
@@ -14,10 +14,11 @@ from pathlib import Path
 
 from .accuracy import run_accuracy
 from .campaign import run_campaign_bench
+from .estimators import run_estimators
 from .speed import run_speed
 
 RESULTS = Path(__file__).resolve().parent / "results"
-BENCHMARKS = ("accuracy", "speed", "campaign")
+BENCHMARKS = ("accuracy", "estimators", "speed", "campaign")
 
 
 def main(argv=None) -> int:
@@ -30,6 +31,10 @@ def main(argv=None) -> int:
                    help="campaign: generated flights (default 40, or $BENCH_CAMPAIGN_FLIGHTS)")
     p.add_argument("--long-segments", type=int, default=79,
                    help="campaign: test points of the long flight whose memory is measured (default 79: ~2 h)")
+    p.add_argument("--trials", type=int, default=20,
+                   help="estimators: fusion trials (one airframe, eight 3-2-1-1s each; default 20)")
+    p.add_argument("--cache", default=None,
+                   help="estimators: keep the simulated segments in DIR and reuse them on the next run")
     a = p.parse_args(argv)
     only = a.name or a.only
     RESULTS.mkdir(parents=True, exist_ok=True)
@@ -37,6 +42,8 @@ def main(argv=None) -> int:
         print(run_speed(RESULTS))
     if only in (None, "accuracy"):
         print(run_accuracy(RESULTS, seeds=a.seeds, workers=a.workers))
+    if only in (None, "estimators"):
+        print(run_estimators(RESULTS, seeds=a.seeds, workers=a.workers, trials=a.trials, cache=a.cache))
     if only in (None, "campaign"):
         print(run_campaign_bench(RESULTS, flights=a.flights, long_segments=a.long_segments))
     return 0

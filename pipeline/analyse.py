@@ -1,4 +1,4 @@
-"""One segment: linear-model margins, input quality, Methods I-III on the flight data and on the replay.
+"""One segment: linear-model margins, input quality, Methods I-IV on the flight data and on the replay.
 
 :func:`analyse_segment` returns the segment's results record
 (:class:`pipeline.results.model.SegmentResult`).  A segment whose data cannot
@@ -21,6 +21,7 @@ from .estimate.margins import loop_margins
 from .estimate.methods import METHODS, SegmentSignals, run_methods, segment_spectra
 from .estimate.qualify import extrapolation, identified_band, table_edge, too_short
 from .estimate.quality import SegmentQuality, grade_segment
+from .estimate.robust import robust_margins
 from .estimate.segments import Segment
 from .estimate.status import Issue, Status
 from .io.flightlog import Flight
@@ -113,7 +114,7 @@ def _estimate_source(source: str, w: dict, sp, aircraft: Aircraft, seg: Segment,
             plant = broken_loop(aircraft, r.fit.x, seg.gear_down, mach=seg.mach,
                                 alt_ft=seg.alt_ft).plant_freqresp(r.fit.f_dense_hz)
         quals = ({}, [])
-        if r.method == "III":  # the fitted model's margins beyond the identified band are extrapolations
+        if r.method in ("III", "IV"):  # a fitted model's margins beyond the identified band are extrapolations
             quals = extrapolation(r.margins, identified_band(sp))
             quals[1].extend(table_issues)
         ests.append(build.estimate(source, r, fit_plant=plant, qualifiers=quals))
@@ -135,8 +136,9 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, setting
     t0 = time.perf_counter()
     lin_loop = broken_loop(aircraft, lin_sp, seg.gear_down, mach=seg.mach, alt_ft=seg.alt_ft)
     lin_m = loop_margins(lin_loop, zone=settings.methods.zone)
+    lin_r = robust_margins(lin_loop, lin_m)
     timer.add("linear", t0)
-    lin = build.linear(lin_sp.as_dict(), lin_m)
+    lin = build.linear(lin_sp.as_dict(), lin_m, robust=lin_r)
     bad = seg.problem or flight.span_is_clean(seg.win_start_s, seg.win_end_s)
     if bad:
         bad = bad.replace(f"{flight.path}: ", "")  # the rows are in this flight's files already
@@ -156,13 +158,14 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, setting
         why = "; ".join(implausible)
         return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.BAD_DATA, why)), failed=why)
     try:
-        return _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, lin_m, settings, timer)
+        return _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, (lin_m, lin_r), settings, timer)
     except SegmentError as exc:
         issue = Issue(Status(exc.status), str(exc))
         return SegmentOutcome(seg, _failed(seg, lin, settings, issue), failed=str(exc))
 
 
-def _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, lin_m, settings: Settings, timer: Timer) -> SegmentOutcome:
+def _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, lin_mr, settings: Settings, timer: Timer) -> SegmentOutcome:
+    lin_m, lin_r = lin_mr
     edge = table_edge(aircraft, seg)
     table_issues = [Issue(Status.EXTRAPOLATED, edge)] if edge else []
     if edge:
@@ -187,7 +190,8 @@ def _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, lin_m, settings: Settin
         sources.append(data)
         estimates += ests
     hq, hn = lin_loop.plant_freqresp(f_dense)
-    lin = build.linear(lin_sp.as_dict(), lin_m, f_hz=f_dense, beta=lin_loop.freqresp(f_dense), H_q=hq, H_nz=hn)
+    lin = build.linear(lin_sp.as_dict(), lin_m, f_hz=f_dense, beta=lin_loop.freqresp(f_dense), H_q=hq, H_nz=hn,
+                       robust=lin_r)
     res = SegmentResult(segment=build.segment_info(seg), linear=lin, quality=build.quality(q), sources=sources,
                         estimates=estimates)
     return SegmentOutcome(seg, res, quality=q)

@@ -38,9 +38,9 @@ def test_margins_csv_contract(runs):
     out, _ = runs
     rows = _rows(out, 8)
     assert list(rows[0].keys())[: len(CONTRACT)] == CONTRACT
-    assert {r["method"] for r in rows} == {"I", "II", "III"}
+    assert {r["method"] for r in rows} == {"I", "II", "III", "IV"}
     assert {r["source"] for r in rows} == {"flight", "replay"}
-    assert len(rows) == 5 * 2 * 3
+    assert len(rows) == 5 * 2 * 4
     for r in rows:  # a number or NaN with a reason, never an empty margin
         for k in ("gm_db", "pm_deg", "linear_gm_db", "linear_pm_deg"):
             assert r[k] == "NaN" or math.isfinite(float(r[k]))

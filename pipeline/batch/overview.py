@@ -13,8 +13,8 @@ Rules
 -----
 * A test point is a (flight, segment); its verdict is that of the headline
   method (:data:`~pipeline.estimate.verdict.HEADLINE_METHOD`) on flight data (the
-  row ``source="flight"``, ``method="III"``); without such a row it is ``not
-  cleared`` ("no Method III estimate on flight data"), as in the flight's results.
+  row ``source="flight"``, ``method="IV"``); without such a row it is ``not
+  cleared`` ("no Method IV estimate on flight data"), as in the flight's results.
 * The campaign is ``CLEARED`` when it has test points, every one is cleared and
   no flight failed; ``NOT CLEARED`` when a test point is not cleared, a flight
   failed, or there is no test point at all; otherwise (only ``inconclusive`` or
@@ -24,7 +24,7 @@ Rules
   derived number, not a column of margins.csv.
 * The normalised margin of a test point (:func:`normalised_margin`) is the
   smallest of ``gm_db / gm_db_min``, ``gm_lower_db / gm_lower_db_max`` and
-  ``pm_deg / pm_deg_min`` of its flight-data Method III row (≥ 1: meets the
+  ``pm_deg / pm_deg_min`` of its flight-data headline-method row (≥ 1: meets the
   requirement in that margin); the envelope figure is coloured by it.
 * The link of a test point is ``flight_<NNN>/report.html#seg-<segment>``
   (:func:`segment_anchor`), relative to ``OUT``, when the flight has a report.
@@ -83,10 +83,10 @@ class PointRow:
     alt_ft: float | None
     q_kpa: float | None  #: dynamic pressure in the ISA, kPa (derived, see the module's notes)
     gear_down: bool | None
-    flight_iii: Margins | None  #: headline method on flight data (None: no such row)
-    replay_iii: Margins | None  #: headline method on the replay (None: no replay)
+    flight_head: Margins | None  #: headline method on flight data (None: no such row)
+    replay_head: Margins | None  #: headline method on the replay (None: no replay)
     linear: Margins  #: the linear model at the same flight condition
-    verdict: str  #: "cleared", "not cleared" (later "inconclusive")
+    verdict: str  #: "cleared", "not cleared" or "inconclusive"
     verdict_reason: str
     normalised: float | None  #: :func:`normalised_margin` (None: no margin)
     link: str | None  #: ``flight_<NNN>/report.html#seg-<segment>``, None without a report
@@ -239,8 +239,8 @@ def _point(flight: int, rows: list[dict], *, link: str | None, failed: bool, r: 
         verdict, why = head["verdict"], head["verdict_reason"]
     return PointRow(
         flight=flight, segment=first["segment"], mach=mach, alt_ft=alt, q_kpa=dynamic_pressure_kpa(mach, alt),
-        gear_down=_bool(first["gear_down"]), flight_iii=fl,
-        replay_iii=None if rep is None else _margins(rep, status=rep["status"]),
+        gear_down=_bool(first["gear_down"]), flight_head=fl,
+        replay_head=None if rep is None else _margins(rep, status=rep["status"]),
         linear=_margins(head or first, "linear_"), verdict=verdict, verdict_reason=why,
         normalised=normalised_margin(fl, r), link=None if link is None else report_link(link, first["segment"]),
         flight_failed=failed)

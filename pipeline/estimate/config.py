@@ -101,6 +101,24 @@ class ExclusionZone(Section):
         return self.phase_deg * np.cos(t) - 180.0, self.gain_db * np.sin(t)
 
 
+class EstimatorConfig(Section):
+    """Settings of Method IV, the product's estimator (the ``[methods.iv]`` settings table).
+
+    Method IV fits the closed-loop responses from P1 (q/P1 and Nz/P1 of the
+    exact sampled-data loop), each bin weighted by the noise measured in it, with
+    a weak prior from the design table (:mod:`pipeline.estimate.method_iv`).
+    """
+
+    iterations: int = Field(3, ge=0)
+    """Reweighting passes: fit, estimate each bin's noise from the residuals, refit (0: one unweighted-by-noise fit)."""
+    smooth_bins: int = Field(4, ge=0)
+    """Half-width, in bins, of the running mean that turns squared residuals into a noise spectrum."""
+    prior_scatter: float = Field(1.0, ge=0.0)
+    """Prior 1-sigma of each parameter about the design table, in units of half its bound width (0: no prior)."""
+    max_nfev: int = Field(300, ge=1)
+    """Least-squares evaluation budget of each pass."""
+
+
 class MethodConfig(Section):
     """Settings of Methods I-III (the ``[methods]`` settings table); the paper's by default.
 
@@ -122,6 +140,10 @@ class MethodConfig(Section):
     """Least-squares evaluation budget."""
     zone: ExclusionZone = ExclusionZone()
     """The Nichols requirement (``[methods.zone]``)."""
+    iv: EstimatorConfig = EstimatorConfig()
+    """Method IV, the product's estimator (``[methods.iv]``)."""
+    confidence: float = Field(0.95, gt=0.0, lt=1.0)
+    """Confidence level of the margin intervals of Methods III and IV."""
 
 
 class QualityConfig(Section):
@@ -221,4 +243,4 @@ class RequirementConfig(Section):
     """Smallest phase margin that clears a test point, deg."""
 
 
-__all__ = ["SpectrumConfig", "ExclusionZone", "MethodConfig", "QualityConfig", "SegmentConfig", "RequirementConfig"]
+__all__ = ["SpectrumConfig", "ExclusionZone", "EstimatorConfig", "MethodConfig", "QualityConfig", "SegmentConfig", "RequirementConfig"]

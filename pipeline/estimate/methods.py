@@ -27,13 +27,16 @@ from scipy.optimize import least_squares
 from ..model.aircraft import PARAM_NAMES, Aircraft, ShortPeriod
 from ..model.loop import airframe_ss, broken_loop, discretize_delayed, series, tf_ss
 from .config import MethodConfig
+from .intervals import Interval, loop_maker, model_interval, sandwich_cov, smoothed_power
 from .margins import Margins, frd_margins, loop_margins
+from .robust import RobustMargins, robust_margins
 from .status import Issue, Status, status_text, usable
 from .spectra import SpectrumConfig, cutoff_masks, db_rel_peak, debias, spectrum
 
 
-#: The paper's methods, in order (the rows of margins.csv per source).
-METHODS: tuple[str, ...] = ("I", "II", "III")
+#: The paper's methods and the product's own (Method IV, :mod:`pipeline.estimate.method_iv`), in
+#: order: the rows of margins.csv per source.
+METHODS: tuple[str, ...] = ("I", "II", "III", "IV")
 
 
 @dataclass(frozen=True)
@@ -85,7 +88,9 @@ class MethodResult:
     f_hz: np.ndarray  #: frequencies of beta, Hz
     beta: np.ndarray  #: broken-loop response at f_hz
     issues: tuple[Issue, ...]  #: status issues (empty: ok)
-    fit: "FitResult | None" = None  #: Method III only
+    fit: "FitResult | None" = None  #: Methods III and IV
+    interval: "Interval | None" = None  #: confidence intervals of the margins (Methods III and IV)
+    robust: "RobustMargins | None" = None  #: disk and delay margins of the fitted loop (Methods III and IV)
 
     @property
     def status(self) -> str:
@@ -100,7 +105,7 @@ class MethodResult:
 
 @dataclass(frozen=True)
 class FitResult:
-    """Method III's fit."""
+    """Method III's (or IV's) fit."""
 
     x: ShortPeriod  #: fitted parameters
     x0: ShortPeriod  #: table values (centre of the bounds)
@@ -204,9 +209,28 @@ def _fitted(sol, sp: Spectra, aircraft: Aircraft, x0: ShortPeriod, lo, hi, xs, r
     cost0 = float(np.sqrt(np.sum(resid(xs) ** 2)))
     fit = FitResult(x, x0, lo, hi, cost, cost0, n_bins[0], n_bins[1], on_bound, int(sol.nfev),
                     Hq_fit, Hn_fit, beta_lo, beta_hi, f_dense_hz)
+    iv = model_interval(loop_maker(aircraft, gear_down, cond["mach"], cond["alt_ft"]), sol.x, m,
+                        _iii_cov(sol, n_bins), width=hi - lo, nyquist_hz=0.5 * aircraft.sample_rate_hz,
+                        level=config.confidence, method="sandwich covariance of the unweighted fit "
+                        "(per-bin residual variance) through the exact margins")
     if on_bound:
         m = dataclasses.replace(m, issues=m.issues + (Issue(Status.ON_BOUND, ", ".join(on_bound)),))
-    return MethodResult("III", m, f_dense_hz, beta, m.issues, fit)
+    return MethodResult("III", m, f_dense_hz, beta, m.issues, fit, iv, robust_margins(loop, m))
+
+
+def _iii_cov(sol, n_bins: tuple[int, int], half_width: int = 4) -> np.ndarray | None:
+    """Method III's parameter covariance: the sandwich with each bin's residual variance.
+
+    The residual vector is ``[Re e_q, Im e_q, Re e_nz, Im e_nz]``; each channel's
+    per-bin variance is its smoothed ``|e|^2`` (:func:`smoothed_power`), half in
+    the real part and half in the imaginary part.
+    """
+    nq, nn = n_bins
+    r = sol.fun
+    eq = r[:nq] + 1j * r[nq:2 * nq]
+    en = r[2 * nq:2 * nq + nn] + 1j * r[2 * nq + nn:]
+    vq, vn = 0.5 * smoothed_power(eq, half_width), 0.5 * smoothed_power(en, half_width)
+    return sandwich_cov(sol.jac, np.concatenate([vq, vq, vn, vn]))
 
 
 def method_iii(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach: float, alt_ft: float,
@@ -251,6 +275,9 @@ def method_iii(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: b
 
 def run_methods(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach: float, alt_ft: float,
                 config: MethodConfig = MethodConfig()) -> list[MethodResult]:
-    """Methods I, II and III on one segment's spectra (:func:`segment_spectra`) at the segment's condition."""
+    """Methods I-IV (:data:`METHODS`) on one segment's spectra (:func:`segment_spectra`) at the segment's condition."""
+    from .method_iv import method_iv
+
+    cond = dict(x0=x0, gear_down=gear_down, mach=mach, alt_ft=alt_ft, config=config)
     return [method_i(sp, config), method_ii(sp, aircraft, gear_down, config, mach=mach, alt_ft=alt_ft),
-            method_iii(sp, aircraft, x0=x0, gear_down=gear_down, mach=mach, alt_ft=alt_ft, config=config)]
+            method_iii(sp, aircraft, **cond), method_iv(sp, aircraft, **cond)]

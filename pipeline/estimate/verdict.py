@@ -5,8 +5,11 @@ qualifier in its status), ``gm_db ≥ gm_db_min``, ``gm_lower_db ≤ gm_lower_db
 (when the loop has a lower gain margin), ``pm_deg ≥ pm_deg_min`` and its Nichols
 curve stays outside the exclusion zone (``[methods.zone]``); otherwise it is
 ``not cleared``, and ``verdict_reason`` says why in words, e.g. ``lower gain margin
--3.40 dB, the requirement is ≤ -6.00 dB``.  A test point's verdict is that of its headline method
-on flight data (Method III).
+-3.40 dB, the requirement is ≤ -6.00 dB``.  A margin whose confidence interval (Methods III and IV) straddles its
+requirement makes the row ``inconclusive`` (unless another margin misses outright: then
+``not cleared``), e.g. ``phase margin 46.10° (95 % interval 43.20 to 49.00°) straddles
+the requirement ≥ 45.00°``.  A test point's verdict is that of its headline method on
+flight data (Method IV, the product's estimator; Method III beside it).
 
 The ``[requirement]`` settings table, :class:`RequirementConfig`, is defined in :mod:`pipeline.estimate.config`
 (importable without numpy or scipy, for :mod:`pipeline.settings`) and re-exported here.
@@ -18,9 +21,32 @@ from typing import Literal
 from .config import RequirementConfig
 
 #: the method whose flight-data verdict is the test point's
-HEADLINE_METHOD = "III"
+HEADLINE_METHOD = "IV"
 
-Verdict = Literal["cleared", "not cleared"]
+Verdict = Literal["cleared", "not cleared", "inconclusive"]
+
+#: (margin, words, unit, requirement field, True when the requirement is a minimum)
+_RULES = (("gm_db", "upper gain margin", " dB", "gm_db_min", True),
+          ("gm_lower_db", "lower gain margin", " dB", "gm_lower_db_max", False),
+          ("pm_deg", "phase margin", "°", "pm_deg_min", True))
+
+
+def _straddles(values: dict, interval: dict | None, r: RequirementConfig) -> list[str]:
+    """Clauses of the margins whose confidence interval straddles the requirement (both ends finite)."""
+    if not interval:
+        return []
+    out = []
+    pct = f"{100 * interval.get('level', 0.95):g} %"
+    for key, words, unit, req_key, is_min in _RULES:
+        lo, hi = interval.get(key, (None, None))
+        v, req = values[key], getattr(r, req_key)
+        if v is None or lo is None or hi is None:
+            continue
+        if lo < req < hi:
+            sign = "≥" if is_min else "≤"
+            out.append(f"{words} {v:.2f}{unit} ({pct} interval {lo:.2f} to {hi:.2f}{unit}) straddles the "
+                       f"requirement {sign} {req:.2f}{unit}")
+    return out
 
 
 def _reasons(gm_db, gm_lower_db, pm_deg, zone_passed, zone_metric, zone_f_hz, r: RequirementConfig) -> list[str]:
@@ -43,7 +69,8 @@ def _reasons(gm_db, gm_lower_db, pm_deg, zone_passed, zone_metric, zone_f_hz, r:
 
 
 def verdict(*, usable: bool, status: str, gm_db, gm_lower_db, pm_deg, zone_passed: bool | None,
-            zone_metric=None, zone_f_hz=None, requirement: RequirementConfig) -> tuple[Verdict, str]:
+            zone_metric=None, zone_f_hz=None, interval: dict | None = None,
+            requirement: RequirementConfig) -> tuple[Verdict, str]:
     """``(verdict, reason in words)`` of one set of margins against the requirement.
 
     The one wording of every verdict, used alike by margins.csv, the overview, page 1 of the flight
@@ -53,9 +80,18 @@ def verdict(*, usable: bool, status: str, gm_db, gm_lower_db, pm_deg, zone_passe
     r = requirement
     if not usable:
         return "not cleared", f"no usable margin: {status}"
-    why = _reasons(gm_db, gm_lower_db, pm_deg, zone_passed, zone_metric, zone_f_hz, r)
+    vals = {"gm_db": gm_db, "gm_lower_db": gm_lower_db, "pm_deg": pm_deg}
+    unsure = _straddles(vals, interval, r)
+    # a margin whose interval straddles its requirement is no miss: which side it is on is not known;
+    # it is judged by its interval below, and left out of the misses here (a passing stand-in)
+    passing = {"gm_db": r.gm_db_min, "gm_lower_db": None, "pm_deg": r.pm_deg_min}
+    judged = {k: (passing[k] if any(c.startswith(w + " ") for c in unsure) else vals[k])
+              for k, w, *_ in _RULES}
+    why = _reasons(judged["gm_db"], judged["gm_lower_db"], judged["pm_deg"], zone_passed, zone_metric, zone_f_hz, r)
     if why:
         return "not cleared", "; ".join(why)
+    if unsure:
+        return "inconclusive", "; ".join(unsure)
     lower = (f"lower gain margin {gm_lower_db:.2f} dB ≤ {r.gm_lower_db_max:.2f} dB" if gm_lower_db is not None
              else "no lower gain margin")
     return "cleared", (f"upper gain margin {gm_db:.2f} dB ≥ {r.gm_db_min:.2f} dB, {lower}, "

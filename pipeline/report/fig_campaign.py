@@ -8,10 +8,10 @@ report's style (:mod:`pipeline.report.style`); :func:`pipeline.report.render.png
 encodes them without metadata, so the same campaign gives the same PNG bytes.
 
 * :func:`fig_campaign_envelope`: Mach × altitude, every test point coloured by
-  its normalised margin (≥ 1 meets the requirement), ● cleared, ✖ not cleared,
+  its normalised margin (≥ 1 meets the requirement), ● cleared, ✖ not cleared, ■ inconclusive,
   ◆ any other verdict; grey where there is no margin.
 * :func:`fig_margins_vs_condition`: gm_db, gm_lower_db and pm_deg (rows) against
-  Mach, altitude and dynamic pressure (columns): the flight-data Method III
+  Mach, altitude and dynamic pressure (columns): the flight-data headline-method
   estimates as points, the linear model as a line through its values sorted by
   the abscissa, the requirement as a horizontal line.
 """
@@ -26,11 +26,14 @@ from matplotlib.colors import TwoSlopeNorm
 from matplotlib.figure import Figure
 
 from ..batch.overview import PointRow
-from ..estimate.verdict import RequirementConfig
+from ..estimate.verdict import HEADLINE_METHOD, RequirementConfig
 from .style import C_FLIGHT, C_III, C_LIN, C_UNUSED, legend, new_figure, note, num, styled
 
+C_INCONCLUSIVE = "#c99700"  #: a test point whose interval straddles a requirement
+
 #: marker, size, and label of each verdict word (others: ``_OTHER``)
-_VERDICT_MARK = {"cleared": ("o", 7, "cleared"), "not cleared": ("X", 9, "not cleared")}
+_VERDICT_MARK = {"cleared": ("o", 7, "cleared"), "not cleared": ("X", 9, "not cleared"),
+                 "inconclusive": ("s", 7, "inconclusive")}
 _OTHER = ("D", 7, "other verdict")
 #: the abscissae of the margins figure: (PointRow field, axis label, scale)
 ABSCISSAE = (("mach", "Mach number", 1.0), ("alt_ft", "pressure altitude (kft)", 1e-3),
@@ -62,7 +65,7 @@ def _limits(ax, x: np.ndarray, y: np.ndarray, xlim: tuple[float, float], ylim: t
 
 
 @styled
-def fig_campaign_envelope(points: Sequence[PointRow], *, headline_method: str = "III") -> Figure:
+def fig_campaign_envelope(points: Sequence[PointRow], *, headline_method: str = HEADLINE_METHOD) -> Figure:
     """The campaign's test points in the envelope, coloured by their normalised margin, marked pass / fail."""
     fig = new_figure(6.4, 3.9, left=0.09, right=0.9, bottom=0.12, top=0.92)
     ax = fig.add_subplot()
@@ -102,29 +105,32 @@ def _column(points: Sequence[PointRow], field: str, scale: float) -> np.ndarray:
 
 def _margin(points: Sequence[PointRow], margin: str, *, linear: bool) -> np.ndarray:
     """A margin of every point (NaN where missing): its flight-data headline estimate or its linear model."""
-    return np.array([num(getattr(p.linear if linear else p.flight_iii, margin) if (linear or p.flight_iii)
+    return np.array([num(getattr(p.linear if linear else p.flight_head, margin) if (linear or p.flight_head)
                          else None) for p in points], dtype=float)
 
 
-def _margin_panel(ax, points: Sequence[PointRow], x: np.ndarray, margin: str, level: float) -> None:
+def _margin_panel(ax, points: Sequence[PointRow], x: np.ndarray, margin: str, level: float,
+                  headline_method: str) -> None:
     """One panel: the estimates (by verdict), the linear model sorted by x, the requirement line."""
     lin = _margin(points, margin, linear=True)
     k = np.isfinite(x) & np.isfinite(lin)
     order = np.argsort(x[k], kind="stable")
     ax.plot(x[k][order], lin[k][order], color=C_LIN, ls="--", lw=0.9, marker=".", ms=3, label="linear model")
     est = _margin(points, margin, linear=False)
-    for word, colour in (("cleared", C_FLIGHT), ("not cleared", C_III), (None, C_UNUSED)):
+    for word, colour in (("cleared", C_FLIGHT), ("not cleared", C_III), ("inconclusive", C_INCONCLUSIVE),
+                         (None, C_UNUSED)):
         sel = np.array([(p.verdict == word) if word else p.verdict not in _VERDICT_MARK for p in points], dtype=bool)
         sel &= np.isfinite(x) & np.isfinite(est)
         if sel.any():
             mk, ms, lab = _mark(word or "")
             ax.plot(x[sel], est[sel], ls="none", marker=mk, ms=ms - 2, mfc=colour, mec="#222", mew=0.5,
-                    label=f"Method III, flight: {lab}", zorder=3)
+                    label=f"Method {headline_method}, flight: {lab}", zorder=3)
     ax.axhline(level, color=C_III, ls=":", lw=1.1, label="requirement")
 
 
 @styled
-def fig_margins_vs_condition(points: Sequence[PointRow], requirement: RequirementConfig) -> Figure:
+def fig_margins_vs_condition(points: Sequence[PointRow], requirement: RequirementConfig, *,
+                             headline_method: str = HEADLINE_METHOD) -> Figure:
     """gm_db, gm_lower_db and pm_deg against Mach, altitude and dynamic pressure; estimates, linear model,
     requirement."""
     fig = new_figure(7.6, 6.6, left=0.085, right=0.985, bottom=0.075, top=0.9, wspace=0.08, hspace=0.32)
@@ -133,7 +139,7 @@ def fig_margins_vs_condition(points: Sequence[PointRow], requirement: Requiremen
         x = _column(points, field, scale)
         for i, (margin, ylabel, req) in enumerate(ORDINATES):
             ax = axs[i, j]
-            _margin_panel(ax, points, x, margin, float(getattr(requirement, req)))
+            _margin_panel(ax, points, x, margin, float(getattr(requirement, req)), headline_method)
             if i == len(ORDINATES) - 1:
                 ax.set_xlabel(xlabel)
             if j == 0:

@@ -81,23 +81,31 @@ def verdict_reasons(seg: SegmentResult, req: RequirementConfig | None = None) ->
 
 
 def verdict_rows(results: FlightResults) -> list[dict]:
-    """The page-1 summary table: every test point, its headline margins, its verdict and why in words."""
+    """The page-1 summary table: every test point, its headline margins with their intervals, Method III's
+    beside them, the disk and delay margins, its verdict and why in words."""
     req = results.settings.requirement
     out = []
     for seg in results.segments:
         g, e = seg.segment, seg.estimate("flight", HEADLINE_METHOD)
         m = e.margins if e is not None else None
+        iii = seg.estimate("flight", "III")
+        ci, rob = (m.interval, m.robust) if m else (None, None)
         out.append({"name": g.name, "mach": g.mach, "alt_ft": g.alt_ft, "gear_down": g.gear_down,
                     "gm_db": m.gm_db if m else None, "gm_lower_db": m.gm_lower_db if m else None,
-                    "pm_deg": m.pm_deg if m else None, "zone": m.zone if m else None,
+                    "pm_deg": m.pm_deg if m else None, "zone": m.zone if m else None, "ci": ci,
+                    "disk_gm_db": rob.disk_gm_db if rob else None, "disk_pm_deg": rob.disk_pm_deg if rob else None,
+                    "delay_margin_ms": rob.delay_margin_ms if rob else None,
+                    "iii": iii.margins if iii is not None and HEADLINE_METHOD != "III" else None,
+                    "iii_verdict": iii.verdict if iii is not None else None,
                     "cleared": seg.verdict == "cleared", "verdict": seg.verdict,
                     "reasons": verdict_reasons(seg, req)})
     return out
 
 
 def verdict_summary(results: FlightResults) -> dict:
-    """The flight's verdict: ``CLEARED`` when it has test points and every one is cleared, else ``NOT CLEARED``;
-    the counts and the headline sentence."""
+    """The flight's verdict: ``CLEARED`` when it has test points and every one is cleared, ``INCONCLUSIVE``
+    when none is ``not cleared`` but some are ``inconclusive`` (an interval straddles a requirement), else
+    ``NOT CLEARED``; the counts and the headline sentence."""
     n = len(results.segments)
     bad = [s.segment.name for s in results.segments if s.verdict != "cleared"]
     if n == 0:
@@ -108,8 +116,13 @@ def verdict_summary(results: FlightResults) -> dict:
         return {"word": "CLEARED", "cleared": True, "n": n, "n_cleared": n, "not_cleared": [],
                 "headline": f"CLEARED: {what} cleared"}
     names = ", ".join(bad[:6]) + (f" and {len(bad) - 6} more" if len(bad) > 6 else "")
-    return {"word": "NOT CLEARED", "cleared": False, "n": n, "n_cleared": n - len(bad), "not_cleared": bad,
-            "headline": f"NOT CLEARED: {len(bad)} of {n} test points not cleared ({names})"}
+    failed = [s for s in results.segments if s.verdict == "not cleared"]
+    unsure = len(bad) - len(failed)
+    parts = ([f"{len(failed)} of {n} test points not cleared"] if failed else []) + (
+        [f"{unsure} of {n} inconclusive"] if unsure else [])
+    word = "NOT CLEARED" if failed else "INCONCLUSIVE"
+    return {"word": word, "cleared": False, "n": n, "n_cleared": n - len(bad), "not_cleared": bad,
+            "headline": f"{word}: {', '.join(parts)} ({names})"}
 
 
 __all__ = ["HEADERS", "APPROVALS", "document_id", "revision", "title_block", "verdict_reasons", "verdict_rows",

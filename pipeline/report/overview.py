@@ -63,7 +63,7 @@ def _css(name: str = "report.css") -> str:
 def figures(overview: CampaignOverview, *, dpi: int = DPI) -> dict[str, str]:
     """The overview's figures as data URIs: ``envelope`` and ``margins``."""
     env = fig_campaign_envelope(overview.points, headline_method=overview.headline_method)
-    mar = fig_margins_vs_condition(overview.points, overview.requirement)
+    mar = fig_margins_vs_condition(overview.points, overview.requirement, headline_method=overview.headline_method)
     return {"envelope": data_uri(png_bytes(env, dpi)), "margins": data_uri(png_bytes(mar, dpi))}
 
 

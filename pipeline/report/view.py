@@ -22,6 +22,7 @@ from ..results import fmt
 from ..results.model import Estimate, FileRef, FlightResults, MarginSet, Quality, SegmentResult
 from ..results.table import row as csv_row
 from ..settings import Settings
+from ..estimate.verdict import HEADLINE_METHOD
 from .front import HEADERS, title_block, verdict_rows, verdict_summary
 
 #: the sources of a segment, in report order
@@ -244,7 +245,7 @@ def context(results: FlightResults, aircraft, figs: dict[str, str]) -> dict:
         "envelope": figs.get(f"F{results.flight}_envelope"),
         "summary": {s: summary(results, s) for s in ("replay", "flight")},
         "title": title_block(results), "verdict": verdict_summary(results), "verdict_rows": verdict_rows(results),
-        "req": results.settings.requirement, "headers": HEADERS,
+        "req": results.settings.requirement, "headers": HEADERS, "headline_method": HEADLINE_METHOD,
     }
 
 

@@ -11,7 +11,9 @@ import dataclasses
 
 import numpy as np
 
+from ..estimate.intervals import Interval
 from ..estimate.margins import Margins
+from ..estimate.robust import RobustMargins
 from ..estimate.methods import MethodResult
 from ..estimate.methods import Spectra as SpectraArrays
 from ..estimate.quality import SegmentQuality
@@ -23,8 +25,32 @@ from . import model as rm
 from .quality import Excitation, IdealFit, Quality, ScoreTerms, SegmentInfo
 
 
-def margin_set(m: Margins, flags: dict[str, str] | None = None) -> rm.MarginSet:
-    """A :class:`~pipeline.results.model.MarginSet` from computed margins (and per-margin ``flags``)."""
+def _num(v: float) -> float | None:
+    return float(v) if v is not None and np.isfinite(v) else None
+
+
+def interval_record(iv: Interval | None) -> rm.MarginInterval | None:
+    """A :class:`~pipeline.results.model.MarginInterval` from an estimator's :class:`Interval`."""
+    if iv is None:
+        return None
+    ends = {f"{k}_{e}": _num(v) for k, pair in (("gm_db", iv.gm_db), ("gm_lower_db", iv.gm_lower_db),
+                                                ("pm_deg", iv.pm_deg)) for e, v in zip(("lo", "hi"), pair)}
+    return rm.MarginInterval(level=iv.level, method=iv.method, **ends)
+
+
+def robust_record(r: RobustMargins | None) -> rm.RobustSet | None:
+    """A :class:`~pipeline.results.model.RobustSet` from disk and delay margins (infinite: None, status says)."""
+    if r is None:
+        return None
+    d, t = r.disk, r.delay
+    return rm.RobustSet(disk_alpha=_num(d.alpha), disk_gm_db=_num(d.gm_db), disk_pm_deg=_num(d.pm_deg),
+                        disk_f_hz=_num(d.f_hz), delay_margin_ms=_num(t.dm_ms), delay_f_hz=_num(t.f_hz),
+                        status=r.status)
+
+
+def margin_set(m: Margins, flags: dict[str, str] | None = None, *, interval: Interval | None = None,
+               robust: RobustMargins | None = None) -> rm.MarginSet:
+    """A :class:`~pipeline.results.model.MarginSet` from computed margins (per-margin ``flags``, interval, disk)."""
     z = m.zone
     return rm.MarginSet(
         gm_db=m.gm_db, wpc_hz=m.wpc_hz, gm_lower_db=m.gm_lower_db, wpc_lower_hz=m.wpc_lower_hz, pm_deg=m.pm_deg,
@@ -33,7 +59,8 @@ def margin_set(m: Margins, flags: dict[str, str] | None = None) -> rm.MarginSet:
                    for c in m.crossings],
         zone=None if z is None else rm.ZoneCheck(passed=z.passed, min_metric=z.min_metric, f_hz=z.f_hz,
                                                  gain_db=z.gain_db, phase_deg=z.phase_deg),
-        closed_loop_stable=m.closed_loop_stable, **(flags or {}))
+        closed_loop_stable=m.closed_loop_stable, interval=interval_record(interval), robust=robust_record(robust),
+        **(flags or {}))
 
 
 def issues(items) -> list[rm.Issue]:
@@ -59,7 +86,8 @@ def estimate(source: str, r: MethodResult, *, fit_plant: tuple[np.ndarray, np.nd
     flags, extra = qualifiers
     all_issues = ordered(list(r.issues) + list(extra))
     return rm.Estimate(source=source, method=r.method, status=status_text(all_issues), issues=issues(all_issues),
-                       usable=usable(all_issues), margins=margin_set(r.margins, flags),
+                       usable=usable(all_issues),
+                       margins=margin_set(r.margins, flags, interval=r.interval, robust=r.robust),
                        beta=rm.FreqResponse.of(r.f_hz, r.beta), fit=fit)
 
 
@@ -86,10 +114,12 @@ def signals(w: dict[str, np.ndarray]) -> rm.Signals:
     return rm.Signals(**{k: np.asarray(v) for k, v in w.items()})
 
 
-def linear(params: dict[str, float], m: Margins, *, f_hz=None, beta=None, H_q=None, H_nz=None) -> rm.LinearModel:
-    """The design-table model at the segment's condition: parameters, margins, responses."""
+def linear(params: dict[str, float], m: Margins, *, f_hz=None, beta=None, H_q=None, H_nz=None,
+           robust: RobustMargins | None = None) -> rm.LinearModel:
+    """The design-table model at the segment's condition: parameters, margins (disk and delay too), responses."""
     fr = (lambda z: None if z is None else rm.FreqResponse.of(f_hz, z))
-    return rm.LinearModel(params=params, margins=margin_set(m), beta=fr(beta), H_q=fr(H_q), H_nz=fr(H_nz))
+    return rm.LinearModel(params=params, margins=margin_set(m, robust=robust), beta=fr(beta), H_q=fr(H_q),
+                          H_nz=fr(H_nz))
 
 
 def segment_info(seg: Segment) -> SegmentInfo:
@@ -123,8 +153,12 @@ def with_verdicts(res: rm.SegmentResult, requirement: RequirementConfig) -> rm.S
     ests = []
     for e in res.estimates:
         m = e.margins
+        iv = m.interval
+        ends = None if iv is None else {"gm_db": (iv.gm_db_lo, iv.gm_db_hi),
+                                        "gm_lower_db": (iv.gm_lower_db_lo, iv.gm_lower_db_hi),
+                                        "pm_deg": (iv.pm_deg_lo, iv.pm_deg_hi), "level": iv.level}
         v, why = verdict(usable=e.usable, status=e.status, gm_db=m.gm_db, gm_lower_db=m.gm_lower_db,
-                         pm_deg=m.pm_deg, zone_passed=None if m.zone is None else m.zone.passed,
+                         pm_deg=m.pm_deg, interval=ends, zone_passed=None if m.zone is None else m.zone.passed,
                          zone_metric=None if m.zone is None else m.zone.min_metric,
                          zone_f_hz=None if m.zone is None else m.zone.f_hz, requirement=requirement)
         ests.append(e.model_copy(update={"verdict": v, "verdict_reason": why}))

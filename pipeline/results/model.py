@@ -36,7 +36,7 @@ from pydantic import Field
 
 from ..settings import Settings
 from .quality import Excitation, IdealFit, Quality, ScoreTerms, SegmentInfo
-from .types import (Bools, Crossing, Floats, FreqResponse, Issue, MarginInterval, MarginSet, Num, Record,
+from .types import (Bools, Crossing, Floats, FreqResponse, Issue, MarginInterval, MarginSet, Num, Record, RobustSet,
                     ZoneCheck)
 
 #: Version of the results schema written by this software.
@@ -97,9 +97,10 @@ class Estimate(Record):
     beta: FreqResponse | None = None
     """The broken-loop response the margins come from (measured bins or the fitted model)."""
     fit: Fit | None = None
-    """Method III's fit (None for the other methods or when it did not run)."""
-    verdict: Literal["cleared", "not cleared"] = "not cleared"
-    """Against the requirement (``[requirement]`` and the exclusion zone): ``cleared`` or ``not cleared``."""
+    """Method III's or IV's fit (None for the other methods or when it did not run)."""
+    verdict: Literal["cleared", "not cleared", "inconclusive"] = "not cleared"
+    """Against the requirement (``[requirement]`` and the exclusion zone): ``cleared``, ``not cleared``, or
+    ``inconclusive`` when a margin's confidence interval straddles its requirement."""
     verdict_reason: str = ""
     """Why, in words (e.g. ``lower gain margin -3.40 dB, the requirement is ≤ -6.00 dB``)."""
 
@@ -191,8 +192,8 @@ class SegmentResult(Record):
     """The windows and spectra of each source analysed."""
     estimates: list[Estimate]
     """Every method on every source: the rows of ``margins.csv``."""
-    verdict: Literal["cleared", "not cleared"] = "not cleared"
-    """The test point's verdict: that of its headline method (III) on flight data."""
+    verdict: Literal["cleared", "not cleared", "inconclusive"] = "not cleared"
+    """The test point's verdict: that of its headline method (IV) on flight data."""
     verdict_reason: str = ""
     """Why, in words."""
 
@@ -281,7 +282,7 @@ class FlightResults(Record):
     """Estimates fused across segments (empty until an estimator gives them)."""
 
 
-__all__ = ["SCHEMA_VERSION", "Record", "FreqResponse", "Crossing", "ZoneCheck", "MarginInterval", "MarginSet",
+__all__ = ["SCHEMA_VERSION", "Record", "FreqResponse", "Crossing", "ZoneCheck", "MarginInterval", "RobustSet", "MarginSet",
            "Issue", "Fit", "Estimate", "Spectra", "Signals", "SourceData", "LinearModel", "SegmentInfo", "IdealFit",
            "Excitation", "ScoreTerms", "Quality", "SegmentResult", "RankEntry", "FusedEstimate", "FileRef",
            "Provenance", "FlightResults", "Bools", "Floats", "Num"]

@@ -21,7 +21,25 @@ CSV_COLUMNS = [
     "linear_gm_lower_db", "linear_wpc_hz", "linear_wgc_hz", "n_gain_crossings", "n_phase_crossings",
     "zone_pass", "zone_min_metric", "on_bound", "gm_flag", "gm_lower_flag", "pm_flag", "verdict", "verdict_reason",
     "settings_hash", "input_hash",
+    "ci_level", "gm_db_lo", "gm_db_hi", "gm_lower_db_lo", "gm_lower_db_hi", "pm_deg_lo", "pm_deg_hi",
+    "disk_alpha", "disk_gm_db", "disk_pm_deg", "delay_margin_ms",
+    "linear_disk_gm_db", "linear_disk_pm_deg", "linear_delay_margin_ms",
 ]
+
+#: the interval columns, in CSV order (empty / NaN for a method that gives no interval)
+INTERVAL_COLUMNS = ("gm_db_lo", "gm_db_hi", "gm_lower_db_lo", "gm_lower_db_hi", "pm_deg_lo", "pm_deg_hi")
+
+
+def _extras(e: Estimate, lin) -> dict:
+    """The interval and disk / delay columns of one estimate (and the linear model's disk / delay)."""
+    iv, rb, lr = e.margins.interval, e.margins.robust, lin.margins.robust
+    out = {"ci_level": None if iv is None else iv.level}
+    out.update({k: None if iv is None else getattr(iv, k) for k in INTERVAL_COLUMNS})
+    out.update({k: None if rb is None else getattr(rb, k)
+                for k in ("disk_alpha", "disk_gm_db", "disk_pm_deg", "delay_margin_ms")})
+    out.update({f"linear_{k}": None if lr is None else getattr(lr, k)
+                for k in ("disk_gm_db", "disk_pm_deg", "delay_margin_ms")})
+    return out
 
 
 def row(seg: SegmentResult, e: Estimate) -> dict:
@@ -51,7 +69,7 @@ def rows(results: FlightResults) -> list[dict]:
     from ..trace import input_hash, settings_hash
 
     trace = {"settings_hash": settings_hash(results.settings), "input_hash": input_hash(results)}
-    return [{**row(s, e), **trace} for s in results.segments for e in s.estimates]
+    return [{**row(s, e), **trace, **_extras(e, s.linear)} for s in results.segments for e in s.estimates]
 
 
 def csv_bytes(results: FlightResults) -> bytes:
@@ -66,4 +84,4 @@ def csv_bytes(results: FlightResults) -> bytes:
     return buf.getvalue().encode("utf-8")
 
 
-__all__ = ["CSV_COLUMNS", "row", "rows", "csv_bytes"]
+__all__ = ["CSV_COLUMNS", "INTERVAL_COLUMNS", "row", "rows", "csv_bytes"]

@@ -134,6 +134,25 @@ class MarginInterval(Record):
     """Upper end of the phase margin's interval, deg."""
 
 
+class RobustSet(Record):
+    """Modern margins beside the classical ones, of a model's exact loop (:mod:`pipeline.estimate.robust`)."""
+
+    disk_alpha: Num = None
+    """Symmetric disk margin alpha = 1 / max |S - 1/2| (Seiler, Packard & Gahinet 2020), no unit."""
+    disk_gm_db: Num = None
+    """Disk-based gain margin, dB (the gain may rise this far and fall as far, with phase variation at once)."""
+    disk_pm_deg: Num = None
+    """Disk-based phase margin 2 atan(alpha/2), deg."""
+    disk_f_hz: Num = None
+    """Frequency of the disk margin's worst case, Hz."""
+    delay_margin_ms: Num = None
+    """Smallest added time delay that destabilises the loop (min over gain crossovers of PM / omega), ms."""
+    delay_f_hz: Num = None
+    """Gain crossover that sets the delay margin, Hz."""
+    status: str = "ok"
+    """Why a modern margin is missing, in words (``ok``: none missing)."""
+
+
 class MarginSet(Record):
     """Stability margins of one broken loop (docs/conventions.md); ``None`` where a margin does not exist."""
 
@@ -163,6 +182,8 @@ class MarginSet(Record):
     """Qualification of ``pm_deg``; empty when clean."""
     interval: MarginInterval | None = None
     """Confidence intervals of the margins (None: the method gives none)."""
+    robust: RobustSet | None = None
+    """Disk and delay margins of a model's loop (None: a measured response, Methods I and II)."""
 
     @property
     def n_gain_crossings(self) -> int:
@@ -183,4 +204,4 @@ class Issue(Record):
 
 
 __all__ = ["Num", "Floats", "Bools", "Record", "FreqResponse", "Crossing", "ZoneCheck",
-           "MarginInterval", "MarginSet", "Issue"]
+           "MarginInterval", "RobustSet", "MarginSet", "Issue"]

@@ -14,7 +14,7 @@ import numpy as np
 from ..model.aircraft import ShortPeriod
 from ..model.loop import physical_derivatives
 
-__all__ = ["physical_derivatives", "short_period_from_derivatives", "flight_aircraft"]
+__all__ = ["physical_derivatives", "short_period_from_derivatives", "flight_aircraft", "offset_aircraft"]
 
 
 def short_period_from_derivatives(d: dict[str, float], K_nz: float) -> ShortPeriod:
@@ -80,4 +80,40 @@ def flight_aircraft(design_sp: ShortPeriod, rng: np.random.Generator, mismatch_p
         out = ShortPeriod.from_vector(sp.as_vector() + resid)
         if out.b < 0 and all(math.isfinite(v) for v in out.as_vector()):
             return out
+    return design_sp
+
+
+def offset_aircraft(design_sp: ShortPeriod, rng: np.random.Generator, *, min_pct: float, max_pct: float,
+                    bounds: tuple[np.ndarray, np.ndarray], accept=None) -> ShortPeriod:
+    """A far-from-table airframe: each parameter off the table by ``min_pct``-``max_pct`` %, random sign.
+
+    The airframe keeps the paper's structure (any parameter vector with ``M_a != 0`` has a
+    physical realisation, :func:`physical_derivatives`).  A draw is kept only when it lies
+    strictly inside ``bounds`` (Method III's XLB, XUB), stays unstable in the open loop
+    (``b < 0``) and passes ``accept`` (e.g. a stable closed loop); otherwise it is redrawn
+    (up to 200 times, then the design airframe is returned).
+
+    Parameters
+    ----------
+    design_sp : ShortPeriod
+        The design table's airframe at the test point.
+    rng : numpy.random.Generator
+        Draws 14 numbers per attempt (the magnitudes, then the signs).
+    min_pct, max_pct : float
+        Range of the relative offset of each parameter, %.
+    bounds : (ndarray, ndarray)
+        Method III's bounds about ``design_sp``.
+    accept : callable, optional
+        ``accept(sp) -> bool``, a further condition on the draw.
+    """
+    v0 = design_sp.as_vector()
+    lo, hi = bounds
+    for _ in range(200):
+        mag = rng.uniform(min_pct, max_pct, len(v0)) / 100.0
+        sign = np.where(rng.random(len(v0)) < 0.5, -1.0, 1.0)
+        v = v0 * (1.0 + sign * mag)
+        if np.all((v > lo) & (v < hi)) and v[3] < 0:
+            sp = ShortPeriod.from_vector(v)
+            if accept is None or accept(sp):
+                return sp
     return design_sp

@@ -25,6 +25,12 @@ class SimConfig:
     turbulence_length_m: float = 533.0
     #: 1-sigma error of each physical derivative of the "flight" aircraft vs the design table, %
     mismatch_pct: float = 3.0
+    #: with offset_max_pct > 0: instead of ``mismatch_pct``, each of the seven short-period parameters
+    #: of the "flight" aircraft is off its table value by a uniform draw in [offset_min_pct,
+    #: offset_max_pct] %, of random sign, inside Method III's bounds (a far-from-table airframe)
+    offset_min_pct: float = 0.0
+    #: upper end of the far-from-table offset, % (0: off, the default)
+    offset_max_pct: float = 0.0
     #: sub-steps per FCS frame for the continuous part and the gust hold
     substeps: int = 8
     #: pilot timing error, 1-sigma fraction of each pulse's nominal duration

@@ -14,7 +14,7 @@ import numpy as np
 from ..estimate.margins import loop_margins
 from ..model.aircraft import Aircraft, ShortPeriod
 from ..model.loop import broken_loop
-from .airframe import flight_aircraft
+from .airframe import flight_aircraft, offset_aircraft
 from .closed_loop import LoopState, simulate_chunk
 from .config import SimConfig
 from .pilot import Manoeuvre, pilot_3211, pilot_corrections, pilot_doublet, pilot_pulse, quiet_trim
@@ -194,7 +194,13 @@ def _fly_block(aircraft: Aircraft, seg: dict, *, rng: np.random.Generator, confi
     gd = bool(seg["gear_down"])
     mach, alt = float(seg["mach"]), float(seg["alt_ft"])
     design = aircraft.model_at(mach, alt, gd)
-    sp = flight_aircraft(design, rng, config.mismatch_pct)
+    if config.offset_max_pct > 0:
+        def stable(x: ShortPeriod) -> bool:
+            return broken_loop(aircraft, x, gd, mach=mach, alt_ft=alt).spectral_radius() < 1.0
+        sp = offset_aircraft(design, rng, min_pct=config.offset_min_pct, max_pct=config.offset_max_pct,
+                             bounds=aircraft.bounds.around(design), accept=stable)
+    else:
+        sp = flight_aircraft(design, rng, config.mismatch_pct)
     blk = _block_stick(rng, fs, float(seg["duration_s"]), config, k0=k0, first=first, last=last)
     res, state = simulate_chunk(aircraft, sp, gear_down=gd, stick=blk.stick, mach=mach, alt_ft=alt,
                                 config=config, rng=rng, loop_gain=None, turbulence=True, noise=True, state=state)

@@ -8,7 +8,7 @@ import pytest
 
 from pipeline.batch.overview import (FlightState, build_overview, campaign_verdict, dynamic_pressure_kpa,
                                      normalised_margin, Margins, report_link, segment_anchor)
-from pipeline.estimate.verdict import RequirementConfig
+from pipeline.estimate.verdict import HEADLINE_METHOD, RequirementConfig
 from pipeline.results.table import CSV_COLUMNS
 
 REQ = RequirementConfig()
@@ -27,15 +27,15 @@ def _row(flight, segment, source, method, *, gm="10.00", gml="-8.00", pm="60.00"
     return r
 
 
-def _segment(flight, segment, *, mach="0.546", alt="12000", gear="false", **flight_iii):
-    """The six rows of a segment; the flight-data Method III row takes ``flight_iii``; the others are noisy."""
+def _segment(flight, segment, *, mach="0.546", alt="12000", gear="false", **flight_head):
+    """The eight rows of a segment; the flight-data Method III and IV rows take ``flight_head``; I, II are noisy."""
     cond = dict(mach=mach, alt=alt, gear=gear)
     out = []
     for source in ("flight", "replay"):
-        for method in ("I", "II", "III"):
-            if (source, method) == ("flight", "III"):
-                out.append(_row(flight, segment, source, method, **cond, **flight_iii))
-            elif method == "III":  # the replay is cleared, whatever the flight data say
+        for method in ("I", "II", "III", "IV"):
+            if source == "flight" and method in ("III", "IV"):
+                out.append(_row(flight, segment, source, method, **cond, **flight_head))
+            elif method in ("III", "IV"):  # the replay is cleared, whatever the flight data say
                 out.append(_row(flight, segment, source, method, gm="9.88", gml="-9.52", pm="64.99", **cond))
             else:
                 out.append(_row(flight, segment, source, method, gm="2.71", gml="-2.05", pm="15.30",
@@ -93,10 +93,10 @@ def test_one_row_per_test_point_with_the_headline_verdict_and_link(campaign):
     assert [(p.flight, p.segment) for p in o.points] == [(6, "F6_seg1"), (6, "F6_seg2"), (7, "F7_seg1")]
     p = o.points[1]
     assert (p.mach, p.alt_ft, p.gear_down) == (0.521, 27000.0, False)
-    assert p.flight_iii == Margins(15.95, -3.90, 66.27, "ok")
-    assert (p.replay_iii.gm_db, p.replay_iii.gm_lower_db, p.replay_iii.pm_deg) == (9.88, -9.52, 64.99)
+    assert p.flight_head == Margins(15.95, -3.90, 66.27, "ok")
+    assert (p.replay_head.gm_db, p.replay_head.gm_lower_db, p.replay_head.pm_deg) == (9.88, -9.52, 64.99)
     assert (p.linear.gm_db, p.linear.gm_lower_db, p.linear.pm_deg) == (9.93, -9.54, 64.61)
-    # the flight-data Method III verdict decides, though the replay's is "cleared"
+    # the flight-data headline (Method IV) verdict decides, though the replay's is "cleared"
     assert (p.verdict, p.verdict_reason) == ("not cleared", WHY_LOW)
     assert p.link == "flight_006/report.html#seg-F6_seg2"
     assert o.points[2].gear_down is True and o.points[2].link == "flight_007/report.html#seg-F7_seg1"
@@ -112,15 +112,15 @@ def test_all_cleared(tmp_path):
     assert o.failures == [] and o.not_cleared == [] and o.new.forced == [8]
 
 
-def test_no_flight_iii_row_no_report_and_a_failed_flights_old_rows(tmp_path):
-    rows = [r for r in _segment(6, "F6_seg1") if not (r["source"] == "flight" and r["method"] == "III")]
+def test_no_flight_head_row_no_report_and_a_failed_flights_old_rows(tmp_path):
+    rows = [r for r in _segment(6, "F6_seg1") if not (r["source"] == "flight" and r["method"] == HEADLINE_METHOD)]
     _write(tmp_path, rows + _segment(9, "F9_seg1"))
     states = [_state(6, report=False), _state(9, "changed", "failed", stage="report", kind="report error",
                                               report=False, message="flight   9: FAILED at report: no Pango")]
     o = build_overview(tmp_path, states, requirement=REQ)
     p6, p9 = o.points
-    assert p6.flight_iii is None and p6.link is None and p6.normalised is None
-    assert (p6.verdict, p6.verdict_reason) == ("not cleared", "no Method III estimate on flight data")
+    assert p6.flight_head is None and p6.link is None and p6.normalised is None
+    assert (p6.verdict, p6.verdict_reason) == ("not cleared", f"no Method {HEADLINE_METHOD} estimate on flight data")
     assert p9.flight_failed and not p6.flight_failed
     assert o.headline == "NOT CLEARED: 1 flight failed (its test points unknown); 1 of 2 test points not cleared"
     assert o.failures[0].reason == "no Pango"

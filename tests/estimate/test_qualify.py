@@ -63,7 +63,7 @@ def test_extrapolated_margins_of_the_default_campaign_are_usable_and_flagged(cam
     e = o.results.segments[1].estimate("flight", "III")
     assert e.usable and e.margins.gm_lower_flag == r["gm_lower_flag"]
     for key, row in rows.items():  # only a fitted model extrapolates; the measured curves never do
-        if key[2] != "III":
+        if key[2] not in ("III", "IV"):
             assert row["gm_flag"] == row["gm_lower_flag"] == row["pm_flag"] == ""
 
 

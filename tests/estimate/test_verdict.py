@@ -2,7 +2,7 @@
 import csv
 from pathlib import Path
 
-from pipeline.estimate.verdict import RequirementConfig, verdict
+from pipeline.estimate.verdict import HEADLINE_METHOD, RequirementConfig, verdict
 from pipeline.run import run_flight
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -36,12 +36,12 @@ def test_each_requirement_in_words():
                    requirement=strict)[0] == "not cleared"
 
 
-def test_the_test_point_verdict_is_method_iii_on_flight_data(campaign_dir, tmp_path):
+def test_the_test_point_verdict_is_the_headline_method_on_flight_data(campaign_dir, tmp_path):
     o = run_flight(8, data_dir=campaign_dir, out_dir=tmp_path, aircraft_dir=ROOT / "configs" / "aircraft",
                    report=False)
     rows = list(csv.DictReader(open(tmp_path / "flight_008" / "margins.csv")))
     for s in o.results.segments:
-        head = s.estimate("flight", "III")
+        head = s.estimate("flight", HEADLINE_METHOD)
         assert (s.verdict, s.verdict_reason) == (head.verdict, head.verdict_reason)
     # the gain-scheduled design clears F8_seg2, where the fixed law's lower GM was about -3 dB
     r = next(r for r in rows if (r["segment"], r["source"], r["method"]) == ("F8_seg2", "flight", "III"))

@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from pipeline.batch.overview import build_overview
-from pipeline.estimate.verdict import RequirementConfig
+from pipeline.estimate.verdict import HEADLINE_METHOD, RequirementConfig
 from pipeline.report import figures
 from pipeline.report import pdf as report_pdf
 from pipeline.report.fig_nichols import MARK_F_HZ, frequency_points
@@ -35,17 +35,37 @@ def _text(h: str) -> str:
 
 
 def _tightened(results):
-    """``results`` under a requirement that the segment of the smallest phase margin misses by 0.01°:
-    its verdict re-made (pipeline.results.build.with_verdicts), the settings recording the requirement."""
-    pms = {s.segment.name: s.estimate("flight", "III").margins.pm_deg for s in results.segments}
-    worst = min(pms, key=pms.get)
-    req = results.settings.requirement.model_copy(update={"pm_deg_min": round(pms[worst] + 0.01, 2)})
+    """``results`` under a requirement that the segment of the smallest phase margin misses by 0.01° beyond the
+    upper end of its confidence interval (so: not cleared, not inconclusive): its verdict re-made
+    (pipeline.results.build.with_verdicts), the settings recording the requirement."""
+    heads = {s.segment.name: s.estimate("flight", HEADLINE_METHOD).margins for s in results.segments}
+    worst = min(heads, key=lambda k: heads[k].pm_deg)
+    m = heads[worst]
+    req = results.settings.requirement.model_copy(update={"pm_deg_min": round(m.interval.pm_deg_hi + 0.01, 2)})
     settings = results.settings.model_copy(update={"requirement": req})
     res = results.model_copy(update={"settings": settings,
                                      "segments": [with_verdicts(s, req) for s in results.segments]})
-    why = (f"phase margin {fmt.number(pms[worst], 'pm_deg')}°, "
+    why = (f"phase margin {fmt.number(m.pm_deg, 'pm_deg')}°, "
            f"the requirement is ≥ {fmt.number(req.pm_deg_min, 'pm_deg')}°")
     return res, worst, why
+
+
+def test_a_requirement_inside_the_interval_is_inconclusive_in_words(results8, aircraft8):
+    seg = results8.segments[0]
+    m = seg.estimate("flight", HEADLINE_METHOD).margins
+    req = results8.settings.requirement.model_copy(update={"pm_deg_min": round(m.pm_deg - 0.01, 2)})
+    s = with_verdicts(seg, req)
+    assert s.verdict == "inconclusive"
+    assert s.verdict_reason == (f"phase margin {fmt.number(m.pm_deg, 'pm_deg')}° (95 % interval "
+                                f"{fmt.number(m.interval.pm_deg_lo, 'pm_deg')} to "
+                                f"{fmt.number(m.interval.pm_deg_hi, 'pm_deg')}°) straddles the requirement ≥ "
+                                f"{fmt.number(req.pm_deg_min, 'pm_deg')}°")
+    res = results8.model_copy(update={"settings": results8.settings.model_copy(update={"requirement": req}),
+                                      "segments": [with_verdicts(x, req) for x in results8.segments]})
+    text = _text(render_html(res, aircraft=aircraft8, figures={}))
+    page1 = text[:text.index("Contents")]
+    assert "INCONCLUSIVE" in page1 or "NOT CLEARED" in page1
+    assert s.verdict_reason in page1
 
 
 def _small(results, **report):
@@ -77,9 +97,10 @@ def test_page1_html_names_the_segment_not_cleared_and_why(results8, aircraft8):
 
 def test_reasons_in_words_for_each_requirement(results8):
     seg = results8.segments[0]
-    e = seg.estimate("flight", "III")
-    m = e.margins
-    req = RequirementConfig(gm_db_min=m.gm_db + 1, gm_lower_db_max=m.gm_lower_db - 1, pm_deg_min=m.pm_deg + 1)
+    e = seg.estimate("flight", HEADLINE_METHOD)
+    m, ci = e.margins, e.margins.interval
+    # each requirement missed beyond the end of its interval: a miss, not an inconclusive
+    req = RequirementConfig(gm_db_min=ci.gm_db_hi + 1, gm_lower_db_max=ci.gm_lower_db_lo - 1, pm_deg_min=ci.pm_deg_hi + 1)
     why = verdict_reasons(with_verdicts(seg, req), req)
     assert why == [f"upper gain margin {fmt.number(m.gm_db, 'gm_db')} dB, the requirement is ≥ "
                    f"{fmt.number(req.gm_db_min, 'gm_db')} dB",
@@ -91,7 +112,7 @@ def test_reasons_in_words_for_each_requirement(results8):
     cleared = with_verdicts(seg, lax)
     assert m.zone.passed and cleared.verdict == "cleared" and verdict_reasons(cleared, lax) == []
     # page 1 says it in the very words of margins.csv's verdict_reason
-    assert "; ".join(why) == with_verdicts(seg, req).estimate("flight", "III").verdict_reason
+    assert "; ".join(why) == with_verdicts(seg, req).estimate("flight", HEADLINE_METHOD).verdict_reason
 
 
 def test_title_block_and_approval_block(results8, aircraft8):

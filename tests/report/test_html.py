@@ -124,7 +124,7 @@ def test_every_margins_csv_row_in_the_methods_tables(html_run, results8):
     """Each row of margins.csv is a row of its segment's methods table, numbers in CSV order."""
     text = _html_text(html_run["html"])
     assert [r for r in html_run["rows"]] and list(html_run["rows"][0]) == CSV_COLUMNS
-    assert len(html_run["rows"]) == len(rows(results8)) == 30
+    assert len(html_run["rows"]) == len(rows(results8)) == 5 * 2 * 4
     for r in html_run["rows"]:
         seq = f"{r['source']} {r['method']} " + " ".join(r[c] for c in METHOD_COLUMNS)
         assert seq in text, (r["segment"], r["source"], r["method"])

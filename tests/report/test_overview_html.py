@@ -10,6 +10,7 @@ from page_text import visible_parts
 
 from pipeline.batch.overview import FlightState, build_overview
 from pipeline.errors import ReportError
+from pipeline.estimate.verdict import HEADLINE_METHOD
 from pipeline.report import overview as report_overview
 from pipeline.report import pdf as report_pdf
 from pipeline.report.fig_campaign import fig_campaign_envelope, fig_margins_vs_condition
@@ -49,11 +50,11 @@ def _rows():
     out = []
     for (n, seg), (mach, alt, gear, fl, rp, lin, verdict, why) in POINTS.items():
         for source, (gm, gml, pm) in (("flight", fl), ("replay", rp)):
-            for method in ("I", "II", "III"):
+            for method in ("I", "II", "III", "IV"):
                 r = dict.fromkeys(["flight"] + CSV_COLUMNS, "")
                 r.update(flight=str(n), segment=seg, mach=mach, alt_ft=alt, gear_down=gear, source=source,
                          method=method, linear_gm_db=lin[0], linear_gm_lower_db=lin[1], linear_pm_deg=lin[2])
-                if method == "III":
+                if method in ("III", "IV"):
                     r.update(gm_db=gm, gm_lower_db=gml, pm_deg=pm, status="ok",
                              verdict=verdict if source == "flight" else "cleared", verdict_reason=why)
                 else:
@@ -122,8 +123,8 @@ def test_failed_flight_in_words_escaped(page):
 
 def test_every_test_point_with_the_numbers_of_campaign_csv(page, campaign):
     text = _text(page)
-    head = [r for r in campaign["rows"] if r["source"] == "flight" and r["method"] == "III"]
-    replay = {r["segment"]: r for r in campaign["rows"] if r["source"] == "replay" and r["method"] == "III"}
+    head = [r for r in campaign["rows"] if r["source"] == "flight" and r["method"] == HEADLINE_METHOD]
+    replay = {r["segment"]: r for r in campaign["rows"] if r["source"] == "replay" and r["method"] == HEADLINE_METHOD}
     assert len(head) == len(campaign["overview"].points) == 3
     for r in head:
         rp = replay[r["segment"]]
@@ -143,8 +144,8 @@ def test_figures_reproducible_and_drawn_without_points():
     from pipeline.batch.overview import Margins, PointRow
 
     pts = [PointRow(flight=1, segment=f"F1_seg{i}", mach=0.3 + 0.1 * i, alt_ft=5000.0 * i, q_kpa=5.0 + i,
-                    gear_down=i == 0, flight_iii=Margins(8.0 + i, -7.0 - i, 50.0 + i) if i != 2 else None,
-                    replay_iii=None, linear=Margins(8.5 + i, -7.5, 52.0), verdict="cleared" if i % 2 else
+                    gear_down=i == 0, flight_head=Margins(8.0 + i, -7.0 - i, 50.0 + i) if i != 2 else None,
+                    replay_head=None, linear=Margins(8.5 + i, -7.5, 52.0), verdict="cleared" if i % 2 else
                     "not cleared", verdict_reason="", normalised=None if i == 2 else 1.0 + 0.1 * i, link=None)
            for i in range(4)]
     a = png_bytes(fig_campaign_envelope(pts), 50)

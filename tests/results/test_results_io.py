@@ -85,7 +85,7 @@ def test_margins_csv_rows_follow_the_model(flight10):
     rows = list(csv.DictReader(io.StringIO((d / "margins.csv").read_text())))
     assert list(rows[0]) == CSV_COLUMNS
     ests = [(s, e) for s in o.results.segments for e in s.estimates]
-    assert len(rows) == len(ests) == 6
+    assert len(rows) == len(ests) == 8
     for r, (s, e) in zip(rows, ests):
         assert (r["segment"], r["source"], r["method"], r["status"]) == (s.segment.name, e.source, e.method, e.status)
         gm = e.margins.gm_db

@@ -1,0 +1,114 @@
+"""Test cases for the estimator benchmarks: simulated segments with their truth.
+
+One *case* is one labelled 3-2-1-1 of a simulated campaign: the flight and
+replay windows (as the pipeline sees them), the segment's flight condition and
+the truth sidecar's entry (the flown airframe's parameters and exact
+sampled-data margins, the design table's).  The estimators under test see only
+what :func:`pipeline.analyse.analyse_segment` sees; the truth is used to score
+them, never passed in.
+
+Worlds (``world``):
+
+* ``default``: the simulator's defaults (each physical derivative off its table
+  value by 3 % rms);
+* ``far``: every short-period parameter off its table value by 10-15 % (random
+  sign), inside Method III's bounds, where an estimator that trusts the table is
+  wrong (``SimConfig.offset_min_pct`` / ``offset_max_pct``);
+* ``alt``: a second aircraft configuration the estimators were not tuned on
+  (``benchmarks/aircraft/alt-60hz.toml``: 60 Hz, 21 ms of delay, another
+  controller), flown with the default mismatch.
+"""
+from __future__ import annotations
+
+import json
+import tempfile
+from dataclasses import dataclass, replace
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+AIRCRAFT_DIRS = {"default": ROOT / "configs" / "aircraft", "far": ROOT / "configs" / "aircraft",
+                 "alt": ROOT / "benchmarks" / "aircraft"}
+CAMPAIGNS = {"default": ROOT / "configs" / "campaign" / "default.toml",
+             "far": ROOT / "configs" / "campaign" / "default.toml",
+             "alt": ROOT / "benchmarks" / "aircraft" / "alt-campaign.toml"}
+WORLDS = tuple(CAMPAIGNS)
+
+
+@dataclass
+class Case:
+    """One simulated segment: what the estimators see and the truth that scores them."""
+
+    world: str
+    seed: int
+    name: str
+    flight: int
+    mach: float
+    alt_ft: float
+    gear_down: bool
+    aircraft_dir: Path
+    aircraft_name: str
+    fs: float
+    input_start_s: float
+    windows: dict  #: {"flight": {p1, p2, q, nz}, "replay": {...}}
+    truth: dict  #: the truth sidecar's segment entry
+    stick_trim: float = 0.0
+
+
+def sim_config(world: str):
+    """The simulator settings of ``world``."""
+    from pipeline.sim import SimConfig
+
+    if world == "far":
+        return SimConfig(offset_min_pct=10.0, offset_max_pct=15.0)
+    return SimConfig()
+
+
+def collect(world: str, seed: int) -> list[Case]:
+    """Every labelled segment of ``world``'s campaign simulated with ``seed``."""
+    from pipeline.analyse import _replay, window
+    from pipeline.io.flightlog import read_flight
+    from pipeline.estimate.segments import find_segments
+    from pipeline.settings import Settings
+    from pipeline.sim import write_campaign
+    from pipeline.sim.campaign import load_campaign
+    from pipeline.threads import single_blas_thread
+
+    settings = Settings()
+    camp = load_campaign(CAMPAIGNS[world])
+    flights = sorted({int(s["flight"]) for s in camp["segment"]})
+    out: list[Case] = []
+    with tempfile.TemporaryDirectory() as d, single_blas_thread():
+        d = Path(d)
+        write_campaign(d, seed=seed, campaign=camp, aircraft_dir=AIRCRAFT_DIRS[world], config=sim_config(world))
+        for n in flights:
+            truth = json.loads((d / f"flight_{n:03d}.truth.json").read_text())["segments"]
+            fl = read_flight(d / f"flight_{n:03d}.parquet", aircraft_dir=AIRCRAFT_DIRS[world], extra_columns=False)
+            ac = fl.aircraft_def
+            for seg in find_segments(fl, config=settings.segments):
+                # matched by time, not by name: a spurious detection would shift every later name
+                t = next((t for t in truth if abs(t["start_s"] - seg.start_s) < 2.0), None)
+                if t is None or not seg.ok:
+                    continue
+                w = window(fl, seg)
+                rp = _replay(fl, ac, seg, ac.model_at(seg.mach, seg.alt_ft, seg.gear_down), w, settings)
+                out.append(Case(world, seed, seg.name, n, seg.mach, seg.alt_ft, seg.gear_down,
+                                AIRCRAFT_DIRS[world], ac.name, fl.sample_rate_hz, seg.start_s - seg.win_start_s,
+                                {"flight": {k: w[k] for k in ("p1", "p2", "q", "nz")}, "replay": rp},
+                                t, seg.stick_trim))
+    return out
+
+
+def reference(case: Case, source: str) -> dict:
+    """The margins an estimate of ``source`` is scored against.
+
+    Flight data: the flown airframe's exact margins; the replay: the design model's
+    (the replay *is* the design model driven by the recorded stick).
+    """
+    return case.truth["true_margins"] if source == "flight" else case.truth["linear_margins"]
+
+
+def with_world(case: Case, world: str) -> Case:
+    return replace(case, world=world)
+
+
+__all__ = ["Case", "WORLDS", "collect", "reference", "sim_config"]

@@ -1,0 +1,261 @@
+"""Estimators: Method III against Method IV, their 95 % intervals, and fused estimates.
+
+Monte Carlo over noise seeds x three worlds (:mod:`benchmarks.cases`): the
+default campaign, the same test points flown by far-from-table airframes
+(every short-period parameter 10-15 % off its table value), and a second
+aircraft configuration (60 Hz, another delay and controller) the estimators
+were not tuned on.  Each labelled segment is estimated from the flight data
+(scored against the flown airframe's exact sampled-data margins) and from the
+replay (scored against the design model's, which the replay flies).  Only the
+pipeline's own inputs reach the estimators; the truth scores them.
+
+Statistics per world x source x method, over the segments where both III and
+IV give a usable margin (a paired comparison): bias, rms and max of the error,
+the empirical coverage of the 95 % intervals, their median half-width; the
+linear model's (design table's) error against the same truth beside them.
+
+The fusion experiment flies one airframe per trial (far from its table, at the
+F6_seg1 condition) through 8 independent piloted 3-2-1-1s, estimates each with
+Method IV and fuses n = 1, 2, 4, 8 of them by inverse variance
+(:func:`pipeline.batch.fusion.inverse_variance`): the fused error and the
+reported half-width must fall as n grows.
+
+The Done-when criteria of the estimator issue are checked at the end (PASS /
+FAIL per criterion); the tables go to ``benchmarks/results/estimators.md``.
+"""
+from __future__ import annotations
+
+import math
+import pickle
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+from .cases import WORLDS, collect, reference
+
+MARGINS = (("gm_db", "dB"), ("gm_lower_db", "dB"), ("pm_deg", "deg"))
+SOURCES = ("flight", "replay")
+
+
+def _estimate(case, source: str) -> dict:
+    """Methods III and IV on one case's ``source``: margins, intervals, usability, linear-model margins."""
+    from pipeline.estimate.method_iv import method_iv
+    from pipeline.estimate.methods import SegmentSignals, method_iii, segment_spectra
+    from pipeline.io.aircraft_file import load_aircraft
+    from pipeline.settings import Settings
+
+    s = Settings()
+    ac = load_aircraft(case.aircraft_name, case.aircraft_dir)
+    x0 = ac.model_at(case.mach, case.alt_ft, case.gear_down)
+    w = case.windows[source]
+    sig = SegmentSignals.from_window(fs=case.fs, p1=w["p1"], p2=w["p2"], q=w["q"], nz=w["nz"],
+                                     input_start_s=case.input_start_s, config=s.methods.spectrum)
+    sp = segment_spectra(sig, s.methods)
+    cond = dict(x0=x0, gear_down=case.gear_down, mach=case.mach, alt_ft=case.alt_ft, config=s.methods)
+    ref = reference(case, source)
+    row = {"world": case.world, "seed": case.seed, "segment": case.name, "source": source}
+    for k, _ in MARGINS:
+        row[f"true_{k}"] = _num(ref.get(k))
+        row[f"linear_{k}"] = _num(case.truth["linear_margins"].get(k))
+    for r in (method_iii(sp, ac, **cond), method_iv(sp, ac, **cond)):
+        row[f"{r.method}_usable"] = r.usable
+        for k, _ in MARGINS:
+            row[f"{r.method}_{k}"] = _num(getattr(r.margins, k))
+            lo, hi = getattr(r.interval, k) if r.interval is not None else (math.nan, math.nan)
+            row[f"{r.method}_{k}_lo"], row[f"{r.method}_{k}_hi"] = _num(lo), _num(hi)
+    return row
+
+
+def _num(v) -> float:
+    return math.nan if v is None else float(v)
+
+
+def _world_seed(args) -> list[dict]:
+    world, seed, cache = args
+    from pipeline.threads import single_blas_thread
+
+    path = Path(cache) / f"{world}_{seed}.pkl" if cache else None
+    if path is not None and path.exists():
+        cases = pickle.loads(path.read_bytes())
+    else:
+        cases = collect(world, seed)
+        if path is not None:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            path.write_bytes(pickle.dumps(cases))
+    with single_blas_thread():
+        return [_estimate(c, src) for c in cases for src in SOURCES]
+
+
+def _stats(rows: list[dict], method: str, k: str) -> dict:
+    """Paired statistics of ``method``'s margin ``k`` over rows where III and IV are both usable with a truth."""
+    use = [r for r in rows if r["III_usable"] and r["IV_usable"] and all(
+        math.isfinite(r[f"{m}_{k}"]) for m in ("III", "IV")) and math.isfinite(r[f"true_{k}"])]
+    if not use:
+        return {"n": 0}
+    e = np.array([r[f"{method}_{k}"] - r[f"true_{k}"] for r in use])
+    lo = np.array([r[f"{method}_{k}_lo"] for r in use])
+    hi = np.array([r[f"{method}_{k}_hi"] for r in use])
+    t = np.array([r[f"true_{k}"] for r in use])
+    have = np.isfinite(lo) & np.isfinite(hi)
+    lin = np.array([r[f"linear_{k}"] - r[f"true_{k}"] for r in use])
+    return {"n": len(use), "bias": float(e.mean()), "rms": float(np.sqrt(np.mean(e ** 2))),
+            "max": float(np.max(np.abs(e))),
+            "coverage": float(np.mean((lo[have] <= t[have]) & (t[have] <= hi[have]))) if have.any() else math.nan,
+            "with_ci": float(have.mean()), "hw": float(np.median(0.5 * (hi[have] - lo[have]))) if have.any() else math.nan,
+            "linear_rms": float(np.sqrt(np.nanmean(lin ** 2)))}
+
+
+def _fusion_trial(args) -> list[dict]:
+    """One airframe, eight 3-2-1-1s, Method IV on each: (n, fused error, fused sd) for n = 1, 2, 4, 8."""
+    trial, cache = args
+    from pipeline.batch.fusion import inverse_variance
+    from pipeline.estimate.margins import loop_margins
+    from pipeline.estimate.method_iv import method_iv
+    from pipeline.estimate.methods import SegmentSignals, segment_spectra
+    from pipeline.io.aircraft_file import load_aircraft
+    from pipeline.model.loop import broken_loop
+    from pipeline.settings import Settings
+    from pipeline.sim import SimConfig
+    from pipeline.sim.airframe import offset_aircraft
+    from pipeline.sim.closed_loop import simulate_chunk
+    from pipeline.sim.pilot import pilot_3211, quiet_trim
+    from pipeline.threads import single_blas_thread
+
+    from .cases import AIRCRAFT_DIRS
+
+    s, cfg = Settings(), SimConfig()
+    ac = load_aircraft("lca-like", AIRCRAFT_DIRS["default"])
+    mach, alt, gd = 0.546, 12000.0, False
+    fs = ac.sample_rate_hz
+    rng = np.random.default_rng(1000 + trial)
+    design = ac.model_at(mach, alt, gd)
+    sp = offset_aircraft(design, rng, min_pct=10.0, max_pct=15.0, bounds=ac.bounds.around(design),
+                         accept=lambda x: broken_loop(ac, x, gd, mach=mach, alt_ft=alt).spectral_radius() < 1.0)
+    truth = loop_margins(broken_loop(ac, sp, gd, mach=mach, alt_ft=alt), zone=s.methods.zone)
+    est = []
+    with single_blas_thread():
+        for _ in range(8):
+            man = pilot_3211(rng, fs=fs, pulse_s=float(rng.uniform(0.9, 1.1)), amplitude=1.0, config=cfg,
+                             lead_s=3.0, tail_s=14.0)
+            stick = np.concatenate([quiet_trim(rng, fs=fs, duration_s=10.0, rms=cfg.quiet_stick_rms), man.stick])
+            out, _ = simulate_chunk(ac, sp, gear_down=gd, stick=stick, mach=mach, alt_ft=alt, config=cfg, rng=rng,
+                                    loop_gain=None, turbulence=True, noise=True, state=None)
+            k = int(round(10.0 * fs))  # the analysis window: from 3 s before the input to the end
+            sig = SegmentSignals.from_window(fs=fs, p1=out["p1_deg"][k:], p2=out["p2_deg"][k:], q=out["q_dps"][k:],
+                                             nz=out["nz_g"][k:], input_start_s=man.start_s,
+                                             config=s.methods.spectrum)
+            r = method_iv(segment_spectra(sig, s.methods), ac, x0=design, gear_down=gd, mach=mach, alt_ft=alt,
+                          config=s.methods)
+            if r.usable:
+                est.append(r)
+    rows = []
+    for n in (1, 2, 4, 8):
+        if len(est) < n:
+            continue
+        for k, _ in MARGINS[::2]:  # upper gain margin and phase margin
+            i = {"gm_db": 0, "pm_deg": 2}[k]
+            vals = [getattr(r.margins, k) for r in est[:n]]
+            sds = [r.interval.sd[i] for r in est[:n]]
+            t = getattr(truth, k)
+            if not all(map(math.isfinite, vals + sds + [t])):
+                continue
+            m, sd, _ = inverse_variance(vals, sds)
+            rows.append({"trial": trial, "n": n, "margin": k, "err": m - t, "sd": sd})
+    return rows
+
+
+def _fmt(v: float, d: int = 2) -> str:
+    return "—" if v is None or not math.isfinite(v) else f"{v:.{d}f}"
+
+
+def _table(rows: list[dict]) -> tuple[list[str], dict]:
+    lines = ["| world | source | margin | n | III bias | III rms | III max | IV bias | IV rms | IV max | IV/III rms "
+             "| III cover | IV cover | III hw | IV hw | table rms |",
+             "|" + "---|" * 16]
+    stats = {}
+    for world in WORLDS:
+        for src in SOURCES:
+            sub = [r for r in rows if r["world"] == world and r["source"] == src]
+            for k, unit in MARGINS:
+                a, b = _stats(sub, "III", k), _stats(sub, "IV", k)
+                stats[world, src, k] = (a, b)
+                if not a["n"]:
+                    continue
+                ratio = b["rms"] / a["rms"] if a["rms"] > 0 else math.nan
+                lines.append(f"| {world} | {src} | {k} ({unit}) | {a['n']} | {_fmt(a['bias'])} | {_fmt(a['rms'])} | "
+                             f"{_fmt(a['max'])} | {_fmt(b['bias'])} | {_fmt(b['rms'])} | {_fmt(b['max'])} | "
+                             f"{_fmt(ratio)} | {_fmt(a['coverage'])} | {_fmt(b['coverage'])} | {_fmt(a['hw'])} | "
+                             f"{_fmt(b['hw'])} | {_fmt(a['linear_rms'])} |")
+    return lines, stats
+
+
+def _criteria(stats: dict) -> list[str]:
+    """The estimator issue's Done-when criteria, one PASS/FAIL line each."""
+    out = []
+
+    def check(ok: bool, what: str) -> None:
+        out.append(f"- {'PASS' if ok else 'FAIL'}: {what}")
+
+    for world in ("default", "alt"):
+        for src in SOURCES:
+            for k, unit, mx, hw in (("gm_db", "dB", 0.8, 1.5), ("pm_deg", "deg", 2.0, 3.0)):
+                a, b = stats.get((world, src, k), ({"n": 0}, {"n": 0}))
+                if not a["n"]:
+                    check(False, f"{world} {src} {k}: no paired estimates")
+                    continue
+                check(b["rms"] <= 0.75 * a["rms"], f"{world} {src} {k}: IV rms {b['rms']:.3f} ≤ 0.75 × III "
+                      f"{a['rms']:.3f} = {0.75 * a['rms']:.3f} {unit}")
+                check(b["max"] <= mx, f"{world} {src} {k}: IV max {b['max']:.2f} ≤ {mx} {unit}")
+                check(0.90 <= b["coverage"] <= 0.99, f"{world} {src} {k}: IV 95 % coverage {b['coverage']:.3f} in 0.90–0.99")
+                check(b["hw"] <= hw, f"{world} {src} {k}: IV median half-width {b['hw']:.2f} ≤ {hw} {unit}")
+    for src in SOURCES:
+        for k, unit in MARGINS:
+            a, b = stats.get(("far", src, k), ({"n": 0}, {"n": 0}))
+            if a["n"]:
+                check(b["rms"] <= a["rms"], f"far {src} {k}: IV rms {b['rms']:.3f} ≤ III {a['rms']:.3f} {unit}")
+    return out
+
+
+def _fusion_table(rows: list[dict]) -> list[str]:
+    lines = ["| margin | manoeuvres fused | trials | rms error | median reported sd | coverage (±1.96 sd) |",
+             "|---|---|---|---|---|---|"]
+    for k, _ in MARGINS[::2]:
+        for n in (1, 2, 4, 8):
+            sub = [r for r in rows if r["margin"] == k and r["n"] == n]
+            if not sub:
+                continue
+            e = np.array([r["err"] for r in sub])
+            sd = np.array([r["sd"] for r in sub])
+            lines.append(f"| {k} | {n} | {len(sub)} | {np.sqrt(np.mean(e ** 2)):.3f} | {np.median(sd):.3f} | "
+                         f"{np.mean(np.abs(e) <= 1.96 * sd):.2f} |")
+    return lines
+
+
+def run_estimators(results: Path, *, seeds: int = 20, workers: int = 2, trials: int = 20,
+                   cache: str | None = None) -> str:
+    """Run the Monte Carlo, write ``estimators.md`` and ``estimators.csv`` under ``results``; return the text."""
+    import csv
+
+    jobs = [(w, s, cache) for w in WORLDS for s in range(seeds)]
+    with ProcessPoolExecutor(max_workers=workers) as ex:
+        rows = [r for part in ex.map(_world_seed, jobs) for r in part]
+        fusion = [r for part in ex.map(_fusion_trial, [(t, cache) for t in range(trials)]) for r in part]
+    lines, stats = _table(rows)
+    text = "\n".join([
+        f"# Estimators: Method III vs Method IV ({seeds} seeds x {len(WORLDS)} worlds, flight and replay)", "",
+        "Errors against the exact sampled-data margins of the flown airframe (flight) or of the design model "
+        "(replay), over segments where both methods are usable. cover: fraction of true margins inside the 95 % "
+        "interval; hw: median half-width; table rms: the design table's own error.", "",
+        *lines, "", "## Fusion (Method IV, one far-from-table airframe per trial, F6_seg1 condition)", "",
+        *_fusion_table(fusion), "", "## Done-when criteria", "", *_criteria(stats), ""])
+    results.mkdir(parents=True, exist_ok=True)
+    (results / "estimators.md").write_text(text)
+    with open(results / "estimators.csv", "w", newline="") as fh:
+        wr = csv.DictWriter(fh, fieldnames=list(rows[0]))
+        wr.writeheader()
+        wr.writerows(rows)
+    return text
+
+
+__all__ = ["run_estimators"]

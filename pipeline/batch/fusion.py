@@ -1,0 +1,396 @@
+"""Fusion: one estimate, with its interval, from several manoeuvres flown at the same flight condition.
+
+The inputs are the estimates of one method on one source (:class:`~pipeline.batch.fusion_config.FusionConfig`
+``method`` / ``source``, Method IV on the flight data by default), each with its confidence interval
+(``gm_db_lo`` … ``pm_deg_hi`` at level ``ci_level``), from one flight or across flights
+(:func:`estimates_from_rows` reads them from ``campaign.csv``-style rows).
+
+**Same condition** (:func:`group`): the usable manoeuvres are sorted by (gear, Mach, altitude,
+flight, segment); the first one not yet placed opens a group, which takes every unplaced manoeuvre
+with the same gear whose Mach is within ``mach_tol`` and altitude within ``alt_tol_ft`` of that
+first one (bounds inclusive).  Repeat until all are placed.  The first is the group's lowest Mach,
+so a group spans at most ``mach_tol`` in Mach and ``2 × alt_tol_ft`` in altitude; the result does
+not depend on the order of the input.
+
+**Fusion** of each margin (:func:`inverse_variance`): each member's interval gives its standard
+deviation σᵢ = (hiᵢ − loᵢ) / (2 z), z the normal quantile of its level (1.96 at 95 %); the fused
+value is the inverse-variance weighted mean, its σ = 1 / √Σ σᵢ⁻².  With two members or more the
+spread is checked against the intervals: χ² = Σ (xᵢ − x̄)² / σᵢ² on n − 1 degrees of freedom, and
+when the Birge ratio √(χ²/(n−1)) exceeds 1 the fused σ is multiplied by it, and the note says so.
+The fused interval is x̄ ± z σ at the members' level (the highest, should they differ).  The
+widening makes the interval conservative: for consistent members it covers the truth about 96 %
+of the time at the 95 % level (n = 2 … 8), rather than 95 %.
+
+A margin missing in some members is fused from the others; a member with the margin but no
+interval (or no level) is skipped for that margin; the note says how many of each.  A margin no
+member gives an interval for is not fused (``None``): no number is made up.
+
+**As rows** (:func:`fused_rows`): ``flight`` and ``segment`` join the members' with ``+``
+(``6+8``, ``F6_seg1+F8_seg3``), ``method`` is the method with ``-fused`` (``IV-fused``).
+``status`` keeps the fixed vocabulary of :mod:`pipeline.estimate.status`: only usable members are
+fused, so it is ``ok``, or the qualifiers (``on bound``, ``extrapolated``) of the members, with
+the members named as the details.  The note (widening, skipped members) is not a status word and
+goes in ``verdict_reason``; ``verdict`` is left empty (a fused point has no verdict yet).
+"""
+from __future__ import annotations
+
+import math
+import re
+from dataclasses import dataclass
+from statistics import NormalDist
+from typing import Callable, Iterable, Mapping, Sequence
+
+from ..estimate.status import Status
+from ..results.table import CSV_COLUMNS
+from .fusion_config import FusionConfig
+
+#: the margins fused, each with ``_lo`` / ``_hi`` interval columns
+MARGINS = ("gm_db", "gm_lower_db", "pm_deg")
+#: the interval columns of an estimate and their level
+CI_COLUMNS = ["gm_db_lo", "gm_db_hi", "gm_lower_db_lo", "gm_lower_db_hi", "pm_deg_lo", "pm_deg_hi", "ci_level"]
+#: the columns of a fused row: campaign.csv's, then the interval columns margins.csv does not (yet) have
+FUSED_COLUMNS = ["flight"] + CSV_COLUMNS + [c for c in CI_COLUMNS if c not in CSV_COLUMNS]
+_VALUES = tuple(m + s for m in MARGINS for s in ("", "_lo", "_hi"))
+_BOOL = {"true": True, "false": False}
+_SLACK = 1e-9  # relative slack of a tolerance comparison (decimal round-off of the CSV's numbers)
+
+
+@dataclass(frozen=True)
+class ManoeuvreEstimate:
+    """One manoeuvre's estimate (one row of ``campaign.csv``): its flight condition, margins and intervals."""
+
+    flight: int  #: flight number
+    segment: str  #: segment name, ``F<flight>_seg<n>``
+    mach: float  #: mean Mach over the analysis window, –
+    alt_ft: float  #: mean pressure altitude over the analysis window, ft
+    gear_down: bool  #: undercarriage down (the configuration)
+    usable: bool = True  #: nothing worse than a qualifier applies (its status); unusable ones are not fused
+    gm_db: float | None = None  #: upper gain margin, dB (positive)
+    gm_db_lo: float | None = None  #: lower end of the interval of ``gm_db``, dB
+    gm_db_hi: float | None = None  #: upper end of the interval of ``gm_db``, dB
+    gm_lower_db: float | None = None  #: lower gain margin, dB (negative)
+    gm_lower_db_lo: float | None = None  #: lower end of the interval of ``gm_lower_db``, dB
+    gm_lower_db_hi: float | None = None  #: upper end of the interval of ``gm_lower_db``, dB
+    pm_deg: float | None = None  #: phase margin, deg
+    pm_deg_lo: float | None = None  #: lower end of the interval of ``pm_deg``, deg
+    pm_deg_hi: float | None = None  #: upper end of the interval of ``pm_deg``, deg
+    level: float | None = None  #: confidence level of the intervals (e.g. 0.95), –
+    qualifiers: tuple[str, ...] = ()  #: qualifier words of its status (``on bound``, ``extrapolated``)
+
+
+@dataclass(frozen=True)
+class FusedPoint:
+    """The fused estimate of one flight condition, with its interval."""
+
+    segments: tuple[str, ...]  #: the members' segments (``F6_seg1``, …), by flight then segment
+    flights: tuple[int, ...]  #: the members' flights, ascending, each once
+    mach: float  #: mean Mach of the members, –
+    alt_ft: float  #: mean altitude of the members, ft
+    gear_down: bool  #: undercarriage down (equal for all members)
+    n: int  #: number of manoeuvres fused
+    gm_db: float | None  #: fused upper gain margin, dB
+    gm_db_lo: float | None  #: lower end of its interval, dB
+    gm_db_hi: float | None  #: upper end of its interval, dB
+    gm_lower_db: float | None  #: fused lower gain margin, dB
+    gm_lower_db_lo: float | None  #: lower end of its interval, dB
+    gm_lower_db_hi: float | None  #: upper end of its interval, dB
+    pm_deg: float | None  #: fused phase margin, deg
+    pm_deg_lo: float | None  #: lower end of its interval, deg
+    pm_deg_hi: float | None  #: upper end of its interval, deg
+    level: float | None  #: confidence level of the fused intervals, – (None: no member has an interval)
+    note: str = ""  #: what the fusion did beyond the plain mean, in words (clauses joined by ``"; "``)
+    status: str = "ok"  #: ``ok`` or the members' qualifiers (fixed vocabulary, members as details)
+    method: str = "IV"  #: the method whose estimates were fused
+    source: str = "flight"  #: ``flight`` or ``replay``
+
+
+# --------------------------------------------------------------------------- reading rows
+
+def _num(s) -> float | None:
+    """A CSV number (``NaN`` or empty: None)."""
+    if s is None or isinstance(s, float):
+        return None if s is None or math.isnan(s) else s
+    s = str(s).strip()
+    if not s or s.lower() == "nan":
+        return None
+    x = float(s)
+    return None if math.isnan(x) else x
+
+
+def _words(status: str) -> list[str]:
+    """The words of a status text's entries, in order (each entry's text before ``:``)."""
+    return [e.split(":", 1)[0].strip() for e in (status or "").split(";")]
+
+
+def usable_status(status: str) -> bool:
+    """True when the status text starts with ``ok`` or a qualifier (``on bound``, ``extrapolated``).
+
+    Entries are listed most severe first (:func:`pipeline.estimate.status.status_text`), so the
+    first word decides: nothing worse than a qualifier applies.  An unknown word is not usable.
+    """
+    try:
+        first = Status(_words(status)[0])
+    except ValueError:
+        return False
+    return first is Status.OK or first.qualifier
+
+
+def qualifier_words(status: str) -> tuple[str, ...]:
+    """The qualifier words (``on bound``, ``extrapolated``) in a status text, each once, by severity."""
+    words = set(_words(status))
+    return tuple(s.value for s in Status if s.qualifier and s.value in words)
+
+
+def estimates_from_rows(rows: Iterable[Mapping[str, str]], *, config: FusionConfig,
+                        usable: Callable[[str], bool] = usable_status) -> list[ManoeuvreEstimate]:
+    """The estimates to fuse from ``campaign.csv``-style rows (strings; ``NaN`` or empty: missing).
+
+    Parameters
+    ----------
+    rows : iterable of mapping
+        Rows with the columns of ``campaign.csv`` (``flight`` first, then ``margins.csv``'s) and,
+        when present, the interval columns :data:`CI_COLUMNS`.
+    config : FusionConfig
+        Only rows of ``config.method`` on ``config.source`` are taken.
+    usable : callable, optional
+        ``usable(status) -> bool``: whether a row's margins may be used (default :func:`usable_status`).
+
+    Returns
+    -------
+    list of ManoeuvreEstimate
+        In the order of ``rows``.  Rows without a flight condition (Mach, altitude or gear
+        missing) cannot be placed and are left out.
+    """
+    out = []
+    for r in rows:
+        if r.get("method") != config.method or r.get("source") != config.source:
+            continue
+        mach, alt, gear = _num(r.get("mach")), _num(r.get("alt_ft")), _BOOL.get(r.get("gear_down"))
+        if mach is None or alt is None or gear is None:
+            continue
+        status = r.get("status") or ""
+        out.append(ManoeuvreEstimate(
+            flight=int(r["flight"]), segment=str(r["segment"]), mach=mach, alt_ft=alt, gear_down=gear,
+            usable=bool(usable(status)), level=_num(r.get("ci_level")), qualifiers=qualifier_words(status),
+            **{k: _num(r.get(k)) for k in _VALUES}))
+    return out
+
+
+# --------------------------------------------------------------------------- grouping
+
+def _natural(s: str) -> tuple:
+    """Sort key of a name with numbers in it (``F6_seg2`` before ``F6_seg10``)."""
+    return tuple(int(p) if p.isdigit() else p for p in re.split(r"(\d+)", s))
+
+
+def _key(e: ManoeuvreEstimate) -> tuple:
+    return (e.gear_down, e.mach, e.alt_ft, e.flight, _natural(e.segment))
+
+
+def _within(a: float, b: float, tol: float) -> bool:
+    return abs(a - b) <= tol + _SLACK * max(1.0, abs(a), abs(b))
+
+
+def group(estimates: Iterable[ManoeuvreEstimate], *, config: FusionConfig) -> list[tuple[ManoeuvreEstimate, ...]]:
+    """The groups of manoeuvres at the same flight condition (each placed estimate in exactly one).
+
+    Sorted by (gear, Mach, altitude, flight, segment), the first estimate not yet placed opens a
+    group; the group takes every unplaced estimate with the same gear and within ``config.mach_tol``
+    of its Mach and ``config.alt_tol_ft`` of its altitude (inclusive).  Deterministic: the same
+    estimates in any order give the same groups.  An estimate whose Mach or altitude is not finite
+    has no condition and is in no group.
+
+    Parameters
+    ----------
+    estimates : iterable of ManoeuvreEstimate
+    config : FusionConfig
+
+    Returns
+    -------
+    list of tuple of ManoeuvreEstimate
+        Groups in the order of their first member, members in sorted order.
+    """
+    rest = sorted((e for e in estimates if math.isfinite(e.mach) and math.isfinite(e.alt_ft)), key=_key)
+    groups = []
+    while rest:
+        first = rest[0]
+        members = [first] + [e for e in rest[1:] if e.gear_down == first.gear_down
+                             and _within(e.mach, first.mach, config.mach_tol)
+                             and _within(e.alt_ft, first.alt_ft, config.alt_tol_ft)]
+        placed = {id(e) for e in members}
+        groups.append(tuple(members))
+        rest = [e for e in rest if id(e) not in placed]
+    return groups
+
+
+# --------------------------------------------------------------------------- fusion
+
+def z_of(level: float) -> float:
+    """The two-sided normal quantile of a confidence level (1.960 for 0.95)."""
+    return NormalDist().inv_cdf(0.5 + level / 2.0)
+
+
+def sigma_of(lo: float | None, hi: float | None, level: float | None) -> float | None:
+    """The standard deviation an interval ``[lo, hi]`` at ``level`` stands for; None without one."""
+    if lo is None or hi is None or level is None or not 0.0 < level < 1.0 or not hi > lo:
+        return None
+    return (hi - lo) / (2.0 * z_of(level))
+
+
+def inverse_variance(values: Sequence[float], sigmas: Sequence[float]) -> tuple[float, float, float]:
+    """The inverse-variance weighted mean of ``values``, its standard deviation and the Birge ratio.
+
+    Parameters
+    ----------
+    values : sequence of float
+        The estimates xᵢ (at least one).
+    sigmas : sequence of float
+        Their standard deviations σᵢ > 0.
+
+    Returns
+    -------
+    mean : float
+        Σ xᵢ/σᵢ² / Σ 1/σᵢ².
+    sigma : float
+        1/√Σ σᵢ⁻², multiplied by the Birge ratio when that exceeds 1.
+    birge : float
+        √(χ²/(n−1)) with χ² = Σ (xᵢ − mean)²/σᵢ²; 1.0 for a single value.
+    """
+    w = [1.0 / s ** 2 for s in sigmas]
+    sw = sum(w)
+    mean = sum(wi * x for wi, x in zip(w, values)) / sw
+    birge = 1.0
+    if len(values) > 1:
+        birge = math.sqrt(sum(wi * (x - mean) ** 2 for wi, x in zip(w, values)) / (len(values) - 1))
+    return mean, max(1.0, birge) / math.sqrt(sw), birge
+
+
+def _times(x: float) -> str:
+    s = f"{x:.2f}".rstrip("0").rstrip(".")
+    return f"×{s}"
+
+
+def _fuse_margin(members: Sequence[ManoeuvreEstimate], name: str,
+                 level: float | None) -> tuple[float | None, float | None, float | None, list[str]]:
+    """``(value, lo, hi, note clauses)`` of one margin fused over ``members``."""
+    have = [e for e in members if _num(getattr(e, name)) is not None]
+    pairs = [(getattr(e, name), s) for e in have
+             if (s := sigma_of(_num(getattr(e, name + "_lo")), _num(getattr(e, name + "_hi")), e.level)) is not None]
+    if not have:
+        return None, None, None, []
+    if not pairs or level is None:
+        return None, None, None, [f"{name}: not fused, no manoeuvre gives an interval"]
+    notes = []
+    n_missing, n_bare = len(members) - len(have), len(have) - len(pairs)
+    if n_missing or n_bare:
+        why = ([f"{n_missing} without the margin"] if n_missing else []) + (
+            [f"{n_bare} without an interval, skipped"] if n_bare else [])
+        notes.append(f"{name}: fused from {len(pairs)} of {len(members)} manoeuvres ({', '.join(why)})")
+    mean, sigma, birge = inverse_variance([x for x, _ in pairs], [s for _, s in pairs])
+    if birge > 1.0:
+        notes.append(f"{name}: the manoeuvres disagree more than their intervals allow: "
+                     f"interval widened by {_times(birge)}")
+    half = z_of(level) * sigma
+    return mean, mean - half, mean + half, notes
+
+
+def _level(members: Sequence[ManoeuvreEstimate]) -> tuple[float | None, list[str]]:
+    """The level of the fused intervals (the members' highest) and a clause when the members' differ."""
+    levels = sorted({e.level for e in members if e.level is not None and 0.0 < e.level < 1.0})
+    if not levels:
+        return None, []
+    if len(levels) == 1:
+        return levels[0], []
+    pct = ", ".join(f"{100 * x:g} %" for x in levels)
+    return levels[-1], [f"intervals at {pct} combined, given at {100 * levels[-1]:g} %"]
+
+
+def _status(members: Sequence[ManoeuvreEstimate]) -> str:
+    """``ok``, or each qualifier of the members with the members that carry it as its details."""
+    parts = []
+    for word in (s.value for s in Status if s.qualifier):
+        segs = [e.segment for e in members if word in e.qualifiers]
+        if segs:
+            parts.append(f"{word}: {', '.join(segs)}")
+    return "; ".join(parts) or Status.OK.value
+
+
+def fuse_group(members: Sequence[ManoeuvreEstimate], *, config: FusionConfig) -> FusedPoint:
+    """The fused estimate of one group of manoeuvres at the same condition (see the module's notes).
+
+    Parameters
+    ----------
+    members : sequence of ManoeuvreEstimate
+        One group of :func:`group` (at least one estimate).
+    config : FusionConfig
+        Names the method and source of the result.
+
+    Returns
+    -------
+    FusedPoint
+    """
+    members = sorted(members, key=lambda e: (e.flight, _natural(e.segment)))
+    level, notes = _level(members)
+    fields: dict[str, float | None] = {}
+    for name in MARGINS:
+        value, lo, hi, clauses = _fuse_margin(members, name, level)
+        fields.update({name: value, name + "_lo": lo, name + "_hi": hi})
+        notes += clauses
+    n = len(members)
+    return FusedPoint(segments=tuple(e.segment for e in members), flights=tuple(sorted({e.flight for e in members})),
+                      mach=sum(e.mach for e in members) / n, alt_ft=sum(e.alt_ft for e in members) / n,
+                      gear_down=members[0].gear_down, n=n, level=level, note="; ".join(notes),
+                      status=_status(members), method=config.method, source=config.source, **fields)
+
+
+def fuse(estimates: Iterable[ManoeuvreEstimate], *, config: FusionConfig) -> list[FusedPoint]:
+    """The fused estimates of every flight condition flown by at least ``config.min_manoeuvres`` usable manoeuvres.
+
+    Parameters
+    ----------
+    estimates : iterable of ManoeuvreEstimate
+        Estimates of one method on one source (:func:`estimates_from_rows`); the unusable ones are
+        left out before grouping.
+    config : FusionConfig
+
+    Returns
+    -------
+    list of FusedPoint
+        In the order of :func:`group` (gear, then Mach, then altitude); empty when fusion is disabled.
+    """
+    if not config.enabled:
+        return []
+    usable = [e for e in estimates if e.usable]
+    return [fuse_group(g, config=config) for g in group(usable, config=config) if len(g) >= config.min_manoeuvres]
+
+
+def fused_rows(points: Iterable[FusedPoint]) -> list[dict[str, str]]:
+    """Rows for ``campaign.csv``, one per fused point, as the CSV prints them (strings).
+
+    Every key of :data:`FUSED_COLUMNS` is present.  ``flight`` / ``segment`` are the members'
+    joined by ``+``; ``method`` is ``<method>-fused``; numbers are printed by
+    :func:`pipeline.results.fmt.number`, as ``margins.csv`` prints them (``NaN`` when missing);
+    ``status`` is ``ok`` or the members' qualifiers; the note is in ``verdict_reason``; the other
+    columns are empty.
+
+    Parameters
+    ----------
+    points : iterable of FusedPoint
+    """
+    from ..results import fmt  # numpy: imported when rows are printed
+
+    out = []
+    for p in points:
+        r = dict.fromkeys(FUSED_COLUMNS, "")
+        r.update(flight="+".join(str(f) for f in p.flights), segment="+".join(p.segments), source=p.source,
+                 method=f"{p.method}-fused", mach=fmt.number(p.mach, "mach"), alt_ft=fmt.number(p.alt_ft, "alt_ft"),
+                 gear_down=fmt.number(p.gear_down), status=p.status, verdict_reason=p.note,
+                 ci_level=fmt.number(p.level, "ci_level"))
+        r.update({k: fmt.number(getattr(p, k), k) for k in _VALUES})
+        out.append(r)
+    return out
+
+
+__all__ = ["MARGINS", "CI_COLUMNS", "FUSED_COLUMNS", "ManoeuvreEstimate", "FusedPoint", "usable_status",
+           "qualifier_words", "estimates_from_rows", "group", "z_of", "sigma_of", "inverse_variance", "fuse_group",
+           "fuse", "fused_rows"]

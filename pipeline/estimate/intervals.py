@@ -1,0 +1,202 @@
+"""Confidence intervals of model-based margins: parameter covariance through the exact margins.
+
+A fitted model's margins are smooth functions of its parameters X near the fit,
+so their covariance follows from the parameters' (the delta method):
+``var(m) = g' Cov(X) g`` with ``g = dm/dX`` the *total* derivative of the margin,
+the crossover frequency moving with X.  For the gain margin at a phase crossover
+``f*`` (``angle beta(f*, X) = -180 deg``)::
+
+    dgm/dX = -20/ln10 * (d ln|beta|/dX + d ln|beta|/df * df*/dX),  df*/dX = -(d phi/dX) / (d phi/df)
+
+and for the phase margin at a gain crossover (``ln|beta| = 0``)::
+
+    dpm/dX = d phi/dX + d phi/df * df*/dX,  df*/dX = -(d ln|beta|/dX) / (d ln|beta|/df)
+
+(a crossover pinned exactly at f = 0 or at Nyquist does not move).  The
+partial derivatives are forward differences of ``ln beta`` of the exact
+sampled-data loop, at the crossover frequencies only, so the whole interval
+costs one loop per parameter instead of one margin computation per parameter.
+The interval is ``m +- z sd`` with ``z`` the normal quantile of the level.
+
+Parameter covariances:
+
+* Method IV (:mod:`pipeline.estimate.method_iv`): the weighted fit's
+  ``s^2 (J'J)^-1`` (whitened residuals, prior rows included: the posterior's);
+* Method III: the paper's fit is unweighted, so the sandwich
+  ``(J'J)^-1 J' Sigma J (J'J)^-1`` with ``Sigma`` the per-bin variance of its own
+  residuals, smoothed over neighbouring bins (:func:`smoothed_power`).
+
+Both treat a parameter on a bound as free (a local Gaussian approximation); the
+status says ``on bound`` beside the interval.  No plotting here.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from statistics import NormalDist
+from typing import Callable
+
+import numpy as np
+
+from ..model.aircraft import ShortPeriod
+from ..model.loop import BrokenLoop
+from .margins import Margins
+
+#: (margin field, its crossover frequency field, kind of crossing) of the three margins
+MARGINS = (("gm_db", "wpc_hz", "phase"), ("gm_lower_db", "wpc_lower_hz", "phase"), ("pm_deg", "wgc_hz", "gain"))
+
+
+@dataclass(frozen=True)
+class Interval:
+    """Confidence intervals of one estimate's margins (NaN where a margin or its interval is missing)."""
+
+    level: float  #: confidence level, e.g. 0.95
+    method: str  #: how the interval was obtained, in words
+    gm_db: tuple[float, float]  #: (lo, hi) of the upper gain margin, dB
+    gm_lower_db: tuple[float, float]  #: (lo, hi) of the lower gain margin, dB
+    pm_deg: tuple[float, float]  #: (lo, hi) of the phase margin, deg
+    sd: tuple[float, float, float]  #: standard deviations of gm_db (dB), gm_lower_db (dB), pm_deg (deg)
+
+
+def z_of(level: float) -> float:
+    """The two-sided normal quantile of a confidence ``level`` (1.96 for 0.95)."""
+    return NormalDist().inv_cdf(0.5 + 0.5 * level)
+
+
+def smoothed_power(e: np.ndarray, half_width: int) -> np.ndarray:
+    """``|e|^2`` averaged over ``2 half_width + 1`` neighbouring bins (fewer at the ends).
+
+    The noise spectrum of a residual, estimated without a parametric noise model:
+    one bin's ``|e|^2`` is a chi-square variable of two degrees of freedom, too
+    scattered to weight by; its neighbours share almost the same spectrum.
+    """
+    p = np.abs(np.asarray(e)) ** 2
+    if half_width <= 0 or p.size == 0:
+        return p
+    ker = np.ones(2 * half_width + 1)
+    return np.convolve(p, ker, "same") / np.convolve(np.ones_like(p), ker, "same")
+
+
+def _log_beta(loop: BrokenLoop, f_hz: np.ndarray) -> np.ndarray:
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.log(loop.freqresp(f_hz))
+
+
+def _dlog(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``a - b`` of two ``ln beta`` values, the phase difference taken across the branch cut.
+
+    At a phase crossover beta sits on the negative real axis, exactly where the
+    principal angle jumps from +pi to -pi: a small change must not read as 2 pi.
+    """
+    d = a - b
+    return d.real + 1j * ((d.imag + np.pi) % (2 * np.pi) - np.pi)
+
+
+def margin_gradients(loop_of: Callable[[np.ndarray], BrokenLoop], x: np.ndarray, m: Margins, *,
+                     step: np.ndarray, nyquist_hz: float) -> dict[str, np.ndarray | None]:
+    """Total derivatives of ``gm_db``, ``gm_lower_db`` and ``pm_deg`` with respect to X.
+
+    Parameters
+    ----------
+    loop_of
+        ``loop_of(x)``: the exact broken loop of parameters ``x``.
+    x
+        The fitted parameters.
+    m
+        The margins of ``loop_of(x)``.
+    step
+        Forward-difference step of each parameter.
+    nyquist_hz
+        Half the FCS rate: a crossover there (or at 0) is pinned.
+
+    Returns
+    -------
+    dict
+        Margin name -> gradient (dB or deg per unit of each parameter); None where the margin is missing.
+    """
+    want = [(name, getattr(m, fname), kind) for name, fname, kind in MARGINS
+            if math.isfinite(getattr(m, name)) and math.isfinite(getattr(m, fname))]
+    out: dict[str, np.ndarray | None] = {name: None for name, _, _ in MARGINS}
+    if not want:
+        return out
+    f = np.array([w[1] for w in want])
+    pinned = (f <= 0.0) | (f >= 0.999 * nyquist_hz)
+    fe = np.where(pinned, np.maximum(f, 1e-6), f)
+    df = 1e-4 * fe
+    base = loop_of(x)
+    lb = _log_beta(base, np.concatenate([fe, fe + df, np.maximum(fe - df, 1e-9)]))
+    l0, lp, lm = lb[: len(f)], lb[len(f): 2 * len(f)], lb[2 * len(f):]
+    dl_df = _dlog(lp, lm) / (2 * df)  # d ln beta / df, complex (Re: ln|beta|, Im: phase rad)
+    dl_dx = np.empty((len(f), len(x)), dtype=complex)
+    for i in range(len(x)):
+        xi = np.array(x, dtype=float)
+        xi[i] += step[i]
+        dl_dx[:, i] = _dlog(_log_beta(loop_of(xi), fe), l0) / step[i]
+    for k, (name, _, kind) in enumerate(want):
+        a, b = dl_dx[k], dl_df[k]
+        if kind == "phase":  # the phase is held at -180: f* moves with the phase
+            dfx = np.zeros(len(x)) if pinned[k] or b.imag == 0 else -a.imag / b.imag
+            out[name] = -20.0 / math.log(10.0) * (a.real + b.real * dfx)
+        else:  # the gain is held at 0 dB
+            dfx = np.zeros(len(x)) if pinned[k] or b.real == 0 else -a.real / b.real
+            out[name] = np.degrees(a.imag + b.imag * dfx)
+    return out
+
+
+def interval(m: Margins, grads: dict[str, np.ndarray | None], cov: np.ndarray | None, *, level: float,
+             method: str) -> Interval:
+    """The margins' intervals ``m +- z sd`` from their gradients and the parameter covariance."""
+    z = z_of(level)
+    sds, ends = [], []
+    for name, _, _ in MARGINS:
+        g, v = grads.get(name), getattr(m, name)
+        sd = math.nan
+        if g is not None and cov is not None and math.isfinite(v):
+            var = float(g @ cov @ g)
+            sd = math.sqrt(var) if var >= 0 and math.isfinite(var) else math.nan
+        sds.append(sd)
+        ends.append((v - z * sd, v + z * sd) if math.isfinite(sd) else (math.nan, math.nan))
+    return Interval(level, method, ends[0], ends[1], ends[2], tuple(sds))
+
+
+def model_interval(loop_of: Callable[[np.ndarray], BrokenLoop], x: np.ndarray, m: Margins, cov: np.ndarray | None,
+                   *, width: np.ndarray, nyquist_hz: float, level: float, method: str) -> Interval:
+    """:func:`interval` of a fitted model, the gradients by :func:`margin_gradients` (steps 1e-5 of ``width``)."""
+    if cov is None:
+        return interval(m, {}, None, level=level, method=method)
+    step = 1e-5 * np.where(width > 0, width, np.maximum(np.abs(x), 1.0))
+    return interval(m, margin_gradients(loop_of, x, m, step=step, nyquist_hz=nyquist_hz), cov, level=level,
+                    method=method)
+
+
+def gauss_newton_cov(jac: np.ndarray, resid: np.ndarray, n_data: int) -> np.ndarray | None:
+    """``s^2 (J'J)^-1`` of a weighted fit (``s^2`` from the first ``n_data`` residuals); None if singular."""
+    p = jac.shape[1]
+    dof = max(n_data - p, 1)
+    s2 = float(np.sum(resid[:n_data] ** 2)) / dof
+    try:
+        return s2 * np.linalg.inv(jac.T @ jac)
+    except np.linalg.LinAlgError:
+        return None
+
+
+def sandwich_cov(jac: np.ndarray, var: np.ndarray) -> np.ndarray | None:
+    """``(J'J)^-1 J' diag(var) J (J'J)^-1 * n/(n-p)``: the covariance of an unweighted fit; None if singular."""
+    n, p = jac.shape
+    try:
+        A = np.linalg.inv(jac.T @ jac)
+    except np.linalg.LinAlgError:
+        return None
+    B = jac.T @ (jac * var[:, None])
+    return A @ B @ A * (n / max(n - p, 1))
+
+
+def loop_maker(aircraft, gear_down: bool, mach: float, alt_ft: float) -> Callable[[np.ndarray], BrokenLoop]:
+    """``x -> broken_loop(aircraft, X(x), ...)`` at the segment's condition."""
+    from ..model.loop import broken_loop
+
+    return lambda x: broken_loop(aircraft, ShortPeriod.from_vector(x), gear_down, mach=mach, alt_ft=alt_ft)
+
+
+__all__ = ["Interval", "z_of", "smoothed_power", "margin_gradients", "interval", "model_interval",
+           "gauss_newton_cov", "sandwich_cov", "loop_maker", "MARGINS"]

@@ -1,0 +1,171 @@
+"""Method IV, the product's estimator: the closed-loop responses from P1, weighted by the noise in each bin.
+
+Why not Method III's fit.  Method III fits ``H_q = Q/P2`` and ``H_nz = NZ/P2``.
+In closed loop P2 carries the sensor noise and the turbulence fed back through
+the controller, so those ratios are errors-in-variables estimates, and the
+paper's cost treats bins whose noise differs by orders of magnitude (and two
+channels whose responses differ by two orders) alike.  Method IV instead:
+
+1. **fits the closed-loop responses from P1.**  P1 is the stick through the
+   stick filter, computed in the flight computer: free of sensor noise and
+   uncorrelated with the turbulence.  For parameters X the exact sampled-data
+   plant ``H_q(X), H_nz(X)`` (actuator, hold, delay: :mod:`pipeline.model.loop`)
+   and the known control law give ``beta = C_q H_q + C_nz H_nz`` and the
+   predicted outputs ``Q = H_q/(1 + beta) P1``, ``NZ = H_nz/(1 + beta) P1``; the
+   residuals ``Q - Q(X)``, ``NZ - NZ(X)`` are then the noise alone (output error);
+2. **weights each bin by the noise actually present in it**: the first fit's
+   residual power, smoothed over neighbouring bins (``smooth_bins``), is each
+   channel's noise spectrum; the fit is repeated with residuals divided by its
+   square root (``iterations`` times).  That makes the cost the (Whittle)
+   likelihood of Gaussian noise of that spectrum, channel by channel, and every
+   bin of the band is used: a bin in a null of the input weighs nothing because
+   its residual is noise only;
+3. **leans weakly on the design table**: each parameter has a Gaussian prior about
+   the table value with a 1-sigma of ``prior_scatter`` times half its bound width
+   (20 % of the table value with the paper's bounds): a parameter the data do not
+   identify stays near the table, one they identify follows the data
+   (maximum a posteriori).  The benchmark flies airframes 10-15 % off their table
+   to check that this does not make the estimate lean on the table
+   (``benchmarks/estimators.py``);
+4. **says how well it knows**: the posterior covariance ``s^2 (J'J)^-1`` through
+   the exact margins gives each margin's interval
+   (:mod:`pipeline.estimate.intervals`).
+
+The fitted loop's margins come from the exact loop as for Method III
+(:func:`pipeline.estimate.margins.loop_margins`), bounds, ``on bound`` and the
+closed-loop check included.  The candidates measured before this one was chosen
+are in ``benchmarks/results/estimators.md``.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+from scipy.optimize import least_squares
+
+from ..model.aircraft import PARAM_NAMES, Aircraft, ShortPeriod
+from .config import EstimatorConfig, MethodConfig
+from .intervals import gauss_newton_cov, loop_maker, model_interval, smoothed_power
+from .margins import Margins, loop_margins
+from .robust import robust_margins
+from .status import Issue, Status
+
+#: the method's name in margins.csv
+NAME = "IV"
+
+
+class _ClosedLoop:
+    """Predicted Q and NZ spectra from P1 for parameters X (the exact plant and the known law)."""
+
+    def __init__(self, aircraft: Aircraft, sp, gear_down: bool, mach: float, alt_ft: float):
+        from .methods import _PlantModel  # the exact P2 -> (q, Nz) response of X, shared with Method III
+
+        ctl = aircraft.controller(gear_down, mach, alt_ft)
+        self.f = sp.f_hz
+        self.cq = ctl.q.discrete(aircraft.dt).freqresp(self.f, aircraft.dt)
+        self.cn = ctl.nz.discrete(aircraft.dt).freqresp(self.f, aircraft.dt)
+        self.plant = _PlantModel(aircraft)
+        self.P1 = sp.P1
+
+    def __call__(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        hq, hn = self.plant(x, self.f)
+        s = self.P1 / (1.0 + self.cq * hq + self.cn * hn)
+        return hq * s, hn * s
+
+
+def _noise(e: np.ndarray, half_width: int) -> np.ndarray:
+    """A channel's noise standard deviation per bin from its residuals (floored: never a zero weight)."""
+    p = smoothed_power(e, half_width)
+    floor = max(float(np.max(p)) * 1e-10, 1e-300) if p.size else 1e-300
+    return np.sqrt(np.maximum(p, floor))
+
+
+def _fit(sp, model: _ClosedLoop, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, c: EstimatorConfig):
+    """The reweighted MAP fit; ``(solution, residual function, number of data residuals, passes)``."""
+    Q, NZ = sp.Q, sp.NZ
+    half = 0.5 * (hi - lo)
+    prior_sd = c.prior_scatter * half if c.prior_scatter > 0 else None
+    # the first pass weights each channel by its mean output power: unit-free, channels on a par
+    sq = np.full(len(Q), math.sqrt(float(np.mean(np.abs(Q) ** 2))) or 1.0)
+    sn = np.full(len(NZ), math.sqrt(float(np.mean(np.abs(NZ) ** 2))) or 1.0)
+
+    def make(sq, sn):
+        def resid(x):
+            pq, pn = model(x)
+            eq, en = (Q - pq) / sq, (NZ - pn) / sn
+            r = [eq.real, eq.imag, en.real, en.imag]
+            if prior_sd is not None:
+                r.append((x - x0) / prior_sd)
+            return np.concatenate(r)
+        return resid
+
+    x = np.clip(x0, lo, hi)
+    sol = resid = None
+    for k in range(c.iterations + 1):
+        resid = make(sq, sn)
+        sol = least_squares(resid, x, bounds=(lo, hi), x_scale=hi - lo, method="trf", max_nfev=c.max_nfev,
+                            xtol=1e-10, ftol=1e-10)
+        x = sol.x
+        if k < c.iterations:
+            pq, pn = model(x)
+            sq, sn = _noise(Q - pq, c.smooth_bins), _noise(NZ - pn, c.smooth_bins)
+    return sol, resid, 4 * len(Q), c.iterations + 1
+
+
+def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach: float, alt_ft: float,
+              config: MethodConfig = MethodConfig(), f_dense_hz: np.ndarray | None = None):
+    """Method IV on one source's spectra: the fitted loop's margins and their intervals.
+
+    Parameters
+    ----------
+    sp
+        Segment spectra (:class:`pipeline.estimate.methods.Spectra`): every bin of the band is used.
+    x0
+        Design-table parameters at the segment's condition: the prior's centre, the
+        centre of the bounds and the starting point.
+    gear_down, mach, alt_ft
+        The segment's configuration and condition (the control law flown).
+
+    Returns
+    -------
+    MethodResult
+        ``method = "IV"``, with ``fit`` and ``interval``.
+    """
+    from .methods import FitResult, MethodResult
+
+    nyq = 0.5 * aircraft.sample_rate_hz
+    if f_dense_hz is None:
+        f_dense_hz = np.geomspace(0.05, 0.999 * nyq, 600)
+    nan_beta = np.full(len(f_dense_hz), np.nan + 0j)
+    nan_m = Margins(*(math.nan,) * 6, (), None)
+    need = max(config.min_bins, 4)
+    if len(sp.f_hz) < need:
+        why = f"too few bins in the band ({len(sp.f_hz)}; need {need})"
+        return MethodResult(NAME, nan_m, f_dense_hz, nan_beta, (Issue(Status.TOO_SHORT, why),))
+    lo, hi = aircraft.bounds.around(x0)
+    xv = x0.as_vector()
+    model = _ClosedLoop(aircraft, sp, gear_down, mach, alt_ft)
+    try:
+        sol, resid, n_data, _ = _fit(sp, model, xv, lo, hi, config.iv)
+    except (ValueError, np.linalg.LinAlgError) as exc:  # e.g. X without a physical (alpha, q) realisation
+        return MethodResult(NAME, nan_m, f_dense_hz, nan_beta,
+                            (Issue(Status.INTERNAL_ERROR, f"Method IV fit failed: {exc}"),))
+    loop_of = loop_maker(aircraft, gear_down, mach, alt_ft)
+    loop = loop_of(sol.x)
+    m = loop_margins(loop, zone=config.zone, subject="the fitted model's")
+    cov = gauss_newton_cov(sol.jac, sol.fun, n_data)
+    iv = model_interval(loop_of, sol.x, m, cov, width=hi - lo, nyquist_hz=nyq, level=config.confidence,
+                        method="posterior covariance of the noise-weighted fit through the exact margins")
+    on_bound = tuple(n for n, v, a, b in zip(PARAM_NAMES, sol.x, lo, hi) if min(v - a, b - v) <= 1e-3 * (b - a))
+    if on_bound:
+        m = dataclasses.replace(m, issues=m.issues + (Issue(Status.ON_BOUND, ", ".join(on_bound)),))
+    hq, hn = model.plant(sol.x, sp.f_hz)
+    fit = FitResult(ShortPeriod.from_vector(sol.x), x0, lo, hi, float(np.sqrt(np.sum(sol.fun[:n_data] ** 2))),
+                    float(np.sqrt(np.sum(resid(np.clip(xv, lo, hi))[:n_data] ** 2))), len(sp.f_hz), len(sp.f_hz),
+                    on_bound, int(sol.nfev), hq, hn, loop_of(lo).freqresp(f_dense_hz), loop_of(hi).freqresp(f_dense_hz),
+                    f_dense_hz)
+    return MethodResult(NAME, m, f_dense_hz, loop.freqresp(f_dense_hz), m.issues, fit, iv, robust_margins(loop, m))
+
+
+__all__ = ["method_iv", "NAME", "EstimatorConfig"]
