@@ -35,6 +35,7 @@ from typing import Literal
 from pydantic import Field
 
 from .errors import SettingsError
+from .batch.fusion_config import FusionConfig
 from .estimate.config import MethodConfig, QualityConfig, RequirementConfig, SegmentConfig
 from .io.plausibility_config import PlausibilityConfig
 from .io.toml import Section, load_toml_model
@@ -84,6 +85,8 @@ class Settings(Section):
     """The margins that clear a test point (``[requirement]``)."""
     report: ReportSettings = ReportSettings()
     """Report output (``[report]``)."""
+    fusion: FusionConfig = FusionConfig()
+    """Manoeuvres at the same flight condition fused into one estimate in a campaign (``[fusion]``)."""
 
 
 def load_settings(path: str | Path | None = None) -> Settings:

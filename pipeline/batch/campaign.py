@@ -162,7 +162,8 @@ def write_campaign_overview(out: Path, p: Plan, records: dict[int, FlightRecord]
     from .overview import build_overview
 
     try:
-        write_overview(out, build_overview(out, _states(out, p, records, data), requirement=settings.requirement))
+        write_overview(out, build_overview(out, _states(out, p, records, data), requirement=settings.requirement,
+                                           fusion=settings.fusion))
     except MarginsError as exc:
         log.error("%s: campaign overview: %s", out, exc)
         return False
@@ -193,7 +194,8 @@ def _publish_overview(out: Path, p: Plan, records: dict[int, FlightRecord], *, s
     except OSError:
         pass
     # a flight that failed now has no current results: its previous ones stay in its directory, not in the table
-    write_campaign_table(out, [n for n in p.flights if n not in records or records[n].status != "failed"])
+    write_campaign_table(out, [n for n in p.flights if n not in records or records[n].status != "failed"],
+                         fusion=settings.fusion, requirement=settings.requirement)
     ok = True
     if report:
         ok = write_campaign_overview(out, p, records, settings=settings, data=data)

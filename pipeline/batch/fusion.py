@@ -25,12 +25,13 @@ A margin missing in some members is fused from the others; a member with the mar
 interval (or no level) is skipped for that margin; the note says how many of each.  A margin no
 member gives an interval for is not fused (``None``): no number is made up.
 
-**As rows** (:func:`fused_rows`): ``flight`` and ``segment`` join the members' with ``+``
+**As rows** (:func:`pipeline.batch.fusion_table.fused_rows`): ``flight`` and ``segment`` join the members' with ``+``
 (``6+8``, ``F6_seg1+F8_seg3``), ``method`` is the method with ``-fused`` (``IV-fused``).
 ``status`` keeps the fixed vocabulary of :mod:`pipeline.estimate.status`: only usable members are
 fused, so it is ``ok``, or the qualifiers (``on bound``, ``extrapolated``) of the members, with
 the members named as the details.  The note (widening, skipped members) is not a status word and
-goes in ``verdict_reason``; ``verdict`` is left empty (a fused point has no verdict yet).
+goes in ``verdict_reason``; with a requirement, ``verdict`` is the fused point's (:func:`fused_verdict`)
+and its reason comes first in ``verdict_reason``.
 """
 from __future__ import annotations
 
@@ -364,33 +365,6 @@ def fuse(estimates: Iterable[ManoeuvreEstimate], *, config: FusionConfig) -> lis
     return [fuse_group(g, config=config) for g in group(usable, config=config) if len(g) >= config.min_manoeuvres]
 
 
-def fused_rows(points: Iterable[FusedPoint]) -> list[dict[str, str]]:
-    """Rows for ``campaign.csv``, one per fused point, as the CSV prints them (strings).
-
-    Every key of :data:`FUSED_COLUMNS` is present.  ``flight`` / ``segment`` are the members'
-    joined by ``+``; ``method`` is ``<method>-fused``; numbers are printed by
-    :func:`pipeline.results.fmt.number`, as ``margins.csv`` prints them (``NaN`` when missing);
-    ``status`` is ``ok`` or the members' qualifiers; the note is in ``verdict_reason``; the other
-    columns are empty.
-
-    Parameters
-    ----------
-    points : iterable of FusedPoint
-    """
-    from ..results import fmt  # numpy: imported when rows are printed
-
-    out = []
-    for p in points:
-        r = dict.fromkeys(FUSED_COLUMNS, "")
-        r.update(flight="+".join(str(f) for f in p.flights), segment="+".join(p.segments), source=p.source,
-                 method=f"{p.method}-fused", mach=fmt.number(p.mach, "mach"), alt_ft=fmt.number(p.alt_ft, "alt_ft"),
-                 gear_down=fmt.number(p.gear_down), status=p.status, verdict_reason=p.note,
-                 ci_level=fmt.number(p.level, "ci_level"))
-        r.update({k: fmt.number(getattr(p, k), k) for k in _VALUES})
-        out.append(r)
-    return out
-
-
 __all__ = ["MARGINS", "CI_COLUMNS", "FUSED_COLUMNS", "ManoeuvreEstimate", "FusedPoint", "usable_status",
            "qualifier_words", "estimates_from_rows", "group", "z_of", "sigma_of", "inverse_variance", "fuse_group",
-           "fuse", "fused_rows"]
+           "fuse", "fused_rows", "fused_verdict"]

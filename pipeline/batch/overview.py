@@ -38,6 +38,7 @@ from pathlib import Path
 from urllib.parse import quote
 
 from ..estimate.verdict import HEADLINE_METHOD, RequirementConfig
+from .fusion_config import FusionConfig
 
 #: the change words of a flight in this run, in the order "what's new" lists them
 CHANGES = ("added", "changed", "retried", "forced", "unchanged")
@@ -71,6 +72,10 @@ class Margins:
     gm_lower_db: float | None
     pm_deg: float | None
     status: str = ""
+    disk_gm_db: float | None = None  #: disk-based gain margin, dB (model-based rows only)
+    disk_pm_deg: float | None = None  #: disk-based phase margin, deg
+    delay_margin_ms: float | None = None  #: delay margin, ms
+    ci: dict | None = None  #: ``{"gm_db": (lo, hi), ...}`` and ``"level"`` (None: no interval)
 
 
 @dataclass(frozen=True)
@@ -146,6 +151,8 @@ class CampaignOverview:
     points: list[PointRow]  #: every test point, by flight then time order
     requirement: RequirementConfig
     headline_method: str = HEADLINE_METHOD
+    fused: list[dict] = field(default_factory=list)  #: the fused rows of campaign.csv (strings, CSV order)
+    fusion: FusionConfig = FusionConfig()  #: how they were fused (the run's ``[fusion]``)
 
     @property
     def n_points(self) -> int:
@@ -209,8 +216,18 @@ def _bool(s: str) -> bool | None:
 
 
 def _margins(r: dict, prefix: str = "", status: str = "") -> Margins:
+    ci = None
+    if not prefix and _num(r.get("ci_level", "")) is not None:
+        ci = {k: (_num(r.get(k + "_lo", "")), _num(r.get(k + "_hi", ""))) for k in ("gm_db", "gm_lower_db", "pm_deg")}
+        ci["level"] = _num(r["ci_level"])
     return Margins(_num(r.get(prefix + "gm_db", "")), _num(r.get(prefix + "gm_lower_db", "")),
-                   _num(r.get(prefix + "pm_deg", "")), status)
+                   _num(r.get(prefix + "pm_deg", "")), status, _num(r.get(prefix + "disk_gm_db", "")),
+                   _num(r.get(prefix + "disk_pm_deg", "")), _num(r.get(prefix + "delay_margin_ms", "")), ci)
+
+
+def is_fused(r: dict) -> bool:
+    """A fused row of campaign.csv (:mod:`pipeline.batch.fusion`): ``method`` ends in ``-fused``."""
+    return str(r.get("method", "")).endswith("-fused")
 
 
 # --------------------------------------------------------------------------- reading campaign.csv
@@ -258,7 +275,8 @@ def point_rows(out: Path, rows: list[dict], states: dict[int, FlightState], r: R
     """One :class:`PointRow` per (flight, segment) of ``rows``, by flight, segments in CSV (time) order."""
     groups: dict[tuple[int, str], list[dict]] = {}
     for x in rows:
-        groups.setdefault((int(x["flight"]), x["segment"]), []).append(x)
+        if not is_fused(x):  # a fused row spans manoeuvres: shown in its own table
+            groups.setdefault((int(x["flight"]), x["segment"]), []).append(x)
     out_rows = []
     for (n, _), g in sorted(groups.items(), key=lambda kv: kv[0][0]):  # stable: segments keep their order
         st = states.get(n)
@@ -314,7 +332,8 @@ def failures(states: list[FlightState]) -> list[Failure]:
             for s in sorted(states, key=lambda s: s.flight) if s.status == "failed"]
 
 
-def build_overview(out: Path, states: list[FlightState], *, requirement: RequirementConfig) -> CampaignOverview:
+def build_overview(out: Path, states: list[FlightState], *, requirement: RequirementConfig,
+                   fusion: FusionConfig = FusionConfig()) -> CampaignOverview:
     """The campaign overview of ``OUT`` after a run: ``OUT/campaign.csv`` and the flights' ``states``.
 
     ``requirement`` is the run's ``Settings().requirement`` (its values are shown on the page and drawn on
@@ -322,7 +341,8 @@ def build_overview(out: Path, states: list[FlightState], *, requirement: Require
     """
     out = Path(out)
     by_flight = {s.flight: s for s in states}
-    points = point_rows(out, read_rows(out / "campaign.csv"), by_flight, requirement)
+    rows = read_rows(out / "campaign.csv")
+    points = point_rows(out, rows, by_flight, requirement)
     counts: dict[str, int] = {}
     for p in points:
         counts[p.verdict] = counts.get(p.verdict, 0) + 1
@@ -335,10 +355,10 @@ def build_overview(out: Path, states: list[FlightState], *, requirement: Require
     return CampaignOverview(verdict=word, headline=headline, counts=counts, new=whats_new(states),
                             flights=summaries, failures=fails,
                             not_cleared=[p for p in points if p.verdict != "cleared"], points=points,
-                            requirement=requirement)
+                            requirement=requirement, fused=[r for r in rows if is_fused(r)], fusion=fusion)
 
 
 __all__ = ["FlightState", "Margins", "PointRow", "Failure", "FlightSummary", "WhatsNew", "CampaignOverview",
-           "build_overview", "campaign_verdict", "whats_new", "failures", "failure_reason", "point_rows", "read_rows",
+           "build_overview", "is_fused", "campaign_verdict", "whats_new", "failures", "failure_reason", "point_rows", "read_rows",
            "normalised_margin", "dynamic_pressure_kpa", "segment_anchor", "report_link", "plural",
            "CLEARED", "NOT_CLEARED", "INCONCLUSIVE", "CHANGES"]

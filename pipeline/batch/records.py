@@ -108,9 +108,15 @@ def last_runs(out: Path) -> dict[int, dict]:
     return last
 
 
-def write_campaign_table(out: Path, flights: list[int]) -> list[Path]:
-    """``campaign.csv`` and ``campaign.parquet``: every flight's ``margins.csv`` rows, with the flight number."""
+def write_campaign_table(out: Path, flights: list[int], *, fusion=None, requirement=None) -> list[Path]:
+    """``campaign.csv`` and ``campaign.parquet``: every flight's ``margins.csv`` rows, with the flight number,
+    then the fused rows (:mod:`pipeline.batch.fusion`, when ``fusion`` is given and enabled): one per flight
+    condition flown by enough usable manoeuvres, ``method`` ``<method>-fused``, ``flight`` the members'
+    flights joined by ``+`` (in the parquet file, where ``flight`` is an integer column, it is empty)."""
     import pandas as pd
+
+    from .fusion import estimates_from_rows, fuse
+    from .fusion_table import fused_rows
 
     out = Path(out)
     rows = []
@@ -118,6 +124,8 @@ def write_campaign_table(out: Path, flights: list[int]) -> list[Path]:
         p = out / f"flight_{n:03d}" / "margins.csv"
         if p.is_file():
             rows += [{"flight": n, **r} for r in csv.DictReader(io.StringIO(p.read_text(encoding="utf-8")))]
+    if fusion is not None and fusion.enabled:
+        rows += fused_rows(fuse(estimates_from_rows(rows, config=fusion), config=fusion), requirement=requirement)
     cols = ["flight"] + CSV_COLUMNS
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n", extrasaction="ignore")
@@ -125,7 +133,11 @@ def write_campaign_table(out: Path, flights: list[int]) -> list[Path]:
     w.writerows(rows)
     paths = [atomic_write(out / "campaign.csv", buf.getvalue().encode("utf-8"))]
     df = pd.read_csv(io.StringIO(buf.getvalue()), keep_default_na=False, na_values=["NaN"], dtype=str)
+    flight = [None if "+" in f or not f else int(f) for f in df["flight"]]
+    df["flight"] = pd.array(flight, dtype="Int64")
     for c in df.columns:
+        if c == "flight":
+            continue
         if c not in ("segment", "source", "method", "status", "on_bound", "gm_flag", "gm_lower_flag", "pm_flag",
                      "verdict", "verdict_reason", "zone_pass", "gear_down", "settings_hash", "input_hash"):
             df[c] = pd.to_numeric(df[c])

@@ -63,8 +63,9 @@ def z_of(level: float) -> float:
     return NormalDist().inv_cdf(0.5 + 0.5 * level)
 
 
-def smoothed_power(e: np.ndarray, half_width: int) -> np.ndarray:
-    """``|e|^2`` averaged over ``2 half_width + 1`` neighbouring bins (fewer at the ends).
+def smoothed_power(e: np.ndarray, half_width: int, *, leave_out: bool = False) -> np.ndarray:
+    """``|e|^2`` averaged over ``2 half_width + 1`` neighbouring bins (fewer at the ends; without the bin
+    itself when ``leave_out``).
 
     The noise spectrum of a residual, estimated without a parametric noise model:
     one bin's ``|e|^2`` is a chi-square variable of two degrees of freedom, too
@@ -74,6 +75,8 @@ def smoothed_power(e: np.ndarray, half_width: int) -> np.ndarray:
     if half_width <= 0 or p.size == 0:
         return p
     ker = np.ones(2 * half_width + 1)
+    if leave_out:
+        ker[half_width] = 0.0
     return np.convolve(p, ker, "same") / np.convolve(np.ones_like(p), ker, "same")
 
 
@@ -143,10 +146,20 @@ def margin_gradients(loop_of: Callable[[np.ndarray], BrokenLoop], x: np.ndarray,
     return out
 
 
+def t_of(level: float, dof: float) -> float:
+    """The two-sided Student-t quantile of a confidence ``level`` with ``dof`` degrees of freedom."""
+    from scipy.special import stdtrit
+
+    return float(stdtrit(dof, 0.5 + 0.5 * level))
+
+
 def interval(m: Margins, grads: dict[str, np.ndarray | None], cov: np.ndarray | None, *, level: float,
-             method: str) -> Interval:
-    """The margins' intervals ``m +- z sd`` from their gradients and the parameter covariance."""
-    z = z_of(level)
+             method: str, dof: float | None = None) -> Interval:
+    """The margins' intervals ``m +- z sd`` from their gradients and the parameter covariance.
+
+    ``dof``: when the covariance rests on noise variances estimated with that many degrees of
+    freedom, the Student-t quantile replaces the normal one (None: normal)."""
+    z = z_of(level) if dof is None else t_of(level, dof)
     sds, ends = [], []
     for name, _, _ in MARGINS:
         g, v = grads.get(name), getattr(m, name)
@@ -160,13 +173,14 @@ def interval(m: Margins, grads: dict[str, np.ndarray | None], cov: np.ndarray | 
 
 
 def model_interval(loop_of: Callable[[np.ndarray], BrokenLoop], x: np.ndarray, m: Margins, cov: np.ndarray | None,
-                   *, width: np.ndarray, nyquist_hz: float, level: float, method: str) -> Interval:
+                   *, width: np.ndarray, nyquist_hz: float, level: float, method: str,
+                   dof: float | None = None) -> Interval:
     """:func:`interval` of a fitted model, the gradients by :func:`margin_gradients` (steps 1e-5 of ``width``)."""
     if cov is None:
         return interval(m, {}, None, level=level, method=method)
     step = 1e-5 * np.where(width > 0, width, np.maximum(np.abs(x), 1.0))
     return interval(m, margin_gradients(loop_of, x, m, step=step, nyquist_hz=nyquist_hz), cov, level=level,
-                    method=method)
+                    method=method, dof=dof)
 
 
 def gauss_newton_cov(jac: np.ndarray, resid: np.ndarray, n_data: int) -> np.ndarray | None:
@@ -189,6 +203,39 @@ def sandwich_cov(jac: np.ndarray, var: np.ndarray) -> np.ndarray | None:
         return None
     B = jac.T @ (jac * var[:, None])
     return A @ B @ A * (n / max(n - p, 1))
+
+
+def hac_cov(jac: np.ndarray, resid: np.ndarray, n_bins: int, *, lags: int) -> np.ndarray | None:
+    """A sandwich covariance of a whitened fit robust to noise shared across channels and neighbouring bins.
+
+    The residual vector is ``[Re e_q, Im e_q, Re e_nz, Im e_nz]`` (``n_bins`` each) and then
+    the prior's rows.  Each bin's score ``s_k = sum J_ik r_i`` (its four residuals: both
+    channels, real and imaginary parts) keeps what the channels share (turbulence enters at
+    the elevon and moves q and Nz together), and a Bartlett-weighted sum over ``lags``
+    neighbouring bins (Newey & West 1987) keeps what neighbouring bins share (leakage of the
+    record's ends, a smooth model error)::
+
+        Cov = A (sum_k s_k s_k' + sum_l w_l sum_k (s_k s_{k+l}' + s_{k+l} s_k') + J_p'J_p) A,
+        A = (J'J)^-1,  w_l = 1 - l/(lags + 1)
+
+    with ``J_p`` the prior's rows (its information, as in the posterior).  With white,
+    independent, correctly weighted residuals it is the posterior ``(J'J)^-1``.  None if
+    ``J'J`` is singular.
+    """
+    try:
+        A = np.linalg.inv(jac.T @ jac)
+    except np.linalg.LinAlgError:
+        return None
+    n = n_bins
+    g = jac[:4 * n] * resid[:4 * n, None]
+    s = g[:n] + g[n:2 * n] + g[2 * n:3 * n] + g[3 * n:4 * n]  # (n_bins, p): one score per bin
+    meat = s.T @ s
+    for lag in range(1, min(lags, n - 1) + 1):
+        c = s[:-lag].T @ s[lag:]
+        meat += (1.0 - lag / (lags + 1.0)) * (c + c.T)
+    jp = jac[4 * n:]
+    meat += jp.T @ jp
+    return A @ meat @ A
 
 
 def loop_maker(aircraft, gear_down: bool, mach: float, alt_ft: float) -> Callable[[np.ndarray], BrokenLoop]:

@@ -75,8 +75,12 @@ class _ClosedLoop:
 
 
 def _noise(e: np.ndarray, half_width: int) -> np.ndarray:
-    """A channel's noise standard deviation per bin from its residuals (floored: never a zero weight)."""
-    p = smoothed_power(e, half_width)
+    """A channel's noise standard deviation per bin from its neighbours' residuals (floored: never a zero weight).
+
+    Leave-one-out: a bin's own residual is left out of its noise estimate, or a bin whose
+    residual happens to be large would weigh itself down and the fit's scatter would be
+    underestimated (the intervals too narrow)."""
+    p = smoothed_power(e, half_width, leave_out=True)
     floor = max(float(np.max(p)) * 1e-10, 1e-300) if p.size else 1e-300
     return np.sqrt(np.maximum(p, floor))
 
@@ -155,8 +159,11 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
     loop = loop_of(sol.x)
     m = loop_margins(loop, zone=config.zone, subject="the fitted model's")
     cov = gauss_newton_cov(sol.jac, sol.fun, n_data)
+    # the weights are noise variances estimated from 2 (2 smooth_bins) real residuals each: Student-t ends
+    dof = float(4 * config.iv.smooth_bins) if config.iv.iterations > 0 and config.iv.smooth_bins > 0 else None
     iv = model_interval(loop_of, sol.x, m, cov, width=hi - lo, nyquist_hz=nyq, level=config.confidence,
-                        method="posterior covariance of the noise-weighted fit through the exact margins")
+                        method="posterior covariance of the noise-weighted fit through the exact margins"
+                               + (f", Student-t with {dof:g} degrees of freedom" if dof else ""), dof=dof)
     on_bound = tuple(n for n, v, a, b in zip(PARAM_NAMES, sol.x, lo, hi) if min(v - a, b - v) <= 1e-3 * (b - a))
     if on_bound:
         m = dataclasses.replace(m, issues=m.issues + (Issue(Status.ON_BOUND, ", ".join(on_bound)),))

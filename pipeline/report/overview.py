@@ -75,7 +75,7 @@ def render_overview(overview: CampaignOverview, *, figs: dict[str, str] | None =
         css=_css(), screen_css=_css("screen.css"), o=overview, r=overview.requirement,
         fig={k: figs.get(k) for k in ("envelope", "margins")},
         software="stability-margins", version=__version__, commit=git_commit(), pdf_date=_pdf.w3c_date(),
-        headers=HEADERS)
+        headers=HEADERS, fusion=overview.fusion)
 
 
 def write_overview_pdf(html: str, path: Path, *, html_path: Path) -> Path:

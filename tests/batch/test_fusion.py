@@ -7,7 +7,8 @@ import random
 
 import pytest
 
-from pipeline.batch.fusion import (FUSED_COLUMNS, ManoeuvreEstimate, estimates_from_rows, fuse, fused_rows, group,
+from pipeline.batch.fusion_table import fused_rows
+from pipeline.batch.fusion import (FUSED_COLUMNS, ManoeuvreEstimate, estimates_from_rows, fuse, group,
                                    inverse_variance, usable_status, z_of)
 from pipeline.batch.fusion_config import FusionConfig
 from pipeline.results.table import CSV_COLUMNS

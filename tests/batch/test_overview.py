@@ -167,3 +167,45 @@ def test_dynamic_pressure_and_normalised_margin():
 def test_anchor():
     assert segment_anchor("F8_seg1") == "seg-F8_seg1"
     assert report_link("flight_008/report.html", "F8_seg1") == "flight_008/report.html#seg-F8_seg1"
+
+
+def _margins_csv(out, flight, rows):
+    d = out / f"flight_{flight:03d}"
+    d.mkdir(parents=True, exist_ok=True)
+    with open(d / "margins.csv", "w", newline="", encoding="utf-8") as fh:
+        w = csv.DictWriter(fh, fieldnames=CSV_COLUMNS, lineterminator="\n", extrasaction="ignore")
+        w.writeheader()
+        w.writerows(rows)
+
+
+def test_fused_rows_in_campaign_csv_parquet_and_overview(tmp_path):
+    """Two flights at one condition: one IV-fused row, its interval narrower than either member's."""
+    import pandas as pd
+
+    from pipeline.batch.fusion_config import FusionConfig
+    from pipeline.batch.records import write_campaign_table
+
+    for n, seg, gm, pm in ((6, "F6_seg1", "10.00", "60.00"), (8, "F8_seg1", "10.40", "61.00")):
+        rows = _segment(n, seg, gm=gm, pm=pm)
+        for r in rows:
+            r.update(ci_level="0.95", gm_db_lo=f"{float(r['gm_db']) - 0.98:.2f}", gm_db_hi=f"{float(r['gm_db']) + 0.98:.2f}",
+                     pm_deg_lo=f"{float(r['pm_deg']) - 1.96:.2f}", pm_deg_hi=f"{float(r['pm_deg']) + 1.96:.2f}")
+        _margins_csv(tmp_path, n, rows)
+    write_campaign_table(tmp_path, [6, 8], fusion=FusionConfig(), requirement=RequirementConfig())
+    table = list(csv.DictReader(open(tmp_path / "campaign.csv", encoding="utf-8")))
+    fused = [r for r in table if r["method"] == "IV-fused"]
+    assert len(table) == 2 * 8 + 1 and len(fused) == 1
+    f = fused[0]
+    assert (f["flight"], f["segment"], f["source"]) == ("6+8", "F6_seg1+F8_seg1", "flight")
+    assert float(f["gm_db"]) == pytest.approx(10.20, abs=0.006)
+    # sigma 0.5 dB each: the fused sigma is 0.5/sqrt(2) (the members agree within it, no widening)
+    assert float(f["gm_db_hi"]) - float(f["gm_db_lo"]) == pytest.approx(2 * 1.96 * 0.5 / math.sqrt(2), abs=0.02)
+    assert f["verdict"] == "cleared" and f["verdict_reason"].startswith("upper gain margin 10.20 dB ≥ 6.00 dB")
+    pq = pd.read_parquet(tmp_path / "campaign.parquet")
+    assert len(pq) == len(table) and pq["flight"].isna().sum() == 1 and pq["gm_db"].dtype == float
+    o = build_overview(tmp_path, [_state(6), _state(8)], requirement=RequirementConfig())
+    assert len(o.points) == 2 and [r["segment"] for r in o.fused] == ["F6_seg1+F8_seg1"]
+    from pipeline.report.overview import render_overview
+
+    html = render_overview(o, figs={})
+    assert "Fused estimates" in html and "F6_seg1 + F8_seg1" in html and "IV-fused" in html

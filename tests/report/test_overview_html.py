@@ -55,6 +55,8 @@ def _rows():
                 r.update(flight=str(n), segment=seg, mach=mach, alt_ft=alt, gear_down=gear, source=source,
                          method=method, linear_gm_db=lin[0], linear_gm_lower_db=lin[1], linear_pm_deg=lin[2])
                 if method in ("III", "IV"):
+                    r.update(disk_gm_db="7.51", disk_pm_deg="40.12", delay_margin_ms="95.3",
+                             linear_delay_margin_ms="97.0")
                     r.update(gm_db=gm, gm_lower_db=gml, pm_deg=pm, status="ok",
                              verdict=verdict if source == "flight" else "cleared", verdict_reason=why)
                 else:
@@ -131,7 +133,8 @@ def test_every_test_point_with_the_numbers_of_campaign_csv(page, campaign):
         seq = " ".join([r["flight"], r["segment"], r["mach"], r["alt_ft"]])
         assert seq in text, seq
         nums = " ".join([r["gm_db"], r["gm_lower_db"], r["pm_deg"], rp["gm_db"], rp["gm_lower_db"], rp["pm_deg"],
-                         r["linear_gm_db"], r["linear_gm_lower_db"], r["linear_pm_deg"], r["verdict"]])
+                         r["linear_gm_db"], r["linear_gm_lower_db"], r["linear_pm_deg"], r["disk_gm_db"],
+                         r["disk_pm_deg"], r["delay_margin_ms"], r["linear_delay_margin_ms"], r["verdict"]])
         assert nums in text, (r["segment"], nums)
         assert r["verdict_reason"] in text
         link = f'flight_{int(r["flight"]):03d}/report.html#seg-{r["segment"]}'
