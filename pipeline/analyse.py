@@ -118,7 +118,8 @@ def _estimate_source(source: str, w: dict, sp, aircraft: Aircraft, seg: Segment,
             quals = extrapolation(r.margins, identified_band(sp))
             quals[1].extend(table_issues)
         ests.append(build.estimate(source, r, fit_plant=plant, qualifiers=quals))
-    data = SourceData(source=source, window=build.signals(w), spectra=build.spectra(sp, fit))
+    data = SourceData(source=source, window=build.signals(w),
+                      spectra=build.spectra(sp, fit, n_avg=settings.methods.spectrum.coherence_n_avg))
     return data, ests, results[2].f_hz
 
 

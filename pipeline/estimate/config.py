@@ -43,6 +43,9 @@ class SpectrumConfig(Section):
     """Number of frequencies for ``method = "czt"``."""
     trim_s: float = Field(1.5, ge=0.0)
     """Seconds of trim before the input used to de-bias (0: the segment mean)."""
+    coherence_n_avg: int = Field(5, ge=2)
+    """Adjacent bins averaged for the coherence and the Bendat–Piersol random errors of the Method I/II
+    responses (frequency averaging of one record; fewer near the band edges)."""
 
     @model_validator(mode="after")
     def _band(self):

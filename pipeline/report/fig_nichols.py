@@ -157,6 +157,32 @@ def fig_methods_nichols(seg: SegmentResult, *, zone: ExclusionZone | None = None
 
 # --------------------------------------------------------------------------- Figs. 9, 10
 
+C_IV = "#1b7f6b"  #: Method IV's colour
+
+
+def interval_bars(ax, margins, *, color: str, label: str | None, dx: float = 0.0) -> bool:
+    """A model's margin intervals on the chart: the gain margins as vertical bars on the -180° line
+    (from -gm_hi to -gm_lo dB), the phase margin as a horizontal bar on the 0 dB line (from -180 + pm_lo to
+    -180 + pm_hi deg), each through its estimate.  ``dx`` shifts the vertical bars (deg) so that two
+    methods' bars stand side by side.  False when there is no interval to draw."""
+    ci = margins.interval if margins is not None else None
+    if ci is None:
+        return False
+    drawn = False
+    kw = dict(color=color, lw=2.2, alpha=0.8, solid_capstyle="butt", zorder=6)
+    for v, lo, hi in ((margins.gm_db, ci.gm_db_lo, ci.gm_db_hi), (margins.gm_lower_db, ci.gm_lower_db_lo,
+                                                                   ci.gm_lower_db_hi)):
+        if None not in (v, lo, hi):
+            ax.plot([-180 + dx] * 2, [-hi, -lo], label=None if drawn else label, **kw)
+            ax.plot([-180 + dx] * 2, [-hi, -lo], ls="none", marker="_", ms=6, mew=1.2, color=color, zorder=6)
+            drawn = True
+    if None not in (margins.pm_deg, ci.pm_deg_lo, ci.pm_deg_hi):
+        ax.plot([-180 + ci.pm_deg_lo, -180 + ci.pm_deg_hi], [0, 0], label=None if drawn else label, **kw)
+        ax.plot([-180 + ci.pm_deg_lo, -180 + ci.pm_deg_hi], [0, 0], ls="none", marker="|", ms=6, mew=1.2,
+                color=color, zorder=6)
+        drawn = True
+    return drawn
+
 def layout_nichols(zone: ExclusionZone | None = None) -> Figure:
     """The fixed part of Figs. 9, 10: one Nichols chart."""
     fig = new_figure(4.6, 3.9, left=0.13, right=0.97, bottom=0.11, top=0.93)
@@ -168,7 +194,7 @@ def fill_nichols(fig: Figure, seg: SegmentResult, source: str = "flight") -> Fig
     """Draw a segment's Method III loop, the linear and bound models and the crossings on :func:`layout_nichols`."""
     ax = fig.axes[0]
     fno, what = ("Fig. 10", "flight data") if source == "flight" else ("Fig. 9", "replay (ELS)")
-    ax.set_title(f"{fno}  Method III, {what}: {seg.segment.name}")
+    ax.set_title(f"{fno}  Methods III and IV, {what}: {seg.segment.name}")
     lin = seg.linear
     nichols_line(ax, lin.beta, color=C_LIN, ls="--", lw=1.1, label="linear model")
     e = seg.estimate(source, "III")
@@ -182,7 +208,16 @@ def fill_nichols(fig: Figure, seg: SegmentResult, source: str = "flight") -> Fig
     crossing_marks(ax, lin.margins.crossings, color=C_LIN, label="linear-model crossings", filled=False)
     frequency_marks(ax, lin.beta, color=C_LIN, filled=False, offset=(-4, -7), ha="right",
                     label=None if curve else "frequency marks (Hz)")
+    e4 = seg.estimate(source, "IV")
+    if has_curve(e4):
+        nichols_line(ax, e4.beta, color=C_IV, lw=1.2, label="Method IV")
+        lvl = e4.margins.interval.level if e4.margins.interval is not None else None
+        interval_bars(ax, e4.margins, color=C_IV, dx=4.0,
+                      label=f"Method IV {100 * lvl:g} % intervals" if lvl else None)
     if curve:
+        lvl = e.margins.interval.level if e.margins.interval is not None else None
+        interval_bars(ax, e.margins, color=C_III, dx=-4.0,
+                      label=f"Method III {100 * lvl:g} % intervals" if lvl else None)
         frequency_marks(ax, e.beta, color=C_III, filled=True, label="frequency marks (Hz)")
         closest_approach(ax, e.margins.zone)
         if not e.usable:  # drawn, but not a margin to rely on: say why
@@ -195,12 +230,13 @@ def fill_nichols(fig: Figure, seg: SegmentResult, source: str = "flight") -> Fig
 
 @styled
 def fig_nichols(seg: SegmentResult, source: str = "flight", *, zone: ExclusionZone | None = None) -> Figure:
-    """Figs. 9 (replay) and 10 (flight data): the broken loop from Method III, the linear model,
+    """Figs. 9 (replay) and 10 (flight data): the broken loop from Methods III and IV with their margins'
+    confidence intervals (:func:`interval_bars`), the linear model,
     the XLB / XUB bound models, the exclusion zone, the crossings, and dots at 0.1, 0.2, 0.5, 1, 2 and 5 Hz
     along the Method III and linear-model curves (:data:`MARK_F_HZ`)."""
     return fill_nichols(layout_nichols(zone), seg, source)
 
 
 __all__ = ["MARK_F_HZ", "nichols_axes", "nichols_line", "nichols_points", "frequency_points", "frequency_marks",
-           "crossing_marks", "closest_approach",
+           "crossing_marks", "closest_approach", "interval_bars", "C_IV",
            "layout_methods", "fill_methods", "fig_methods_nichols", "layout_nichols", "fill_nichols", "fig_nichols"]

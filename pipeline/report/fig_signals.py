@@ -232,7 +232,16 @@ def _response_column(a_g, a_p, seg: SegmentResult, source: str, key: str) -> Non
         return
     f, g, p = fresp(getattr(sd.spectra, key))
     pts = dict(ls="none", marker="o", ms=2.4, mfc="none", mew=0.7, color=C_FLIGHT)
-    a_g.plot(f, g, label="Method II", **pts)
+    coh = next((c for c in sd.spectra.coherence if c.response == key), None)
+    if coh is not None and len(coh.gain_error_db) == len(f):  # +-1 sigma random error (Bendat & Piersol)
+        bar = dict(ls="none", ecolor=C_FLIGHT, elinewidth=0.5, alpha=0.45, capsize=0)
+        a_g.errorbar(f, g, yerr=np.nan_to_num(np.asarray(coh.gain_error_db, dtype=float), nan=0.0), **bar)
+        a_p.errorbar(f, wrap_phase(p), yerr=np.nan_to_num(np.asarray(coh.phase_error_deg, dtype=float), nan=0.0),
+                     **bar)
+        lab2 = f"Method II (±1σ random error, γ² over {coh.n_avg} bins)"
+    else:
+        lab2 = "Method II"
+    a_g.plot(f, g, label=lab2, **pts)
     a_p.plot(f, wrap_phase(p), **pts)
     if fit is None:
         note(a_g, f"Method III: {e.status}" if e is not None else method_unavailable(seg, source, "III"),

@@ -177,6 +177,38 @@ def margin_table(seg: SegmentResult, source: str) -> dict | None:
             "paper_gm": neg(est.gm_db if est is not None else None), "paper_gm_lin": neg(lin.gm_db)}
 
 
+#: rows of the model-based margins table: (label, key, True when the key is in the margins' interval)
+MODEL_ROWS = (("upper gain margin (dB)", "gm_db", True), ("lower gain margin (dB)", "gm_lower_db", True),
+              ("phase margin (deg)", "pm_deg", True), ("disk gain margin (dB)", "disk_gm_db", False),
+              ("disk phase margin (deg)", "disk_pm_deg", False), ("disk margin α", "disk_alpha", False),
+              ("delay margin (ms)", "delay_margin_ms", False))
+
+
+def model_table(seg: SegmentResult, source: str) -> dict | None:
+    """Methods III and IV beside the linear model: the classical margins with their confidence intervals,
+    the disk-based margins and the delay margin (:mod:`pipeline.estimate.robust`)."""
+    ests = {m: seg.estimate(source, m) for m in ("III", "IV")}
+    if all(e is None for e in ests.values()):
+        return None
+
+    def cell(ms, key, has_ci):
+        if ms is None:
+            return {"v": None, "lo": None, "hi": None}
+        rob = ms.robust
+        v = getattr(ms, key) if has_ci else (getattr(rob, key) if rob is not None else None)
+        ci = ms.interval if has_ci else None
+        return {"v": v, "lo": getattr(ci, key + "_lo") if ci else None, "hi": getattr(ci, key + "_hi") if ci else None}
+
+    rows = []
+    for label, key, has_ci in MODEL_ROWS:
+        rows.append({"label": label, "name": key, "lin": cell(seg.linear.margins, key, has_ci)["v"],
+                     **{m: cell(e.margins if e is not None else None, key, has_ci) for m, e in ests.items()}})
+    lvl = next((e.margins.interval.level for e in ests.values() if e is not None and e.margins.interval), None)
+    status = {m: (e.status if e is not None else "not run") for m, e in ests.items()}
+    return {"rows": rows, "level": lvl, "status": status,
+            "method": {m: e.margins.interval.method for m, e in ests.items() if e is not None and e.margins.interval}}
+
+
 def param_table(seg: SegmentResult, source: str) -> list[dict]:
     """Method III's fitted X beside the table value x0 and the bounds XLB, XUB."""
     e = seg.estimate(source, "III")
@@ -207,6 +239,40 @@ def quality_rows(q: Quality | None) -> list[dict]:
     return out
 
 
+_RESPONSE_WORDS = {"G": "P1 → P2 (Method I)", "H_q": "P2 → q (Method II)", "H_nz": "P2 → Nz (Method II)"}
+
+
+def _at(f_hz, values, f0) -> float | None:
+    """``values`` at the bin nearest ``f0`` (None outside the band or without ``f0``)."""
+    import numpy as np
+
+    f = np.asarray(f_hz, dtype=float)
+    if f0 is None or not f.size or not (f[0] <= f0 <= f[-1]):
+        return None
+    v = float(np.asarray(values, dtype=float)[int(np.argmin(np.abs(f - f0)))])
+    return v if np.isfinite(v) else None
+
+
+def coherence_rows(seg: SegmentResult) -> list[dict]:
+    """Per source and measured response: median coherence over the band, and the coherence and
+    Bendat–Piersol random errors at the linear model's gain and phase crossovers."""
+    import numpy as np
+
+    lm = seg.linear.margins
+    out = []
+    for sd in seg.sources:
+        sp = sd.spectra
+        for c in sp.coherence:
+            g = np.asarray(c.coherence, dtype=float)
+            row = {"source": sd.source, "response": _RESPONSE_WORDS.get(c.response, c.response), "n_avg": c.n_avg,
+                   "median": float(np.nanmedian(g)) if np.isfinite(g).any() else None}
+            for tag, f0 in (("wgc", lm.wgc_hz), ("wpc", lm.wpc_hz)):
+                row[tag] = {"f_hz": f0, "coherence": _at(sp.f_hz, g, f0), "gain_db": _at(sp.f_hz, c.gain_error_db, f0),
+                            "phase_deg": _at(sp.f_hz, c.phase_error_deg, f0)}
+            out.append(row)
+    return out
+
+
 def segment_view(seg: SegmentResult, rank: dict, figs: dict[str, str]) -> dict:
     """Everything the report shows of one segment."""
     g = seg.segment
@@ -215,8 +281,9 @@ def segment_view(seg: SegmentResult, rank: dict, figs: dict[str, str]) -> dict:
         "name": name, "g": g, "failed": seg.failed, "quality": seg.quality, "quality_rows": quality_rows(seg.quality),
         "rank": rank.get(name), "flags": list(g.flags),
         "window_s": diff(g.win_end_s, g.win_start_s),
-        "methods_rows": method_rows(seg),
+        "methods_rows": method_rows(seg), "coherence_rows": coherence_rows(seg),
         "tables": {s: margin_table(seg, s) for s in ("replay", "flight")},
+        "model_tables": {s: model_table(seg, s) for s in ("replay", "flight")},
         "params": {s: param_table(seg, s) for s in SOURCES},
         "fig": {k: figs.get(f"{name}_{k}") for k in ("input", "methods", "spectra", "freqresp",
                                                        "nichols_replay", "nichols_flight")},
@@ -252,4 +319,4 @@ def context(results: FlightResults, aircraft, figs: dict[str, str]) -> dict:
 __all__ = ["SOURCES", "MARGIN_ROWS", "diff", "neg", "status_words", "margin_flags", "unsaid_flags",
            "stability_words",
            "requirement", "config_rows", "meta", "method_rows", "margin_table", "param_table", "quality_rows",
-           "segment_view", "summary", "context"]
+           "segment_view", "coherence_rows", "model_table", "MODEL_ROWS", "summary", "context"]

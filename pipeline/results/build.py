@@ -99,9 +99,18 @@ def failed_estimate(source: str, method: str, issue: StatusIssue) -> rm.Estimate
                                             pm_deg=None, wgc_hz=None))
 
 
-def spectra(sp: SpectraArrays, fit=None) -> rm.Spectra:
-    """Segment spectra, the measured responses and the bins used (and the fit at those bins)."""
-    return rm.Spectra(
+def spectra(sp: SpectraArrays, fit=None, *, n_avg: int | None = None) -> rm.Spectra:
+    """Segment spectra, the measured responses and the bins used (and the fit at those bins); with
+    ``n_avg``, the coherence and random errors of the measured responses
+    (:func:`pipeline.estimate.coherence.method_responses_quality`)."""
+    coh = []
+    if n_avg is not None:
+        from ..estimate.coherence import method_responses_quality
+
+        coh = [rm.ResponseCoherence(response=k, n_avg=q.n_avg, coherence=q.coherence, gain_error_db=q.gain_error_db,
+                                    phase_error_deg=q.phase_error_deg)
+               for k, q in method_responses_quality(sp, n_avg=n_avg).items()]
+    return rm.Spectra(coherence=coh,
         f_hz=sp.f_hz, p1=np.abs(sp.P1), p2=np.abs(sp.P2), q=np.abs(sp.Q), nz=np.abs(sp.NZ), p2_db=sp.p2_db,
         q_bins=sp.q_bins, nz_bins=sp.nz_bins, H_q=rm.FreqResponse.of(sp.f_hz, sp.H_q),
         H_nz=rm.FreqResponse.of(sp.f_hz, sp.H_nz),

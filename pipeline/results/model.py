@@ -105,6 +105,21 @@ class Estimate(Record):
     """Why, in words (e.g. ``lower gain margin -3.40 dB, the requirement is ≤ -6.00 dB``)."""
 
 
+class ResponseCoherence(Record):
+    """Coherence and random error of one measured response (Bendat & Piersol, *Random Data*, §9.2.3)."""
+
+    response: Literal["G", "H_q", "H_nz"]
+    """``G``: P1 -> P2 (Method I); ``H_q``: P2 -> q and ``H_nz``: P2 -> Nz (Method II)."""
+    n_avg: int
+    """Adjacent bins averaged (fewer near the band edges), bins."""
+    coherence: Floats
+    """Squared coherence gamma² at the spectra's bins, in [0, 1] (NaN where a signal is zero)."""
+    gain_error_db: Floats
+    """One-sigma random error of the gain, dB (20 log10(1 + eps), eps = sqrt(1 - gamma²) / (|gamma| sqrt(2 n_d)))."""
+    phase_error_deg: Floats
+    """One-sigma random error of the phase, deg."""
+
+
 class Spectra(Record):
     """Segment spectra over the band (finite Fourier transforms of the de-biased window)."""
 
@@ -132,6 +147,8 @@ class Spectra(Record):
     """Method III's fitted q/P2 at the same bins."""
     H_nz_fit: FreqResponse | None = None
     """Method III's fitted Nz/P2 at the same bins."""
+    coherence: list[ResponseCoherence] = []
+    """Coherence and random errors of the measured responses G, H_q, H_nz (empty in older files)."""
 
 
 class Signals(Record):
@@ -283,6 +300,6 @@ class FlightResults(Record):
 
 
 __all__ = ["SCHEMA_VERSION", "Record", "FreqResponse", "Crossing", "ZoneCheck", "MarginInterval", "RobustSet", "MarginSet",
-           "Issue", "Fit", "Estimate", "Spectra", "Signals", "SourceData", "LinearModel", "SegmentInfo", "IdealFit",
+           "Issue", "Fit", "Estimate", "ResponseCoherence", "Spectra", "Signals", "SourceData", "LinearModel", "SegmentInfo", "IdealFit",
            "Excitation", "ScoreTerms", "Quality", "SegmentResult", "RankEntry", "FusedEstimate", "FileRef",
            "Provenance", "FlightResults", "Bools", "Floats", "Num"]

@@ -49,3 +49,23 @@ def test_the_test_point_verdict_is_the_headline_method_on_flight_data(campaign_d
     assert all(r["verdict"] == "not cleared" and r["verdict_reason"].startswith("no usable margin: noisy")
                for r in rows if r["method"] in ("I", "II"))
     assert sum(s.verdict == "cleared" for s in o.results.segments) == 5
+
+
+def test_an_interval_straddling_a_requirement_is_inconclusive():
+    ci = {"level": 0.95, "gm_db": (8.0, 10.0), "gm_lower_db": (-10.0, -8.0), "pm_deg": (43.0, 47.0)}
+    assert _v(pm_deg=46.1, interval=ci) == (
+        "inconclusive", "phase margin 46.10° (95 % interval 43.00 to 47.00°) straddles the requirement ≥ 45.00°")
+    # the estimate itself below the limit, its interval straddling: inconclusive too (which side is unknown)
+    assert _v(pm_deg=44.5, interval=ci)[0] == "inconclusive"
+    # an interval wholly clear of every limit: cleared, as without an interval
+    clear = {"level": 0.95, "gm_db": (8.5, 9.5), "gm_lower_db": (-9.5, -8.5), "pm_deg": (58.0, 62.0)}
+    assert _v(interval=clear)[0] == "cleared"
+    # an outright miss of another margin wins over an inconclusive one
+    both = dict(ci, gm_lower_db=(-4.0, -3.0))
+    assert _v(pm_deg=46.1, gm_lower_db=-3.4, interval=both) == (
+        "not cleared", "lower gain margin -3.40 dB, the requirement is ≤ -6.00 dB")
+    # an unusable estimate is not cleared, whatever its interval
+    assert _v(usable=False, status="noisy", interval=ci)[0] == "not cleared"
+    # the lower gain margin: a maximum (≤ -6 dB); its interval straddling -6 dB
+    assert _v(gm_lower_db=-6.5, interval=dict(clear, gm_lower_db=(-7.5, -5.5)))[1].startswith(
+        "lower gain margin -6.50 dB (95 % interval -7.50 to -5.50 dB) straddles the requirement ≤ -6.00 dB")

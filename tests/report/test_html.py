@@ -307,3 +307,24 @@ def test_templates_are_package_data(results8, tmp_path, monkeypatch):
     assert report_html._env().loader.searchpath == [str(templates_dir())]
     css = (templates_dir() / "report.css").read_text(encoding="utf-8")
     assert css.strip() in h and "Table 5." in h
+
+
+def test_coherence_and_random_errors_of_the_measured_responses(html_run, results8, results8_json):
+    """Each source of each segment: the coherence of G, H_q and H_nz in [0, 1] with Bendat-Piersol errors
+    (larger where the coherence is lower), kept in results.json and tabled in the report."""
+    import numpy as np
+
+    for seg, seg_json in zip(results8.segments, results8_json.segments):
+        for sd, sdj in zip(seg.sources, seg_json.sources):
+            assert [c.response for c in sd.spectra.coherence] == ["G", "H_q", "H_nz"]
+            for c, cj in zip(sd.spectra.coherence, sdj.spectra.coherence):
+                g = np.asarray(c.coherence, dtype=float)
+                assert len(g) == len(sd.spectra.f_hz) and np.all((g[np.isfinite(g)] >= 0) & (g[np.isfinite(g)] <= 1))
+                e = np.asarray(c.phase_error_deg, dtype=float)
+                ok = np.isfinite(g) & np.isfinite(e) & (g > 0.05) & (g < 0.999)
+                # Bendat & Piersol: the error falls as the coherence rises
+                assert np.corrcoef(g[ok], e[ok])[0, 1] < -0.5
+                np.testing.assert_allclose(cj.coherence, c.coherence, rtol=1e-9, equal_nan=True)
+    text = _html_text(html_run["html"])
+    assert text.count("Coherence and random error of the measured responses") == len(results8.segments)
+    assert "P2 → Nz (Method II)" in text

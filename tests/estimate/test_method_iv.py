@@ -1,0 +1,98 @@
+"""Method IV against independent truth: noise-free recovery off the table, and its intervals' coverage."""
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from pipeline.estimate.margins import loop_margins
+from pipeline.estimate.method_iv import method_iv
+from pipeline.estimate.methods import SegmentSignals, method_iii, segment_spectra
+from pipeline.io.aircraft_file import load_aircraft
+from pipeline.model.loop import broken_loop
+from pipeline.sim import SimConfig, pilot_3211, simulate_closed_loop
+from pipeline.sim.airframe import offset_aircraft
+
+ROOT = Path(__file__).resolve().parents[2]
+AC = load_aircraft("lca-like", ROOT / "configs" / "aircraft")
+# (mach, alt_ft, gear_down): F8_seg4, F6_seg2 and F8_seg5 of the default campaign
+POINTS = [(0.538, 9500.0, False), (0.521, 27000.0, False), (0.409, 11000.0, True)]
+
+
+def _far(mach, alt, gd, seed):
+    """An airframe 10-15 % off its design table in every parameter (inside the bounds), stable in closed loop."""
+    design = AC.model_at(mach, alt, gd)
+    return design, offset_aircraft(design, np.random.default_rng(seed), min_pct=10.0, max_pct=15.0,
+                                   bounds=AC.bounds.around(design),
+                                   accept=lambda x: broken_loop(AC, x, gd, mach=mach, alt_ft=alt).spectral_radius() < 1)
+
+
+def _fly(sp, mach, alt, gd, rng, *, noisy: bool, tail=80.0):
+    man = pilot_3211(rng, fs=AC.sample_rate_hz, pulse_s=1.0, amplitude=1.0, lead_s=3.0, tail_s=tail)
+    out = simulate_closed_loop(AC, sp, gear_down=gd, stick=man.stick, mach=mach, alt_ft=alt, rng=rng,
+                               turbulence=noisy, noise=noisy)
+    return segment_spectra(SegmentSignals.from_window(fs=AC.sample_rate_hz, p1=out["p1_deg"], p2=out["p2_deg"],
+                                                      q=out["q_dps"], nz=out["nz_g"], input_start_s=man.start_s))
+
+
+@pytest.mark.parametrize("k", range(len(POINTS)))
+def test_noise_free_method_iv_recovers_a_far_from_table_airframe(k):
+    """No noise: IV within 0.05 dB / 0.1 deg of the flown airframe's exact margins, though the table is 10-15 % off."""
+    mach, alt, gd = POINTS[k]
+    design, sp = _far(mach, alt, gd, seed=20 + k)
+    truth = loop_margins(broken_loop(AC, sp, gd, mach=mach, alt_ft=alt))
+    table = loop_margins(broken_loop(AC, design, gd, mach=mach, alt_ft=alt))
+    spec = _fly(sp, mach, alt, gd, np.random.default_rng(3), noisy=False)
+    iv = method_iv(spec, AC, x0=design, gear_down=gd, mach=mach, alt_ft=alt)
+    assert iv.usable, iv.status
+    assert iv.margins.gm_db == pytest.approx(truth.gm_db, abs=0.05)
+    assert iv.margins.pm_deg == pytest.approx(truth.pm_deg, abs=0.1)
+    assert iv.margins.gm_lower_db == pytest.approx(truth.gm_lower_db, abs=0.05)
+    # the test can fail: the design table itself is far off the truth here
+    assert abs(table.pm_deg - truth.pm_deg) > 0.5 or abs(table.gm_db - truth.gm_db) > 0.3
+    # noise-free: the intervals are (nearly) points about the truth
+    lo, hi = iv.interval.pm_deg
+    assert hi - lo < 0.2 and lo - 0.05 <= truth.pm_deg <= hi + 0.05
+    # the modern margins of the fitted loop: the disk-based phase margin never exceeds the classical one
+    assert 0 < iv.robust.disk.pm_deg <= iv.margins.pm_deg + 1e-9
+    assert iv.robust.delay.dm_ms > 0
+
+
+def test_intervals_cover_the_truth_on_a_fixed_seed_set():
+    """24 noisy manoeuvres of one far-from-table airframe: the 95 % intervals of IV (and III) cover the truth
+    in most of them, and IV's errors are no larger than III's."""
+    mach, alt, gd = POINTS[0]
+    design, sp = _far(mach, alt, gd, seed=7)
+    truth = loop_margins(broken_loop(AC, sp, gd, mach=mach, alt_ft=alt))
+    rng = np.random.default_rng(11)
+    hits = {"III": [], "IV": []}
+    err = {"III": [], "IV": []}
+    for _ in range(24):
+        spec = _fly(sp, mach, alt, gd, rng, noisy=True, tail=14.0)
+        for r in (method_iii(spec, AC, x0=design, gear_down=gd, mach=mach, alt_ft=alt),
+                  method_iv(spec, AC, x0=design, gear_down=gd, mach=mach, alt_ft=alt)):
+            assert r.usable and r.interval is not None, r.status
+            for name in ("gm_db", "pm_deg"):
+                lo, hi = getattr(r.interval, name)
+                t = getattr(truth, name)
+                assert math.isfinite(lo) and lo < getattr(r.margins, name) < hi
+                hits[r.method].append(lo <= t <= hi)
+                err[r.method].append((getattr(r.margins, name) - t) / (1.0 if name == "gm_db" else 5.0))
+    cover = {m: float(np.mean(h)) for m, h in hits.items()}
+    assert cover["IV"] >= 0.85 and cover["III"] >= 0.8, cover
+    rms = {m: float(np.sqrt(np.mean(np.square(e)))) for m, e in err.items()}
+    assert rms["IV"] <= rms["III"], rms
+
+
+def test_default_sim_config_keeps_far_offsets_off():
+    assert SimConfig().offset_max_pct == 0.0
+
+
+def test_offset_airframe_is_far_and_inside_the_bounds():
+    mach, alt, gd = POINTS[1]
+    design, sp = _far(mach, alt, gd, seed=5)
+    lo, hi = AC.bounds.around(design)
+    x, x0 = sp.as_vector(), design.as_vector()
+    rel = np.abs(x / x0 - 1.0) * 100
+    assert np.all((rel >= 10.0 - 1e-9) & (rel <= 15.0 + 1e-9)), rel
+    assert np.all((x >= lo) & (x <= hi))
