@@ -17,8 +17,11 @@ linear model's (design table's) error against the same truth beside them.
 The fusion experiment flies one airframe per trial (far from its table, at the
 F6_seg1 condition) through 8 independent piloted 3-2-1-1s, estimates each with
 Method IV and fuses n = 1, 2, 4, 8 of them by inverse variance
-(:func:`pipeline.batch.fusion.inverse_variance`): the fused error and the
-reported half-width must fall as n grows.
+(:func:`pipeline.batch.fusion.inverse_variance`, each member's sigma from its
+interval ends as :mod:`pipeline.batch.fusion` reads them from ``campaign.csv``):
+the fused error and the reported sigma must fall as n grows (about as 1/sqrt(n)
+while the noise dominates; each member's prior pull towards the table is common
+to all and does not average out).
 
 The Done-when criteria of the estimator issue are checked at the end (PASS /
 FAIL per criterion); the tables go to ``benchmarks/results/estimators.md``.
@@ -109,7 +112,7 @@ def _stats(rows: list[dict], method: str, k: str) -> dict:
 def _fusion_trial(args) -> list[dict]:
     """One airframe, eight 3-2-1-1s, Method IV on each: (n, fused error, fused sd) for n = 1, 2, 4, 8."""
     trial, cache = args
-    from pipeline.batch.fusion import inverse_variance
+    from pipeline.batch.fusion import inverse_variance, sigma_of
     from pipeline.estimate.margins import loop_margins
     from pipeline.estimate.method_iv import method_iv
     from pipeline.estimate.methods import SegmentSignals, segment_spectra
@@ -154,11 +157,11 @@ def _fusion_trial(args) -> list[dict]:
         if len(est) < n:
             continue
         for k, _ in MARGINS[::2]:  # upper gain margin and phase margin
-            i = {"gm_db": 0, "pm_deg": 2}[k]
             vals = [getattr(r.margins, k) for r in est[:n]]
-            sds = [r.interval.sd[i] for r in est[:n]]
+            # each member's sigma from its interval ends, as the campaign's fusion reads them from campaign.csv
+            sds = [sigma_of(*getattr(r.interval, k), r.interval.level) for r in est[:n]]
             t = getattr(truth, k)
-            if not all(map(math.isfinite, vals + sds + [t])):
+            if None in sds or not all(map(math.isfinite, vals + sds + [t])):
                 continue
             m, sd, _ = inverse_variance(vals, sds)
             rows.append({"trial": trial, "n": n, "margin": k, "err": m - t, "sd": sd})
@@ -218,8 +221,8 @@ def _criteria(stats: dict) -> list[str]:
 
 
 def _fusion_table(rows: list[dict]) -> list[str]:
-    lines = ["| margin | manoeuvres fused | trials | rms error | median reported sd | coverage (±1.96 sd) |",
-             "|---|---|---|---|---|---|"]
+    lines = ["| margin | manoeuvres fused | trials | rms error | rms error × √n | median reported sd | "
+             "coverage (±1.96 sd) |", "|---|---|---|---|---|---|---|"]
     for k, _ in MARGINS[::2]:
         for n in (1, 2, 4, 8):
             sub = [r for r in rows if r["margin"] == k and r["n"] == n]
@@ -227,7 +230,8 @@ def _fusion_table(rows: list[dict]) -> list[str]:
                 continue
             e = np.array([r["err"] for r in sub])
             sd = np.array([r["sd"] for r in sub])
-            lines.append(f"| {k} | {n} | {len(sub)} | {np.sqrt(np.mean(e ** 2)):.3f} | {np.median(sd):.3f} | "
+            rms = float(np.sqrt(np.mean(e ** 2)))
+            lines.append(f"| {k} | {n} | {len(sub)} | {rms:.3f} | {rms * math.sqrt(n):.3f} | {np.median(sd):.3f} | "
                          f"{np.mean(np.abs(e) <= 1.96 * sd):.2f} |")
     return lines
 

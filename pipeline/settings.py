@@ -80,7 +80,7 @@ class Settings(Section):
     quality: QualityConfig = QualityConfig()
     """Input-quality grading (``[quality]``)."""
     methods: MethodConfig = MethodConfig()
-    """Methods I-III, their spectra and the Nichols requirement (``[methods]``)."""
+    """Methods I-IV, their spectra, intervals and the Nichols requirement (``[methods]``)."""
     requirement: RequirementConfig = RequirementConfig()
     """The margins that clear a test point (``[requirement]``)."""
     report: ReportSettings = ReportSettings()

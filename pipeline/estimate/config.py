@@ -118,12 +118,16 @@ class EstimatorConfig(Section):
     """Half-width, in bins, of the running mean that turns squared residuals into a noise spectrum."""
     prior_scatter: float = Field(1.0, ge=0.0)
     """Prior 1-sigma of each parameter about the design table, in units of half its bound width (0: no prior)."""
+    channel_correlation: float = Field(0.8, ge=0.0, le=1.0)
+    """Fraction of the measured q-Nz residual cross-spectrum kept in the weights (turbulence moves both channels
+    at once; 0: the channels' noise independent, 1: all of the cross-spectrum, whose estimate is biased away from
+    zero by the smoothing; 0.8 chosen by benchmarks/estimators.py)."""
     max_nfev: int = Field(300, ge=1)
     """Least-squares evaluation budget of each pass."""
 
 
 class MethodConfig(Section):
-    """Settings of Methods I-III (the ``[methods]`` settings table); the paper's by default.
+    """Settings of Methods I-IV (the ``[methods]`` settings table); the paper's by default for I-III.
 
     The cut-offs are the only ones of the product: the input-quality grading
     reports the bins these settings select (:func:`pipeline.estimate.spectra.cutoff_masks`).

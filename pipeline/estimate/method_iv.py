@@ -14,12 +14,14 @@ channels whose responses differ by two orders) alike.  Method IV instead:
    predicted outputs ``Q = H_q/(1 + beta) P1``, ``NZ = H_nz/(1 + beta) P1``; the
    residuals ``Q - Q(X)``, ``NZ - NZ(X)`` are then the noise alone (output error);
 2. **weights each bin by the noise actually present in it**: the first fit's
-   residual power, smoothed over neighbouring bins (``smooth_bins``), is each
-   channel's noise spectrum; the fit is repeated with residuals divided by its
-   square root (``iterations`` times).  That makes the cost the (Whittle)
-   likelihood of Gaussian noise of that spectrum, channel by channel, and every
-   bin of the band is used: a bin in a null of the input weighs nothing because
-   its residual is noise only;
+   residuals, smoothed over the neighbouring bins (``smooth_bins`` each side, the
+   bin itself left out), give each bin's 2x2 noise covariance of (q, Nz): each
+   channel's power and their cross-spectrum (turbulence enters at the elevon and
+   moves both channels at once), the latter shrunk by ``channel_correlation``; the
+   fit is repeated with the residuals whitened by it (``iterations`` times).  That
+   makes the cost the (Whittle) likelihood of Gaussian noise of that spectrum, and
+   every bin of the band is used: a bin in a null of the input weighs nothing
+   because its residual is noise only;
 3. **leans weakly on the design table**: each parameter has a Gaussian prior about
    the table value with a 1-sigma of ``prior_scatter`` times half its bound width
    (20 % of the table value with the paper's bounds): a parameter the data do not
@@ -29,7 +31,8 @@ channels whose responses differ by two orders) alike.  Method IV instead:
    (``benchmarks/estimators.py``);
 4. **says how well it knows**: the posterior covariance ``s^2 (J'J)^-1`` through
    the exact margins gives each margin's interval
-   (:mod:`pipeline.estimate.intervals`).
+   (:mod:`pipeline.estimate.intervals`), with Student-t ends on ``4 smooth_bins``
+   degrees of freedom (the real residuals each noise estimate rests on).
 
 The fitted loop's margins come from the exact loop as for Method III
 (:func:`pipeline.estimate.margins.loop_margins`), bounds, ``on bound`` and the
@@ -85,20 +88,49 @@ def _noise(e: np.ndarray, half_width: int) -> np.ndarray:
     return np.sqrt(np.maximum(p, floor))
 
 
+def _whitener(eq: np.ndarray, en: np.ndarray, half_width: int, rho: float):
+    """Per bin, the Cholesky factor ``(l11, l21, l22)`` of the 2x2 noise covariance of (q, Nz).
+
+    The diagonal is each channel's leave-one-out smoothed residual power (:func:`_noise`); the
+    off-diagonal the smoothed cross-spectrum ``<e_q conj(e_nz)>`` times ``rho`` (shrunk towards
+    independence: a smoothed estimate of a correlation is biased away from zero).  Whitened
+    residuals are ``w1 = e_q / l11``, ``w2 = (e_nz - l21 w1) / l22``.
+    """
+    sq, sn = _noise(eq, half_width), _noise(en, half_width)
+    if rho <= 0:
+        return sq, np.zeros(len(eq), complex), sn
+    c = eq * np.conj(en)
+    cross = rho * (_smooth(c.real, half_width) + 1j * _smooth(c.imag, half_width))
+    l21 = np.conj(cross) / sq
+    l22 = np.sqrt(np.maximum(sn ** 2 - np.abs(l21) ** 2, 1e-3 * sn ** 2))
+    return sq, l21, l22
+
+
+def _smooth(x: np.ndarray, half_width: int) -> np.ndarray:
+    """Leave-one-out running mean of a real sequence over ``half_width`` bins each side."""
+    ker = np.ones(2 * half_width + 1)
+    ker[half_width] = 0.0
+    return np.convolve(x, ker, "same") / np.convolve(np.ones_like(x), ker, "same")
+
+
 def _fit(sp, model: _ClosedLoop, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, c: EstimatorConfig):
     """The reweighted MAP fit; ``(solution, residual function, number of data residuals, passes)``."""
     Q, NZ = sp.Q, sp.NZ
+    n = len(Q)
     half = 0.5 * (hi - lo)
     prior_sd = c.prior_scatter * half if c.prior_scatter > 0 else None
     # the first pass weights each channel by its mean output power: unit-free, channels on a par
-    sq = np.full(len(Q), math.sqrt(float(np.mean(np.abs(Q) ** 2))) or 1.0)
-    sn = np.full(len(NZ), math.sqrt(float(np.mean(np.abs(NZ) ** 2))) or 1.0)
+    W = (np.full(n, math.sqrt(float(np.mean(np.abs(Q) ** 2))) or 1.0), np.zeros(n, complex),
+         np.full(n, math.sqrt(float(np.mean(np.abs(NZ) ** 2))) or 1.0))
 
-    def make(sq, sn):
+    def make(W):
+        l11, l21, l22 = W
+
         def resid(x):
             pq, pn = model(x)
-            eq, en = (Q - pq) / sq, (NZ - pn) / sn
-            r = [eq.real, eq.imag, en.real, en.imag]
+            w1 = (Q - pq) / l11
+            w2 = (NZ - pn - l21 * w1) / l22
+            r = [w1.real, w1.imag, w2.real, w2.imag]
             if prior_sd is not None:
                 r.append((x - x0) / prior_sd)
             return np.concatenate(r)
@@ -107,14 +139,14 @@ def _fit(sp, model: _ClosedLoop, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     x = np.clip(x0, lo, hi)
     sol = resid = None
     for k in range(c.iterations + 1):
-        resid = make(sq, sn)
+        resid = make(W)
         sol = least_squares(resid, x, bounds=(lo, hi), x_scale=hi - lo, method="trf", max_nfev=c.max_nfev,
                             xtol=1e-10, ftol=1e-10)
         x = sol.x
         if k < c.iterations:
             pq, pn = model(x)
-            sq, sn = _noise(Q - pq, c.smooth_bins), _noise(NZ - pn, c.smooth_bins)
-    return sol, resid, 4 * len(Q), c.iterations + 1
+            W = _whitener(Q - pq, NZ - pn, c.smooth_bins, c.channel_correlation)
+    return sol, resid, 4 * n, c.iterations + 1
 
 
 def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach: float, alt_ft: float,
