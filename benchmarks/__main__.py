@@ -1,7 +1,7 @@
 """``make bench``: accuracy (Monte Carlo against the simulator's truth), speed, and the campaign.
 
 Usage: ``python -m benchmarks [accuracy|estimators|speed|campaign] [--seeds N] [--workers N]
-[--flights N] [--long-segments N] [--trials N] [--cache DIR]``; without a name (or ``--only NAME``) every benchmark runs.
+[--flights N] [--long-segments N] [--trials N] [--cache DIR] [--config FILE]``; without a name (or ``--only NAME``) every benchmark runs.
 Prints the tables and writes them to ``benchmarks/results/``.  The campaign
 benchmark's flight count may also be set with ``BENCH_CAMPAIGN_FLIGHTS``.
 """
@@ -35,6 +35,8 @@ def main(argv=None) -> int:
                    help="estimators: fusion trials (one airframe, eight 3-2-1-1s each; default 20)")
     p.add_argument("--cache", default=None,
                    help="estimators: keep the simulated segments in DIR and reuse them on the next run")
+    p.add_argument("--config", default=None,
+                   help="estimators: a settings file to run the estimators with (a candidate); default: the defaults")
     a = p.parse_args(argv)
     only = a.name or a.only
     RESULTS.mkdir(parents=True, exist_ok=True)
@@ -43,7 +45,8 @@ def main(argv=None) -> int:
     if only in (None, "accuracy"):
         print(run_accuracy(RESULTS, seeds=a.seeds, workers=a.workers))
     if only in (None, "estimators"):
-        print(run_estimators(RESULTS, seeds=a.seeds, workers=a.workers, trials=a.trials, cache=a.cache))
+        print(run_estimators(RESULTS, seeds=a.seeds, workers=a.workers, trials=a.trials, cache=a.cache,
+                             config=a.config))
     if only in (None, "campaign"):
         print(run_campaign_bench(RESULTS, flights=a.flights, long_segments=a.long_segments))
     return 0

@@ -41,14 +41,14 @@ MARGINS = (("gm_db", "dB"), ("gm_lower_db", "dB"), ("pm_deg", "deg"))
 SOURCES = ("flight", "replay")
 
 
-def _estimate(case, source: str) -> dict:
+def _estimate(case, source: str, settings) -> dict:
     """Methods III and IV on one case's ``source``: margins, intervals, usability, linear-model margins."""
     from pipeline.estimate.method_iv import method_iv
     from pipeline.estimate.methods import SegmentSignals, method_iii, segment_spectra
+    from pipeline.estimate.qualify import extrapolation, identified_band
     from pipeline.io.aircraft_file import load_aircraft
-    from pipeline.settings import Settings
 
-    s = Settings()
+    s = settings
     ac = load_aircraft(case.aircraft_name, case.aircraft_dir)
     x0 = ac.model_at(case.mach, case.alt_ft, case.gear_down)
     w = case.windows[source]
@@ -61,7 +61,12 @@ def _estimate(case, source: str) -> dict:
     for k, _ in MARGINS:
         row[f"true_{k}"] = _num(ref.get(k))
         row[f"linear_{k}"] = _num(case.truth["linear_margins"].get(k))
-    for r in (method_iii(sp, ac, **cond), method_iv(sp, ac, **cond)):
+    iii = method_iii(sp, ac, **cond)
+    # which margins a fit extrapolates (crossover outside the bins Method III used), for the record
+    flags, _ = extrapolation(iii.margins, identified_band(sp))
+    row["III_extrapolated"] = " ".join(n for n, _ in MARGINS if {"gm_db": "gm_flag", "gm_lower_db": "gm_lower_flag",
+                                                                "pm_deg": "pm_flag"}[n] in flags)
+    for r in (iii, method_iv(sp, ac, **cond)):
         row[f"{r.method}_usable"] = r.usable
         for k, _ in MARGINS:
             row[f"{r.method}_{k}"] = _num(getattr(r.margins, k))
@@ -75,8 +80,11 @@ def _num(v) -> float:
 
 
 def _world_seed(args) -> list[dict]:
-    world, seed, cache = args
+    world, seed, cache, config = args
+    from pipeline.settings import load_settings
     from pipeline.threads import single_blas_thread
+
+    settings = load_settings(config)  # the packaged defaults without --config
 
     path = Path(cache) / f"{world}_{seed}.pkl" if cache else None
     if path is not None and path.exists():
@@ -87,7 +95,7 @@ def _world_seed(args) -> list[dict]:
             path.parent.mkdir(parents=True, exist_ok=True)
             path.write_bytes(pickle.dumps(cases))
     with single_blas_thread():
-        return [_estimate(c, src) for c in cases for src in SOURCES]
+        return [_estimate(c, src, settings) for c in cases for src in SOURCES]
 
 
 def _stats(rows: list[dict], method: str, k: str) -> dict:
@@ -220,6 +228,26 @@ def _criteria(stats: dict) -> list[str]:
     return out
 
 
+def _extrapolated_table(rows: list[dict]) -> list[str]:
+    """Coverage of the 95 % intervals split by whether Method III's fit extrapolates the margin."""
+    lines = ["| world | source | margin | method | coverage, crossover inside III's bins (n) | "
+             "coverage, extrapolated (n) |", "|---|---|---|---|---|---|"]
+    for world in WORLDS:
+        for src in SOURCES:
+            for k, _ in MARGINS:
+                use = [r for r in rows if r["world"] == world and r["source"] == src and r["III_usable"]
+                       and r["IV_usable"] and math.isfinite(r[f"true_{k}"])]
+                for m in ("III", "IV"):
+                    cells = []
+                    for ext in (False, True):
+                        sub = [r for r in use if (k in r["III_extrapolated"].split()) == ext
+                               and math.isfinite(r[f"{m}_{k}_lo"])]
+                        cov = np.mean([r[f"{m}_{k}_lo"] <= r[f"true_{k}"] <= r[f"{m}_{k}_hi"] for r in sub]) if sub else math.nan
+                        cells.append(f"{_fmt(cov)} ({len(sub)})")
+                    lines.append(f"| {world} | {src} | {k} | {m} | {cells[0]} | {cells[1]} |")
+    return lines
+
+
 def _fusion_table(rows: list[dict]) -> list[str]:
     lines = ["| margin | manoeuvres fused | trials | rms error | rms error × √n | median reported sd | "
              "coverage (±1.96 sd) |", "|---|---|---|---|---|---|---|"]
@@ -237,11 +265,14 @@ def _fusion_table(rows: list[dict]) -> list[str]:
 
 
 def run_estimators(results: Path, *, seeds: int = 20, workers: int = 2, trials: int = 20,
-                   cache: str | None = None) -> str:
-    """Run the Monte Carlo, write ``estimators.md`` and ``estimators.csv`` under ``results``; return the text."""
+                   cache: str | None = None, config: str | None = None) -> str:
+    """Run the Monte Carlo, write ``estimators.md`` and ``estimators.csv`` under ``results``; return the text.
+
+    ``config``: a settings file (e.g. a candidate's ``[methods.iv]``); None: the packaged defaults.
+    The fusion experiment always uses the defaults."""
     import csv
 
-    jobs = [(w, s, cache) for w in WORLDS for s in range(seeds)]
+    jobs = [(w, s, cache, config) for w in WORLDS for s in range(seeds)]
     with ProcessPoolExecutor(max_workers=workers) as ex:
         rows = [r for part in ex.map(_world_seed, jobs) for r in part]
         fusion = [r for part in ex.map(_fusion_trial, [(t, cache) for t in range(trials)]) for r in part]
@@ -251,7 +282,10 @@ def run_estimators(results: Path, *, seeds: int = 20, workers: int = 2, trials: 
         "Errors against the exact sampled-data margins of the flown airframe (flight) or of the design model "
         "(replay), over segments where both methods are usable. cover: fraction of true margins inside the 95 % "
         "interval; hw: median half-width; table rms: the design table's own error.", "",
-        *lines, "", "## Fusion (Method IV, one far-from-table airframe per trial, F6_seg1 condition)", "",
+        *lines, "", "## Interval coverage where Method III's fit extrapolates", "",
+        "A margin is extrapolated when its crossover lies outside the bins Method III's fit used (typically the "
+        "lower gain margin near 0.08 Hz, below the 0.1 Hz band).", "",
+        *_extrapolated_table(rows), "", "## Fusion (Method IV, one far-from-table airframe per trial, F6_seg1 condition)", "",
         *_fusion_table(fusion), "", "## Done-when criteria", "", *_criteria(stats), ""])
     results.mkdir(parents=True, exist_ok=True)
     (results / "estimators.md").write_text(text)
