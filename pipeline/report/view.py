@@ -209,6 +209,25 @@ def model_table(seg: SegmentResult, source: str) -> dict | None:
             "method": {m: e.margins.interval.method for m, e in ests.items() if e is not None and e.margins.interval}}
 
 
+def model_summary(seg: SegmentResult) -> dict | None:
+    """:func:`model_table` of both sources in one table: per margin, Methods III and IV on the replay and on
+    the flight data, each with its interval, and the linear model."""
+    tabs = {s: model_table(seg, s) for s in ("replay", "flight")}
+    have = [s for s, t in tabs.items() if t is not None]
+    if not have:
+        return None
+    rows = []
+    for i, (label, key, _) in enumerate(MODEL_ROWS):
+        cells = [(s, m, tabs[s]["rows"][i][m]) for s in have for m in ("III", "IV")]
+        rows.append({"label": label, "name": key, "lin": tabs[have[0]]["rows"][i]["lin"], "cells": cells})
+    level = next((tabs[s]["level"] for s in have if tabs[s]["level"]), None)
+    method = {}
+    for s in have:
+        method.update(tabs[s]["method"])
+    return {"sources": have, "rows": rows, "level": level, "method": method,
+            "status": [(s, m, tabs[s]["status"][m]) for s in have for m in ("III", "IV")]}
+
+
 def param_table(seg: SegmentResult, source: str) -> list[dict]:
     """Method III's fitted X beside the table value x0 and the bounds XLB, XUB."""
     e = seg.estimate(source, "III")
@@ -283,7 +302,7 @@ def segment_view(seg: SegmentResult, rank: dict, figs: dict[str, str]) -> dict:
         "window_s": diff(g.win_end_s, g.win_start_s),
         "methods_rows": method_rows(seg), "coherence_rows": coherence_rows(seg),
         "tables": {s: margin_table(seg, s) for s in ("replay", "flight")},
-        "model_tables": {s: model_table(seg, s) for s in ("replay", "flight")},
+        "model_summary": model_summary(seg),
         "params": {s: param_table(seg, s) for s in SOURCES},
         "fig": {k: figs.get(f"{name}_{k}") for k in ("input", "methods", "spectra", "freqresp",
                                                        "nichols_replay", "nichols_flight")},
@@ -319,4 +338,4 @@ def context(results: FlightResults, aircraft, figs: dict[str, str]) -> dict:
 __all__ = ["SOURCES", "MARGIN_ROWS", "diff", "neg", "status_words", "margin_flags", "unsaid_flags",
            "stability_words",
            "requirement", "config_rows", "meta", "method_rows", "margin_table", "param_table", "quality_rows",
-           "segment_view", "coherence_rows", "model_table", "MODEL_ROWS", "summary", "context"]
+           "segment_view", "coherence_rows", "model_table", "model_summary", "MODEL_ROWS", "summary", "context"]
