@@ -58,6 +58,7 @@ def test_noise_free_method_iv_recovers_a_far_from_table_airframe(k):
     assert iv.robust.delay.dm_ms > 0
 
 
+@pytest.mark.slow  # 24 simulated manoeuvres, ~9 s: in make test, not make test-fast
 def test_intervals_cover_the_truth_on_a_fixed_seed_set():
     """24 noisy manoeuvres of one far-from-table airframe: the 95 % intervals of IV (and III) cover the truth
     in most of them, and IV's errors are no larger than III's."""
