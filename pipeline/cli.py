@@ -92,6 +92,9 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--write-campaign", type=Path, default=None, metavar="FILE",
                    help="with --n-flights: write the generated campaign as a campaign TOML FILE and stop (no logs); "
                         "'--campaign FILE' with the same --seed then writes the same logs")
+    from .live.cli import add_live_options, add_watch_parser
+
+    add_live_options(s)
     r = sub.add_parser("run", help="one flight: segments, quality, Methods I-III, margins, replay, report",
                        description="Process one flight log: label the 3-2-1-1 segments, grade the inputs, run "
                                    "Methods I-III on the flight data and on a replay, and write margins.csv, "
@@ -112,6 +115,7 @@ def parser() -> argparse.ArgumentParser:
                         "LocalCluster of --workers processes); DIR and OUT must be on storage every worker reaches")
     c.add_argument("--force", action="store_true", help="recompute every flight, changed or not")
     _evidence_parsers(sub, kw)
+    add_watch_parser(sub, kw)
     return p
 
 
@@ -173,6 +177,12 @@ def _say(args, text: str) -> None:
 
 
 def _simulate(args) -> int:
+    if args.live:
+        from .live.cli import simulate_live
+
+        return simulate_live(args)
+    if args.flight is not None:
+        raise UsageError("--flight, --speed and --stream go with --live")
     from .resources import default_aircraft_dir, default_campaign_path
     from .sim import load_campaign, write_campaign
     from .threads import single_blas_thread
@@ -237,6 +247,14 @@ def _run(args) -> int:
             log.error("%s: %s", s.segment.name, s.result.estimates[0].status if s.result.estimates else s.failed)
     _say(args, o.log_row())
     return EXIT_FAILED if o.n_failed else EXIT_OK
+
+
+def _watch(args) -> int:
+    from .live.cli import watch_command
+
+    settings, src = _settings(argparse.Namespace(config=args.config, overrides_dir=None,
+                                                 aircraft_dir=args.aircraft_dir))
+    return watch_command(args, settings, src)
 
 
 def _campaign(args) -> int:
@@ -323,7 +341,7 @@ def main(argv: list[str] | None = None) -> int:
     _logging(args)
     try:
         return {"simulate": _simulate, "run": _run, "campaign": _campaign, "evidence": _evidence, "verify": _verify,
-                "keygen": _keygen}[args.command](args)
+                "keygen": _keygen, "watch": _watch}[args.command](args)
     except MarginsError as exc:
         print(f"margins {args.command}: {exc}", file=sys.stderr)
         return exit_code(exc)

@@ -109,21 +109,24 @@ def _segments(flight: Flight, aircraft: Aircraft, settings: Settings, timer: Tim
     t0 = time.perf_counter()
     segs = find_segments(flight, config=settings.segments, overrides_dir=settings.run.overrides_dir)
     timer.add("segments", t0)
-    outcomes = []
-    for seg in segs:
-        t_seg = time.perf_counter()
-        try:
-            o = analyse_segment(flight, aircraft, seg, settings=settings, timer=timer)
-        except Exception as exc:  # a bug inside one segment: that segment is an internal error, the rest go on
-            if debug:
-                raise
-            why = f"{type(exc).__name__}: {exc}"
-            log.error("%s: %s: internal error: %s (run with --debug for the traceback)", flight.path, seg.name, why)
-            o = _internal(flight, aircraft, seg, settings, why)
-        o.result = build.with_verdicts(o.result, settings.requirement)
-        o.elapsed_s = time.perf_counter() - t_seg
-        outcomes.append(o)
-    return outcomes
+    return [segment_outcome(flight, aircraft, seg, settings=settings, timer=timer, debug=debug) for seg in segs]
+
+
+def segment_outcome(flight: Flight, aircraft: Aircraft, seg, *, settings: Settings, timer: Timer,
+                    debug: bool = False) -> SegmentOutcome:
+    """One segment analysed and given its verdict: what ``margins run`` and ``margins watch`` both do."""
+    t_seg = time.perf_counter()
+    try:
+        o = analyse_segment(flight, aircraft, seg, settings=settings, timer=timer)
+    except Exception as exc:  # a bug inside one segment: that segment is an internal error, the rest go on
+        if debug:
+            raise
+        why = f"{type(exc).__name__}: {exc}"
+        log.error("%s: %s: internal error: %s (run with --debug for the traceback)", flight.path, seg.name, why)
+        o = _internal(flight, aircraft, seg, settings, why)
+    o.result = build.with_verdicts(o.result, settings.requirement)
+    o.elapsed_s = time.perf_counter() - t_seg
+    return o
 
 
 def _internal(flight, aircraft, seg, settings: Settings, why: str) -> SegmentOutcome:
@@ -236,4 +239,4 @@ def process_flight(flight_no: int, *, data_dir: Path, out_dir: Path, aircraft_di
                         elapsed_s=time.perf_counter() - t0, out_dir=str(o.out_dir))
 
 
-__all__ = ["STAGES", "run_flight", "process_flight", "FlightOutcome", "FlightRecord", "flight_log_path", "exit_code"]
+__all__ = ["STAGES", "run_flight", "segment_outcome", "process_flight", "FlightOutcome", "FlightRecord", "flight_log_path", "exit_code"]

@@ -38,14 +38,9 @@ import pyarrow.parquet as pq
 from ..errors import AircraftConfigError, FlightLogError
 from ..model.sigproc import mask_runs
 from .aircraft_file import aircraft_path, load_aircraft
-from .atomic import atomic_write
 from .plausibility import GAP_FACTOR, PlausibilityConfig, gap_spans, limit_spans, nonfinite_spans  # noqa: F401
 
-#: Contract columns (DESIGN.md §5), in order.
-FLOAT_CHANNELS: tuple[str, ...] = ("time_s", "stick_pitch", "p1_deg", "p2_deg", "q_dps", "nz_g",
-                                   "mach", "alt_ft")
-BOOL_CHANNELS: tuple[str, ...] = ("gear_down",)
-CHANNELS: tuple[str, ...] = FLOAT_CHANNELS + BOOL_CHANNELS
+from .channels import BOOL_CHANNELS, CHANNELS, FLOAT_CHANNELS  # noqa: F401  (the contract's columns)
 
 #: Schema-metadata keys every log must carry.
 METADATA_KEYS: tuple[str, ...] = ("flight", "aircraft", "sample_rate_hz")
@@ -342,6 +337,16 @@ def read_flight(path, *, aircraft_dir=None, channel_map: dict[str, str] | None =
     df = _frame(_parquet(blob, path, cols), cmap, path, found=schema.names)
     del blob
     pa.default_memory_pool().release_unused()  # the Arrow buffers just freed, back to the system
+    return checked_flight(df, path=path, meta=(flight, aircraft_name, fs, md), aircraft=ac, sha256=sha,
+                          plausibility=plausibility)
+
+
+def checked_flight(df: pd.DataFrame, *, path: Path, meta: tuple, aircraft, sha256: str,
+                   plausibility: PlausibilityConfig | None) -> Flight:
+    """The :class:`Flight` of the contract-named samples ``df`` after every check of :func:`read_flight`
+    (``meta``: flight, aircraft name, sample rate, schema metadata); also for a live stream's buffer."""
+    flight, aircraft_name, fs, md = meta
+    ac, sha = aircraft, sha256
     warnings: list[str] = []
     bad: list[tuple[float, float, str, str]] = []
     _check_float_dtypes(df, path, warnings)
@@ -359,42 +364,6 @@ def read_flight(path, *, aircraft_dir=None, channel_map: dict[str, str] | None =
                   warnings=warnings, bad_spans=bad, metadata=md, aircraft_def=ac)
 
 
-# --------------------------------------------------------------------------- writing
+# --------------------------------------------------------------------------- writing (its own module)
 
-
-def write_flight(df: pd.DataFrame, path, *, flight: int, aircraft: str, sample_rate_hz: float,
-                 extra_metadata: dict[str, str] | None = None, contract_types: bool = False) -> Path:
-    """Write ``df`` as a flight log with the contract's schema metadata; the inverse of :func:`read_flight`.
-
-    Parameters
-    ----------
-    df : DataFrame
-        The samples.
-    path : str or path-like
-        ``flight_<NNN>.parquet``, written atomically (:func:`pipeline.io.atomic.atomic_write`).
-    flight, aircraft, sample_rate_hz
-        The schema metadata (stored as ``str(int)``, ``str``, ``repr(float)``).
-    extra_metadata : dict, optional
-        More schema-metadata keys (values stored as ``str``), after those three.
-    contract_types : bool
-        ``True`` (the simulator): exactly the contract channels in contract order as
-        float64 / bool and no other schema metadata (no pandas metadata), so the bytes
-        depend on the values only.  ``False`` (default, for tests): ``df`` as it is (extra
-        columns, float32 / integer dtypes, NaN, pandas metadata), to write off-contract logs.
-
-    Returns
-    -------
-    Path
-        ``path``.
-    """
-    meta = {"flight": str(int(flight)), "aircraft": str(aircraft), "sample_rate_hz": repr(float(sample_rate_hz))}
-    meta.update(extra_metadata or {})
-    md = {k.encode(): str(v).encode() for k, v in meta.items()}
-    if contract_types:
-        fields = [pa.field(c, pa.float64()) for c in FLOAT_CHANNELS] + [pa.field(c, pa.bool_()) for c in BOOL_CHANNELS]
-        table = pa.Table.from_arrays([pa.array(df[fl.name].to_numpy(), type=fl.type) for fl in fields],
-                                     schema=pa.schema(fields, metadata=md))
-    else:  # as it is, pandas' own metadata kept
-        table = pa.Table.from_pandas(df, preserve_index=False)
-        table = table.replace_schema_metadata({**(table.schema.metadata or {}), **md})
-    return atomic_write(Path(path), lambda tmp: pq.write_table(table, tmp))
+from .flightlog_write import write_flight  # noqa: E402  (re-exported: the inverse of read_flight)

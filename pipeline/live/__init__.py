@@ -1,0 +1,1 @@
+"""Live mode: telemetry streams (:mod:`.stream`) and ``margins watch`` (:mod:`.watch`)."""

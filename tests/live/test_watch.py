@@ -1,0 +1,152 @@
+"""margins watch: live verdicts equal the batch ones; a short stream, a bad batch and damaged framing said so."""
+import csv
+import io
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import pandas as pd
+import pyarrow.parquet as pq
+import pytest
+
+from pipeline.estimate.verdict import HEADLINE_METHOD
+from pipeline.live.stream import FollowFile, write_stream
+from pipeline.live.watch import watch
+from pipeline.results import fmt
+from pipeline.run import run_flight
+from pipeline.settings import Settings
+
+ROOT = Path(__file__).resolve().parents[2]
+ADIR = ROOT / "configs" / "aircraft"
+
+
+def _log(campaign_dir, n):
+    t = pq.read_table(campaign_dir / f"flight_{n:03d}.parquet")
+    md = {k.decode(): v.decode() for k, v in t.schema.metadata.items()}
+    return t.to_pandas(), md
+
+
+def _stream(df, md) -> io.BytesIO:
+    buf = io.BytesIO()
+    write_stream(df, buf, flight=int(md["flight"]), aircraft=md["aircraft"], sample_rate_hz=float(md["sample_rate_hz"]),
+                 speed=None)
+    buf.seek(0)
+    return buf
+
+
+def _rows(path):
+    return list(csv.DictReader(open(path, encoding="utf-8")))
+
+
+@pytest.fixture(scope="module")
+def batch8(campaign_dir, tmp_path_factory):
+    out = tmp_path_factory.mktemp("batch8")
+    run_flight(8, data_dir=campaign_dir, out_dir=out, aircraft_dir=ADIR, report=False)
+    return _rows(out / "flight_008" / "margins.csv")
+
+
+@pytest.mark.slow  # a 500 s flight through the watcher, ~25 s
+def test_a_stream_at_full_speed_gives_the_batch_margins(campaign_dir, batch8, tmp_path):
+    df, md = _log(campaign_dir, 8)
+    lines = []
+    r = watch(_stream(df, md), name="test-stream", out=tmp_path, settings=Settings(), aircraft_dir=ADIR,
+              report=False, say=lines.append)
+    assert r.error is None and not r.refused
+    head = {x["segment"]: x for x in batch8 if (x["source"], x["method"]) == ("flight", HEADLINE_METHOD)}
+    assert [v.segment for v in r.verdicts] == list(head) and len(lines) == len(head) == 5
+    for v in r.verdicts:  # the live line carries the batch's numbers and verdict, word for word
+        b = head[v.segment]
+        assert v.verdict == b["verdict"]
+        assert f"GM {b['gm_db']} dB, GM- {b['gm_lower_db']} dB, PM {b['pm_deg']}° ({b['status']})" in v.line
+        assert f"{b['verdict'].upper()} — {b['verdict_reason']}" in v.line
+    # the recorded log and the end-of-stream batch run: margins.csv as margins run writes it (the log's hash aside)
+    live = _rows(tmp_path / "flight_008" / "margins.csv")
+    assert [{k: v for k, v in x.items() if k != "input_hash"} for x in live] == \
+        [{k: v for k, v in x.items() if k != "input_hash"} for x in batch8]
+    assert (tmp_path / "flight_008" / "results.json").is_file()
+    rec = pq.read_table(tmp_path / "flight_008.parquet").to_pandas()
+    pd.testing.assert_frame_equal(rec, df[rec.columns], check_dtype=False)
+
+
+@pytest.mark.slow
+def test_a_stream_that_stops_mid_manoeuvre_gives_no_verdict_and_says_so(campaign_dir, tmp_path):
+    df, md = _log(campaign_dir, 10)
+    full = watch(_stream(df, md), name="s", out=tmp_path / "full", settings=Settings(), aircraft_dir=ADIR,
+                 report=False, say=lambda s: None)
+    (v,) = full.verdicts
+    cut = df[df["time_s"] <= v.window_end_s - 2.0]  # the settling not over when the stream ends
+    lines = []
+    r = watch(_stream(cut, md), name="s", out=tmp_path / "cut", settings=Settings(), aircraft_dir=ADIR,
+              report=False, say=lines.append)
+    assert [x.verdict for x in r.verdicts] == [None]
+    assert "no verdict" in lines[-1] and "before the end of its analysis window" in lines[-1]
+
+
+@pytest.mark.slow
+def test_a_batch_that_breaks_the_contract_is_reported_and_the_watch_goes_on(campaign_dir, tmp_path):
+    df, md = _log(campaign_dir, 10)
+    bad = df.copy()
+    k = (bad["time_s"] >= 5.0) & (bad["time_s"] < 5.25)
+    bad.loc[k, "time_s"] = bad.loc[k, "time_s"] - 100.0  # a batch whose clock jumped back
+    lines = []
+    r = watch(_stream(bad, md), name="tele", out=tmp_path, settings=Settings(), aircraft_dir=ADIR, report=False,
+              say=lines.append)
+    assert len(r.refused) == 1 and "tele: batch from t=-95.000 s to t=-94.7" in r.refused[0]
+    assert "breaks the contract (time_s not increasing): skipped" in r.refused[0]
+    assert [v.segment for v in r.verdicts] == ["F10_seg1"] and r.verdicts[0].verdict is not None
+
+
+def test_damaged_framing_ends_the_watch_with_a_clear_error_keeping_the_verdicts(campaign_dir, tmp_path):
+    df, md = _log(campaign_dir, 10)
+    raw = _stream(df, md).getvalue()
+    broken = raw[:int(len(raw) * 0.97)] + b"\x00\x11garbage" * 4  # after the segment's window
+    lines = []
+    r = watch(io.BytesIO(broken), name="tele", out=tmp_path, settings=Settings(), aircraft_dir=ADIR, report=False,
+              say=lines.append)
+    assert r.error and r.error.startswith("tele: the stream's framing is damaged")
+    assert [v.segment for v in r.verdicts] == ["F10_seg1"] and r.verdicts[0].verdict is not None
+    assert r.outcome is None
+
+
+@pytest.mark.slow
+def test_a_file_that_a_recorder_appends_to_is_followed(campaign_dir, tmp_path):
+    df, md = _log(campaign_dir, 10)
+    path = tmp_path / "tele.arrows"
+    path.write_bytes(b"")
+
+    def record():
+        with open(path, "ab") as fh:
+            write_stream(df, fh, flight=10, aircraft=md["aircraft"], sample_rate_hz=float(md["sample_rate_hz"]),
+                         speed=400.0)
+
+    th = threading.Thread(target=record)
+    th.start()
+    try:
+        r = watch(io.BufferedReader(FollowFile(path, idle_timeout_s=20.0)), name=str(path), out=tmp_path / "o",
+                  settings=Settings(), aircraft_dir=ADIR, report=False, say=lambda s: None)
+    finally:
+        th.join()
+    assert r.error is None and [v.segment for v in r.verdicts] == ["F10_seg1"]
+    assert (tmp_path / "o" / "flight_010" / "margins.csv").is_file()
+
+
+@pytest.mark.slow
+def test_cli_simulate_live_into_watch(tmp_path):
+    exe = [sys.executable, "-m", "pipeline"]
+    sim = subprocess.run(exe + ["simulate", "--live", "--flight", "10", "--speed", "0", "--stream",
+                                str(tmp_path / "s.arrows"), "--aircraft-dir", str(ADIR)], capture_output=True)
+    assert sim.returncode == 0, sim.stderr
+    w = subprocess.run(exe + ["watch", "--stream", str(tmp_path / "s.arrows"), "--out", str(tmp_path / "o"),
+                              "--aircraft-dir", str(ADIR), "--no-report", "--idle-timeout", "2"],
+                       capture_output=True, text=True)
+    assert w.returncode == 0, w.stderr
+    first = w.stdout.splitlines()[0]
+    assert first.startswith("F10_seg1  M 0.3") and (" CLEARED — " in first or " NOT CLEARED — " in first
+                                                    or " INCONCLUSIVE — " in first)
+    assert "flight  10: 1 segments" in w.stdout
+    assert fmt.number(0.0, "gm_db") == "0.00"  # the console prints numbers as margins.csv does
+    bad = subprocess.run(exe + ["simulate", "--flight", "10"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "--flight, --speed and --stream go with --live" in bad.stderr
+    _ = time  # noqa: F841
