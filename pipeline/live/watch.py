@@ -146,7 +146,9 @@ class Watcher:
             self._buf = {c: np.concatenate([self._buf[c][old], df[c].to_numpy()[keep]]) for c in CHANNELS}
         else:
             self._buf = {c: df[c].to_numpy()[keep] for c in CHANNELS}
-        if self._last_detect is None or self._last_t - self._last_detect >= self.detect_every_s:
+        # periodically, and at once when a segment already seen reaches the end of its window
+        due = any(end <= self._last_t for _, end in self._pending.values())
+        if due or self._last_detect is None or self._last_t - self._last_detect >= self.detect_every_s:
             self._last_detect = self._last_t
             self._detect(arrived)
 
