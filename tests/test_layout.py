@@ -86,3 +86,14 @@ def test_numerical_floors_never_import_plotting_or_templating():
             bad = {m for m in _imports(name, p, top_level_only=False) if m.split(".")[0] in ("matplotlib", "jinja2",
                                                                                         "weasyprint")}
             assert not bad, (name, bad)
+
+
+def test_every_subpackage_is_shipped_by_pyproject():
+    """A sub-package missing from pyproject's package list works checked out and fails installed."""
+    import tomllib
+
+    root = Path(__file__).resolve().parents[1]
+    listed = set(tomllib.loads((root / "pyproject.toml").read_text())["tool"]["setuptools"]["packages"])
+    found = {".".join(p.parent.relative_to(root).parts) for p in (root / "pipeline").rglob("__init__.py")
+             if "__pycache__" not in p.parts}
+    assert found <= listed, sorted(found - listed)
