@@ -35,7 +35,8 @@ def _fly(sp, mach, alt, gd, rng, *, noisy: bool, tail=80.0):
                                                       q=out["q_dps"], nz=out["nz_g"], input_start_s=man.start_s))
 
 
-@pytest.mark.parametrize("k", range(len(POINTS)))
+# the first point in make test-fast, all three in make test
+@pytest.mark.parametrize("k", [0] + [pytest.param(k, marks=pytest.mark.slow) for k in range(1, len(POINTS))])
 def test_noise_free_method_iv_recovers_a_far_from_table_airframe(k):
     """No noise: IV within 0.05 dB / 0.1 deg of the flown airframe's exact margins, though the table is 10-15 % off."""
     mach, alt, gd = POINTS[k]

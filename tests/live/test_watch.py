@@ -98,6 +98,7 @@ def test_a_batch_that_breaks_the_contract_is_reported_and_the_watch_goes_on(camp
     assert [v.segment for v in r.verdicts] == ["F10_seg1"] and r.verdicts[0].verdict is not None
 
 
+@pytest.mark.slow
 def test_damaged_framing_ends_the_watch_with_a_clear_error_keeping_the_verdicts(campaign_dir, tmp_path):
     df, md = _log(campaign_dir, 10)
     raw = _stream(df, md).getvalue()
