@@ -26,6 +26,8 @@ def add_watch_parser(sub, kw: dict) -> None:
     w.add_argument("--config", type=Path, default=None, metavar="FILE",
                    help="run settings TOML (default: the packaged configs/methods.toml)")
     w.add_argument("--no-report", action="store_true", help="at the end, write margins.csv and results.json only")
+    w.add_argument("--no-page", action="store_true",
+                   help="do not keep OUT/live.html (the self-refreshing page of the test points so far)")
     w.add_argument("--idle-timeout", type=float, default=None, metavar="S",
                    help="with a file SOURCE: stop waiting after S seconds without new data (default: wait for the "
                         "end-of-stream marker)")
@@ -53,7 +55,7 @@ def watch_command(args, settings, settings_file) -> int:
     say = (lambda s: None) if args.quiet else (lambda s: print(s, flush=True))
     with single_blas_thread():
         r = watch(fh, name=args.stream, out=args.out, settings=settings, aircraft_dir=args.aircraft_dir,
-                  settings_file=settings_file, report=not args.no_report, say=say)
+                  settings_file=settings_file, report=not args.no_report, say=say, page=not args.no_page)
     if r.error:
         print(f"margins watch: {r.error}", file=sys.stderr)
         return EXIT_FAILED

@@ -98,10 +98,13 @@ class Watcher:
     """Feed it the stream's batches; it prints a line per test point as soon as its settling has passed."""
 
     def __init__(self, *, out: Path, settings: Settings, aircraft_dir: Path | None = None, keep_s: float = 150.0,
-                 detect_every_s: float = 0.5, say=print, name: str = "stream"):
+                 detect_every_s: float = 0.5, say=print, name: str = "stream", page: bool = True):
         self.out, self.settings, self.aircraft_dir = Path(out), settings, aircraft_dir
         self.keep_s, self.detect_every_s, self.say, self.name = keep_s, detect_every_s, say, name
         self.result = WatchResult()
+        self.page = page  #: keep OUT/live.html (pipeline.live.page) up to date
+        self._rows: list[dict] = []
+        self._latest: dict | None = None
         self._buf: dict[str, np.ndarray] = {}  # the ring buffer: the last keep_s seconds, per channel
         self._writer = None
         self._last_t = self._last_detect = None
@@ -121,6 +124,7 @@ class Watcher:
         self.result.log_path = self.out / f"flight_{self.flight:03d}.parquet"
         self._schema = pa.schema([schema.field(c) for c in CHANNELS], metadata=schema.metadata)
         self._writer = pq.ParquetWriter(self.result.log_path, self._schema)
+        self._page()
 
     def feed(self, batch: pa.RecordBatch, *, arrived: float | None = None) -> None:
         """One batch: checked, recorded, buffered; segments whose settling has passed are analysed."""
@@ -184,7 +188,8 @@ class Watcher:
             lat = None if arrived is None else time.monotonic() - arrived
             self._done[key] = name
             self.result.verdicts.append(LiveVerdict(name, seg.start_s, line, out.result.verdict, seg.win_end_s, lat))
-            self.say(line)
+            self.say(line)  # the console first: the page (a chart to draw) after
+            self._page_row(name, seg, out.result)
 
     def finish(self, *, ended: bool) -> None:
         """The stream is over (``ended``: by its end-of-stream marker): the pending segments said, the log closed."""
@@ -198,19 +203,45 @@ class Watcher:
                     f"window at t={win_end:.3f} s (its settling time had not passed)")
             self.result.verdicts.append(LiveVerdict(name, key, line, None, win_end))
             self.say(line)
+            self._rows.append({"segment": name, "mach": "", "alt_ft": "", "gear": "", "gm_db": "", "gm_lower_db": "",
+                               "pm_deg": "", "status": "", "verdict": None, "reason": line.split(" — ", 1)[-1]})
         if self._writer is not None:
             self._flush()
             self._writer.close()
             self._writer = None
+        self._page(ended=True)
+
+    def _page_row(self, name: str, seg, result) -> None:
+        if not self.page:
+            return
+        from .page import nichols_uri
+
+        e = result.estimate("flight", HEADLINE_METHOD)
+        m = e.margins if e is not None else None
+        num = (lambda k: fmt.number(getattr(m, k), k) if m is not None else "NaN")  # noqa: E731
+        self._rows.append({"segment": name, "mach": fmt.number(seg.mach, "mach"), "alt_ft": fmt.number(seg.alt_ft, "alt_ft"),
+                           "gear": "down" if seg.gear_down else "up", "gm_db": num("gm_db"),
+                           "gm_lower_db": num("gm_lower_db"), "pm_deg": num("pm_deg"),
+                           "status": e.status if e is not None else "", "verdict": result.verdict,
+                           "reason": result.verdict_reason})
+        self._latest = {"segment": name, "uri": nichols_uri(result, self.settings.methods.zone)}
+        self._page()
+
+    def _page(self, *, ended: bool = False) -> None:
+        if self.page and self.result.flight is not None:
+            from .page import write_live_page
+
+            write_live_page(self.out, flight=self.flight, aircraft=self.aircraft_name, rows=self._rows,
+                            latest=self._latest, ended=ended)
 
 
 def watch(fh, *, name: str, out: Path, settings: Settings, aircraft_dir: Path | None = None,
-          settings_file: Path | None = None, report: bool = True, say=print) -> WatchResult:
+          settings_file: Path | None = None, report: bool = True, say=print, page: bool = True) -> WatchResult:
     """Watch one stream to its end; then :func:`pipeline.run.run_flight` on the recorded log."""
     from ..run import run_flight
 
     schema, batches = read_batches(fh, name=name)
-    w = Watcher(out=out, settings=settings, aircraft_dir=aircraft_dir, say=say, name=name)
+    w = Watcher(out=out, settings=settings, aircraft_dir=aircraft_dir, say=say, name=name, page=page)
     w.start(schema)
     try:
         for b in batches:

@@ -151,3 +151,26 @@ def test_cli_simulate_live_into_watch(tmp_path):
     bad = subprocess.run(exe + ["simulate", "--flight", "10"], capture_output=True, text=True)
     assert bad.returncode == 2 and "--flight, --speed and --stream go with --live" in bad.stderr
     _ = time  # noqa: F841
+
+
+@pytest.mark.slow
+def test_the_live_page_shows_each_verdict_offline(campaign_dir, tmp_path):
+    """OUT/live.html: self-contained (no script, nothing fetched), reloading while live, a row per test point
+    in the console's words and the latest Nichols chart; kept up to date as the stream advances."""
+    import re
+
+    df, md = _log(campaign_dir, 10)
+    seen = []
+
+    def say(line):  # the page as it stood when each console line was printed (the row comes right after)
+        seen.append((tmp_path / "live.html").read_text(encoding="utf-8"))
+
+    r = watch(_stream(df, md), name="s", out=tmp_path, settings=Settings(), aircraft_dir=ADIR, report=False, say=say)
+    (v,) = r.verdicts
+    assert "no test point yet" in seen[0] and 'http-equiv="refresh"' in seen[0]
+    page = (tmp_path / "live.html").read_text(encoding="utf-8")
+    assert "<script" not in page and not re.search(r'(src|href)="(https?:)?//', page)
+    assert 'http-equiv="refresh"' not in page and "The stream has ended" in page
+    row = re.search(r'<tr class="point" id="seg-F10_seg1">(.*?)</tr>', page, re.S).group(1)
+    assert v.verdict.upper() in row and "0.385" in row
+    assert '<img id="nichols" src="data:image/png;base64,' in page
