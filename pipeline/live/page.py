@@ -28,13 +28,9 @@ def write_live_page(out: Path, *, flight: int, aircraft: str, rows: list[dict], 
                     ended: bool = False, refresh_s: int = 2) -> Path:
     """Write ``OUT/live.html``: ``rows`` (one dict per test point: segment, mach, alt_ft, gear, margins,
     status, verdict, reason), ``latest`` (segment and its chart's data URI)."""
-    from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoescape
+    from ..report.html import template_env  # the flight report's: packaged templates, autoescape, strict
 
-    from ..resources import templates_dir
-
-    env = Environment(loader=FileSystemLoader(str(templates_dir())), autoescape=select_autoescape(["html", "j2"]),
-                      undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
-    html = env.get_template("live.html.j2").render(flight=flight, aircraft=aircraft, rows=rows, latest=latest,
+    html = template_env().get_template("live.html.j2").render(flight=flight, aircraft=aircraft, rows=rows, latest=latest,
                                                    ended=ended, refresh_s=refresh_s)
     return atomic_write(Path(out) / "live.html", html.encode("utf-8"))
 

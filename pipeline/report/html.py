@@ -55,6 +55,12 @@ def _env() -> Environment:
     return env
 
 
+def template_env() -> Environment:
+    """The report's Jinja2 environment (packaged templates, autoescape, strict undefined, the ``num`` filter),
+    shared with the live page (:mod:`pipeline.live.page`)."""
+    return _env()
+
+
 def _css(name: str = "report.css") -> str:
     """A packaged stylesheet: ``report.css`` (screen and print) or ``screen.css`` (screen only)."""
     return (templates_dir() / name).read_text(encoding="utf-8")
@@ -115,4 +121,4 @@ def write_report(results: FlightResults, out_dir: Path, *, aircraft=None, timing
     return paths + [out_dir / f for f in files.values()]
 
 
-__all__ = ["render_html", "write_report", "attached_files"]
+__all__ = ["render_html", "write_report", "attached_files", "template_env"]
