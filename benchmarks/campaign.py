@@ -87,7 +87,7 @@ def _rerun(data: Path, out: Path, t_full: float, n_flights: int) -> tuple[str, l
     return _row(f"no-change rerun, `--workers 1` (exit {code})", value, "<= 2 %", share <= 0.02), notes
 
 
-def _campaign_rows(d: Path, flights: int, seed: int) -> tuple[list[str], dict]:
+def _campaign_rows(d: Path, flights: int, seed: int, results_dir: Path) -> tuple[list[str], dict]:
     data = d / "data"
     t_sim = _timed(["simulate", "-q", "--n-flights", str(flights), "--seed", str(seed), "--out", str(data),
                     "--aircraft-dir", str(ROOT / "configs" / "aircraft")], ok=(0,))[0]
@@ -109,6 +109,9 @@ def _campaign_rows(d: Path, flights: int, seed: int) -> tuple[list[str], dict]:
             _row(f"per-flight time, median of {len(per)} (`--workers 1`, runs.jsonl)",
                  f"{statistics.median(per):.1f} s (min {min(per):.1f}, max {max(per):.1f})"),
             _row(f"full run, `--workers 2 --no-report` (exit {bare[1]})", f"{bare[0]:.1f} s")]
+    from .browser import keep_screenshot
+
+    notes.append(keep_screenshot(d / "out2" / "index.html", results_dir / "overview.png"))
     notes.append(f"load average (1/5/15 min) before the `--workers 1` run, the rerun and the `--workers 2` run: "
                  f"{', '.join(loads)}; after: {_load()}")
     return rows, {"segments": n_seg, "simulate_s": t_sim, "notes": notes}
@@ -133,7 +136,7 @@ def _long_flight_rows(d: Path, seed: int, segments: int) -> tuple[list[str], dic
 def run_campaign_bench(results_dir: Path, *, flights: int = 40, seed: int = 0, long_segments: int = 79) -> str:
     """Run the campaign benchmark; the markdown table, also written to ``results_dir/campaign.md``."""
     with tempfile.TemporaryDirectory(prefix="bench-campaign-") as d:
-        rows, info = _campaign_rows(Path(d), flights, seed)
+        rows, info = _campaign_rows(Path(d), flights, seed, results_dir)
         long_rows, linfo = _long_flight_rows(Path(d), seed, long_segments)
     lines = [f"# Campaign: {flights} generated flights (`margins simulate --n-flights {flights} --seed {seed}`, "
              f"{info['segments']} test points), {os.cpu_count()} cores", "",

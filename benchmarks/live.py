@@ -46,6 +46,20 @@ def _play(df, md, *, speed: float, out: Path):
     return res, stamps, start["t0"]
 
 
+def _screenshot_midway(page: Path, results_dir: Path, shot: dict, *, rows: int = 3, timeout_s: float = 120.0):
+    """Once the live page shows ``rows`` test points, keep a screenshot of it (``live-page.png``)."""
+    from .browser import keep_screenshot
+
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if page.is_file() and page.read_text(encoding="utf-8").count('<tr class="point"') >= rows:
+            results_dir.mkdir(parents=True, exist_ok=True)
+            shot["note"] = keep_screenshot(page, results_dir / "live-page.png")
+            return
+        time.sleep(0.2)
+    shot["note"] = f"not taken: the page did not show {rows} test points within {timeout_s:.0f} s"
+
+
 def run_live(results_dir: Path) -> str:
     import pyarrow.parquet as pq
 
@@ -73,14 +87,19 @@ def run_live(results_dir: Path) -> str:
             delay = printed[v.segment] - (c0 + (v.window_end_s - t_first)) if v.segment in printed else float("nan")
             lines.append(f"| {v.segment} | {v.window_end_s:.2f} | {v.verdict} | {delay:.2f} |")
         df, md = log(8)
+        shot = {}
+        th = threading.Thread(target=_screenshot_midway, args=(d / "live10" / "live.html", results_dir, shot))
+        th.start()
         res, _, _ = _play(df, md, speed=10.0, out=d / "live10")
+        th.join()
         run_flight(8, data_dir=d / "data", out_dir=d / "batch", aircraft_dir=ADIR, report=False)
         batch = {r["segment"]: r for r in csv.DictReader(open(d / "batch" / "flight_008" / "margins.csv"))
                  if (r["source"], r["method"]) == ("flight", "IV")}
         same = [v.segment in batch and v.verdict == batch[v.segment]["verdict"]
                 and f"GM {batch[v.segment]['gm_db']} dB" in v.line for v in res.verdicts]
         lines += ["", f"Flight 8 played at 10x: {sum(same)} of {len(batch)} live verdicts (and margins) equal to the "
-                  f"batch run's{' — all' if all(same) and len(same) == len(batch) else ' — MISMATCH'}.", ""]
+                  f"batch run's{' — all' if all(same) and len(same) == len(batch) else ' — MISMATCH'}.", "",
+                  f"The live page midway through the 10x play: {shot.get('note', 'not taken')}.", ""]
     text = "\n".join(lines)
     results_dir.mkdir(parents=True, exist_ok=True)
     (results_dir / "live.md").write_text(text)

@@ -21,3 +21,23 @@ def campaign_dir(tmp_path_factory) -> Path:
     write_campaign(out, seed=0, campaign_path=ROOT / "configs" / "campaign" / "default.toml",
                    aircraft_dir=ROOT / "configs" / "aircraft")
     return out
+
+
+@pytest.fixture(scope="session")
+def browser():
+    """Headless Chromium driven over WebDriver (benchmarks/browser.py).  Skipped where Debian's chromium
+    and chromium-driver are not installed, except in CI (``CI`` set), where .ci/run installs them and a
+    missing browser is a failure."""
+    import os
+    import sys
+
+    sys.path.insert(0, str(ROOT))  # the benchmarks package, beside tests/
+    from benchmarks.browser import Browser, missing
+
+    why = missing()
+    if why:
+        if os.environ.get("CI"):
+            pytest.fail(f"no browser in CI: {why}")
+        pytest.skip(why)
+    with Browser() as b:
+        yield b

@@ -216,3 +216,22 @@ def test_figures_are_data_uris(campaign):
     figs = figures(campaign["overview"], dpi=40)
     assert set(figs) == {"envelope", "margins"}
     assert all(v.startswith("data:image/png;base64,") for v in figs.values())
+
+
+@pytest.mark.slow  # a real browser (headless Chromium over WebDriver)
+def test_in_a_browser_offline_without_console_errors(page, campaign, browser):
+    """The page as a person opens it: loaded from disk with the network off, the verdict first, every
+    test point's row, both figures decoded, the contents' links inside the page, no console error."""
+    o = campaign["overview"]
+    browser.open(campaign["out"] / "index.html", offline=True)
+    assert browser.text("#verdict h2") == [o.headline]
+    rows = browser.driver.execute_script(
+        "return Array.from(document.querySelectorAll('table.points tr.point')).map("
+        "r => [r.cells[1].textContent.trim(), r.cells[r.cells.length - 1].textContent.trim()]);")
+    assert rows == [[p.segment, p.verdict] for p in o.points] and len(rows) == 3
+    assert browser.images_loaded() == [True, True]
+    toc = browser.driver.execute_script(
+        "return Array.from(document.querySelectorAll('#contents a')).map(a => a.getAttribute('href'));")
+    assert toc and all(h.startswith("#") and browser.driver.execute_script(
+        "return document.getElementById(arguments[0]) !== null;", h[1:]) for h in toc)
+    assert browser.console_errors() == []

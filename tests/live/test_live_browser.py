@@ -1,0 +1,88 @@
+"""The live page in a real browser (headless Chromium over WebDriver): as a recorder appends the telemetry,
+the page that ``margins watch`` keeps gains each test point's verdict by itself (its own refresh, no
+reload by the test), loads with the network off, and shows no console error."""
+import io
+import threading
+from pathlib import Path
+
+import pyarrow.parquet as pq
+import pytest
+
+from pipeline.live.stream import FollowFile, write_stream
+from pipeline.live.watch import watch
+from pipeline.run import run_flight
+from pipeline.settings import Settings
+
+ROOT = Path(__file__).resolve().parents[2]
+ADIR = ROOT / "configs" / "aircraft"
+EOS = 8  # the Arrow IPC end-of-stream marker: continuation token and a zero length
+
+
+def _stream_bytes(df, md) -> bytes:
+    buf = io.BytesIO()
+    write_stream(df, buf, flight=int(md["flight"]), aircraft=md["aircraft"], sample_rate_hz=float(md["sample_rate_hz"]),
+                 speed=None)
+    return buf.getvalue()
+
+
+def _rows(b):
+    """(segment, verdict text) of every test point row on the page as it stands."""
+    ids = b.driver.execute_script("return Array.from(document.querySelectorAll('tr.point')).map("
+                                  "r => [r.id, r.querySelector('td.verdict').textContent.trim()]);")
+    return [(i.removeprefix("seg-"), v) for i, v in ids]
+
+
+@pytest.mark.slow  # flight 8 (500 s, five test points) through the watcher and a browser, ~40 s
+def test_the_live_page_gains_each_verdict_as_the_stream_advances(campaign_dir, tmp_path, browser):
+    t = pq.read_table(campaign_dir / "flight_008.parquet")
+    md = {k.decode(): v.decode() for k, v in t.schema.metadata.items()}
+    df = t.to_pandas()
+    batch = run_flight(8, data_dir=campaign_dir, out_dir=tmp_path / "batch", aircraft_dir=ADIR, report=False)
+    segs = batch.segments
+    raw = _stream_bytes(df, md)
+    # the recorder pauses 3 s after the first test point's analysis window, then after the second's
+    cuts = []
+    for s in segs[:2]:
+        per = round(0.25 * float(md["sample_rate_hz"]))  # write_stream's rows per batch
+        k = -(-int((df["time_s"] <= s.segment.win_end_s + 3.0).sum()) // per) * per
+        prefix = _stream_bytes(df.iloc[:k], md)[:-EOS]
+        assert raw.startswith(prefix)  # the same batches: the file holds exactly the stream up to `mid`
+        cuts.append(len(prefix))
+    path = tmp_path / "tele.arrows"
+    path.write_bytes(raw[:cuts[0]])
+    out = tmp_path / "live"
+    result = {}
+
+    def run():
+        result["r"] = watch(io.BufferedReader(FollowFile(path, idle_timeout_s=60.0)), name=str(path), out=out,
+                            settings=Settings(), aircraft_dir=ADIR, report=False, say=lambda s: None)
+
+    th = threading.Thread(target=run, daemon=True)
+    th.start()
+    try:
+        page = out / "live.html"
+        browser.wait_for(lambda b: page.is_file(), timeout_s=60, what="live.html")
+        browser.open(page, offline=True)
+        first = browser.wait_for(lambda b: _rows(b), timeout_s=60, what="the first test point's row")
+        assert [s for s, _ in first] == ["F8_seg1"]
+        assert "Live: this page reloads every 2 s" in browser.text("#state")[0]
+        with open(path, "ab") as fh:  # the recorder goes on: the second test point
+            fh.write(raw[cuts[0]:cuts[1]])
+        second = browser.wait_for(lambda b: len(_rows(b)) == 2 and _rows(b), timeout_s=60,
+                                  what="the second test point's row, after the page's own refresh")
+        with open(path, "ab") as fh:  # and to the end of the stream
+            fh.write(raw[cuts[1]:])
+        browser.wait_for(lambda b: "The stream has ended" in browser.text("#state")[0], timeout_s=120,
+                         what="the end of the stream")
+        th.join(timeout=120)
+        final = _rows(browser)
+        assert browser.images_loaded() == [True]  # the latest Nichols chart, embedded
+        errors = browser.console_errors()
+    finally:
+        th.join(timeout=120)
+    r = result["r"]
+    assert r.error is None
+    live = [(v.segment, v.verdict.upper()) for v in r.verdicts]
+    assert [s.segment.name for s in segs] == [s for s, _ in live] and len(live) == 5
+    assert second == live[:2] and final == live  # each row in the console's words, as the stream advanced
+    assert errors == []
