@@ -48,6 +48,9 @@ class SegmentOutcome:
     failed: str | None = None  #: why the whole segment failed (None: analysed)
     quality: SegmentQuality | None = None  #: the flight input's quality, for the ranking
     elapsed_s: float = 0.0  #: wall time of the segment's estimation, s
+    #: its parts' exclusive wall times, flight and replay together (pipeline.estimate.timing): Methods
+    #: "I", "II", "III", "IV" (each fit with its classical margins), "intervals", "robust" (disk and delay), s
+    timings_s: dict[str, float] = field(default_factory=dict)
 
 
 @dataclass

@@ -25,6 +25,7 @@ from . import __version__, git_commit
 from .analyse import SegmentOutcome, Timer, analyse_segment
 from .errors import EXIT_FAILED, EXIT_OK, InternalError, MarginsError, ReportError, exit_code
 from .estimate.quality import rank_segments
+from .estimate.timing import collect
 from .estimate.segments import find_segments
 from .estimate.status import Issue, Status
 from .io.atomic import atomic_write
@@ -116,8 +117,10 @@ def segment_outcome(flight: Flight, aircraft: Aircraft, seg, *, settings: Settin
                     debug: bool = False) -> SegmentOutcome:
     """One segment analysed and given its verdict: what ``margins run`` and ``margins watch`` both do."""
     t_seg = time.perf_counter()
+    parts = {}
     try:
-        o = analyse_segment(flight, aircraft, seg, settings=settings, timer=timer)
+        with collect() as parts:
+            o = analyse_segment(flight, aircraft, seg, settings=settings, timer=timer)
     except Exception as exc:  # a bug inside one segment: that segment is an internal error, the rest go on
         if debug:
             raise
@@ -126,6 +129,7 @@ def segment_outcome(flight: Flight, aircraft: Aircraft, seg, *, settings: Settin
         o = _internal(flight, aircraft, seg, settings, why)
     o.result = build.with_verdicts(o.result, settings.requirement)
     o.elapsed_s = time.perf_counter() - t_seg
+    o.timings_s = dict(parts)
     return o
 
 

@@ -239,10 +239,10 @@ def hac_cov(jac: np.ndarray, resid: np.ndarray, n_bins: int, *, lags: int) -> np
 
 
 def loop_maker(aircraft, gear_down: bool, mach: float, alt_ft: float) -> Callable[[np.ndarray], BrokenLoop]:
-    """``x -> broken_loop(aircraft, X(x), ...)`` at the segment's condition."""
-    from ..model.loop import broken_loop
+    """``x -> broken_loop(aircraft, X(x), ...)`` at the segment's condition (the law computed once)."""
+    from ..model.loop import LoopFactory
 
-    return lambda x: broken_loop(aircraft, ShortPeriod.from_vector(x), gear_down, mach=mach, alt_ft=alt_ft)
+    return LoopFactory(aircraft, gear_down, mach=mach, alt_ft=alt_ft)
 
 
 __all__ = ["Interval", "z_of", "smoothed_power", "margin_gradients", "interval", "model_interval",

@@ -48,11 +48,14 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ..model.aircraft import PARAM_NAMES, Aircraft, ShortPeriod
+from ..model.modal import ModalPlant
 from .config import EstimatorConfig, MethodConfig
+from .fitting import StackedResiduals
 from .intervals import gauss_newton_cov, loop_maker, model_interval, smoothed_power
 from .margins import Margins, loop_margins
 from .robust import robust_margins
 from .status import Issue, Status
+from .timing import timed
 
 #: the method's name in margins.csv
 NAME = "IV"
@@ -62,16 +65,16 @@ class _ClosedLoop:
     """Predicted Q and NZ spectra from P1 for parameters X (the exact plant and the known law)."""
 
     def __init__(self, aircraft: Aircraft, sp, gear_down: bool, mach: float, alt_ft: float):
-        from .methods import _PlantModel  # the exact P2 -> (q, Nz) response of X, shared with Method III
 
         ctl = aircraft.controller(gear_down, mach, alt_ft)
         self.f = sp.f_hz
         self.cq = ctl.q.discrete(aircraft.dt).freqresp(self.f, aircraft.dt)
         self.cn = ctl.nz.discrete(aircraft.dt).freqresp(self.f, aircraft.dt)
-        self.plant = _PlantModel(aircraft)
+        self.plant = ModalPlant(aircraft)  # the exact P2 -> (q, Nz) response of X, as Method III's
         self.P1 = sp.P1
 
     def __call__(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Predicted (Q, NZ) for ``x`` or a stack ``(k, 7)`` of vectors (then ``(k, n_f)`` each)."""
         hq, hn = self.plant(x, self.f)
         s = self.P1 / (1.0 + self.cq * hq + self.cn * hn)
         return hq * s, hn * s
@@ -126,21 +129,22 @@ def _fit(sp, model: _ClosedLoop, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     def make(W):
         l11, l21, l22 = W
 
-        def resid(x):
-            pq, pn = model(x)
+        def resid(X):  # a stack of vectors (k, 7) -> (k, m): StackedResiduals
+            pq, pn = model(X)
             w1 = (Q - pq) / l11
             w2 = (NZ - pn - l21 * w1) / l22
             r = [w1.real, w1.imag, w2.real, w2.imag]
             if prior_sd is not None:
-                r.append((x - x0) / prior_sd)
-            return np.concatenate(r)
-        return resid
+                r.append((X - x0) / prior_sd)
+            return np.concatenate(r, axis=-1)
+        return StackedResiduals(resid, lo, hi)
 
     x = np.clip(x0, lo, hi)
     sol = resid = None
     for k in range(c.iterations + 1):
         resid = make(W)
-        sol = least_squares(resid, x, bounds=(lo, hi), x_scale=hi - lo, method="trf", max_nfev=c.max_nfev,
+        sol = least_squares(resid.fun, x, jac=resid.jac, bounds=(lo, hi), x_scale=hi - lo, method="trf",
+                            max_nfev=c.max_nfev,
                             xtol=1e-10, ftol=1e-10)
         x = sol.x
         if k < c.iterations:
@@ -193,9 +197,10 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
     cov = gauss_newton_cov(sol.jac, sol.fun, n_data)
     # the weights are noise variances estimated from 2 (2 smooth_bins) real residuals each: Student-t ends
     dof = float(4 * config.iv.smooth_bins) if config.iv.iterations > 0 and config.iv.smooth_bins > 0 else None
-    iv = model_interval(loop_of, sol.x, m, cov, width=hi - lo, nyquist_hz=nyq, level=config.confidence,
-                        method="posterior covariance of the noise-weighted fit through the exact margins"
-                               + (f", Student-t with {dof:g} degrees of freedom" if dof else ""), dof=dof)
+    with timed("intervals"):
+        iv = model_interval(loop_of, sol.x, m, cov, width=hi - lo, nyquist_hz=nyq, level=config.confidence,
+                            method="posterior covariance of the noise-weighted fit through the exact margins"
+                                   + (f", Student-t with {dof:g} degrees of freedom" if dof else ""), dof=dof)
     on_bound = tuple(n for n, v, a, b in zip(PARAM_NAMES, sol.x, lo, hi) if min(v - a, b - v) <= 1e-3 * (b - a))
     if on_bound:
         m = dataclasses.replace(m, issues=m.issues + (Issue(Status.ON_BOUND, ", ".join(on_bound)),))
@@ -204,7 +209,9 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
                     float(np.sqrt(np.sum(resid(np.clip(xv, lo, hi))[:n_data] ** 2))), len(sp.f_hz), len(sp.f_hz),
                     on_bound, int(sol.nfev), hq, hn, loop_of(lo).freqresp(f_dense_hz), loop_of(hi).freqresp(f_dense_hz),
                     f_dense_hz)
-    return MethodResult(NAME, m, f_dense_hz, loop.freqresp(f_dense_hz), m.issues, fit, iv, robust_margins(loop, m))
+    with timed("robust"):
+        rob = robust_margins(loop, m)
+    return MethodResult(NAME, m, f_dense_hz, loop.freqresp(f_dense_hz), m.issues, fit, iv, rob)
 
 
 __all__ = ["method_iv", "NAME", "EstimatorConfig"]

@@ -25,12 +25,15 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ..model.aircraft import PARAM_NAMES, Aircraft, ShortPeriod
-from ..model.loop import airframe_ss, broken_loop, discretize_delayed, series, tf_ss
+from ..model.loop import broken_loop
+from ..model.modal import ModalPlant
 from .config import MethodConfig
+from .fitting import StackedResiduals
 from .intervals import Interval, loop_maker, model_interval, sandwich_cov, smoothed_power
 from .margins import Margins, frd_margins, loop_margins
 from .robust import RobustMargins, robust_margins
 from .status import Issue, Status, status_text, usable
+from .timing import timed
 from .spectra import SpectrumConfig, cutoff_masks, db_rel_peak, debias, spectrum
 
 
@@ -159,23 +162,9 @@ def method_ii(sp: Spectra, aircraft: Aircraft, gear_down: bool, config: MethodCo
     return MethodResult("II", m, sp.f_hz, beta, m.issues)
 
 
-class _PlantModel:
-    """Exact sampled-data P2 -> (q, Nz) response as a function of X."""
-
-    def __init__(self, aircraft: Aircraft):
-        self.aircraft = aircraft
-        self.actuator = tf_ss(aircraft.actuator)  # realised once: it does not depend on X
-
-    def __call__(self, x: np.ndarray, f_hz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        sp = ShortPeriod.from_vector(x)
-        af, _ = airframe_ss(sp, self.aircraft.nz_offset_m)
-        d = discretize_delayed(series(self.actuator, af), self.aircraft.dt, self.aircraft.delay_s)
-        H = d.freqresp(f_hz)
-        return H[0, 0], H[1, 0]
-
-
-def _residuals(sp: Spectra, model: _PlantModel, iq: np.ndarray, inz: np.ndarray, weighted: bool):
-    """The residual vector of J(X) (DESIGN.md §3) over the q and Nz bins, as a function of X."""
+def _residuals(sp: Spectra, model: ModalPlant, iq: np.ndarray, inz: np.ndarray, weighted: bool):
+    """The residual vector of J(X) (DESIGN.md §3) over the q and Nz bins, as a function of a stack of
+    vectors X (``(k, 7)`` -> ``(k, m)``; :class:`~pipeline.estimate.fitting.StackedResiduals`)."""
     fq, fn = sp.f_hz[iq], sp.f_hz[inz]
     Hq_m, Hn_m = sp.H_q[iq], sp.H_nz[inz]
     f_all = np.concatenate([fq, fn])
@@ -184,11 +173,11 @@ def _residuals(sp: Spectra, model: _PlantModel, iq: np.ndarray, inz: np.ndarray,
     else:
         wq = wn = 1.0
 
-    def resid(x):
-        Hq, Hn = model(x, f_all)
-        eq = (Hq_m - Hq[: len(fq)]) * wq
-        en = (Hn_m - Hn[len(fq):]) * wn
-        return np.concatenate([eq.real, eq.imag, en.real, en.imag])
+    def resid(X):
+        Hq, Hn = model(X, f_all)
+        eq = (Hq_m - Hq[..., : len(fq)]) * wq
+        en = (Hn_m - Hn[..., len(fq):]) * wn
+        return np.concatenate([eq.real, eq.imag, en.real, en.imag], axis=-1)
     return resid
 
 
@@ -198,24 +187,28 @@ def _fitted(sol, sp: Spectra, aircraft: Aircraft, x0: ShortPeriod, lo, hi, xs, r
     x = ShortPeriod.from_vector(sol.x)
     on_bound = tuple(n for n, v, a, b in zip(PARAM_NAMES, sol.x, lo, hi)
                      if min(v - a, b - v) <= 1e-3 * (b - a))
-    loop = broken_loop(aircraft, x, gear_down, **cond)
+    loop_of = loop_maker(aircraft, gear_down, cond["mach"], cond["alt_ft"])
+    loop = loop_of(x)
     # closed-loop stability (and its issue) come with the margins, as for the linear model
     m = loop_margins(loop, zone=config.zone, subject="the fitted model's")
     beta = loop.freqresp(f_dense_hz)
-    beta_lo = broken_loop(aircraft, ShortPeriod.from_vector(lo), gear_down, **cond).freqresp(f_dense_hz)
-    beta_hi = broken_loop(aircraft, ShortPeriod.from_vector(hi), gear_down, **cond).freqresp(f_dense_hz)
+    beta_lo = loop_of(lo).freqresp(f_dense_hz)
+    beta_hi = loop_of(hi).freqresp(f_dense_hz)
     Hq_fit, Hn_fit = model(sol.x, sp.f_hz)
     cost = float(np.sqrt(np.sum(resid(sol.x) ** 2)))
     cost0 = float(np.sqrt(np.sum(resid(xs) ** 2)))
     fit = FitResult(x, x0, lo, hi, cost, cost0, n_bins[0], n_bins[1], on_bound, int(sol.nfev),
                     Hq_fit, Hn_fit, beta_lo, beta_hi, f_dense_hz)
-    iv = model_interval(loop_maker(aircraft, gear_down, cond["mach"], cond["alt_ft"]), sol.x, m,
-                        _iii_cov(sol, n_bins), width=hi - lo, nyquist_hz=0.5 * aircraft.sample_rate_hz,
-                        level=config.confidence, method="sandwich covariance of the unweighted fit "
-                        "(per-bin residual variance) through the exact margins")
+    with timed("intervals"):
+        iv = model_interval(loop_of, sol.x, m,
+                            _iii_cov(sol, n_bins), width=hi - lo, nyquist_hz=0.5 * aircraft.sample_rate_hz,
+                            level=config.confidence, method="sandwich covariance of the unweighted fit "
+                            "(per-bin residual variance) through the exact margins")
     if on_bound:
         m = dataclasses.replace(m, issues=m.issues + (Issue(Status.ON_BOUND, ", ".join(on_bound)),))
-    return MethodResult("III", m, f_dense_hz, beta, m.issues, fit, iv, robust_margins(loop, m))
+    with timed("robust"):
+        rob = robust_margins(loop, m)
+    return MethodResult("III", m, f_dense_hz, beta, m.issues, fit, iv, rob)
 
 
 def _iii_cov(sol, n_bins: tuple[int, int], half_width: int = 4) -> np.ndarray | None:
@@ -259,12 +252,12 @@ def method_iii(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: b
         why = (f"too few excited bins (q: {len(iq)}, Nz: {len(inz)}; need {config.min_bins}) "
                f"above the {config.q_cutoff_db:g}/{config.nz_cutoff_db:g} dB cut-offs")
         return MethodResult("III", nan_m, f_dense_hz, nan_beta, (Issue(Status.TOO_SHORT, why),))
-    model = _PlantModel(aircraft)
-    resid = _residuals(sp, model, iq, inz, config.weighted)
+    model = ModalPlant(aircraft)
+    resid = StackedResiduals(_residuals(sp, model, iq, inz, config.weighted), lo, hi)
     # scale by the bound widths so every parameter moves on the same footing
     xs = np.clip(x0.as_vector(), lo, hi)
     try:
-        sol = least_squares(resid, xs, bounds=(lo, hi), x_scale=hi - lo, method="trf",
+        sol = least_squares(resid.fun, xs, jac=resid.jac, bounds=(lo, hi), x_scale=hi - lo, method="trf",
                             max_nfev=config.max_nfev, xtol=1e-8, ftol=1e-8)
     except (ValueError, np.linalg.LinAlgError) as exc:  # e.g. X without a physical (alpha, q) realisation
         return MethodResult("III", nan_m, f_dense_hz, nan_beta,
@@ -279,5 +272,12 @@ def run_methods(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: 
     from .method_iv import method_iv
 
     cond = dict(x0=x0, gear_down=gear_down, mach=mach, alt_ft=alt_ft, config=config)
-    return [method_i(sp, config), method_ii(sp, aircraft, gear_down, config, mach=mach, alt_ft=alt_ft),
-            method_iii(sp, aircraft, **cond), method_iv(sp, aircraft, **cond)]
+    with timed("I"):
+        out = [method_i(sp, config)]
+    with timed("II"):
+        out.append(method_ii(sp, aircraft, gear_down, config, mach=mach, alt_ft=alt_ft))
+    with timed("III"):
+        out.append(method_iii(sp, aircraft, **cond))
+    with timed("IV"):
+        out.append(method_iv(sp, aircraft, **cond))
+    return out

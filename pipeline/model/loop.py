@@ -18,30 +18,24 @@ No plotting here; results are plain arrays and dataclasses.
 """
 from __future__ import annotations
 
+import cmath
+import functools
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.linalg import expm
 from scipy.signal import tf2ss
 
 from .aircraft import G0, Aircraft, Controller, ShortPeriod, TransferFunction
+# the discretisation lives in its own module; its names are part of this one's interface
+from .discrete import (DelayedZOH, StateSpace, discretize_delayed, real_polyval, split_delay,  # noqa: F401
+                       zoh_integrals)
 
 #: deg -> rad
 D2R = math.pi / 180.0
 
 
 # --------------------------------------------------------------------------- airframe
-
-
-@dataclass(frozen=True)
-class StateSpace:
-    """Continuous or discrete linear system ``x' = A x + B u``, ``y = C x + D u``."""
-
-    A: np.ndarray
-    B: np.ndarray
-    C: np.ndarray
-    D: np.ndarray
 
 
 def physical_derivatives(sp: ShortPeriod) -> dict[str, float]:
@@ -135,125 +129,6 @@ def actuated_airframe(aircraft: Aircraft, sp: ShortPeriod) -> StateSpace:
     return series(tf_ss(aircraft.actuator), af)
 
 
-# --------------------------------------------------------------------------- discretisation
-
-
-def zoh_integrals(A: np.ndarray, B: np.ndarray, t: float) -> tuple[np.ndarray, np.ndarray]:
-    """``(e^{A t}, int_0^t e^{A s} ds B)`` by one matrix exponential."""
-    n, m = B.shape
-    M = np.zeros((n + m, n + m))
-    M[:n, :n] = A
-    M[:n, n:] = B
-    E = expm(M * t)
-    return E[:n, :n], E[:n, n:]
-
-
-@dataclass(frozen=True)
-class DelayedZOH:
-    """Exact discretisation of a continuous system behind a hold and a delay."""
-
-    Phi: np.ndarray  #: state transition over one frame
-    Gamma0: np.ndarray  #: input matrix of u[k-N]
-    Gamma1: np.ndarray  #: input matrix of u[k-N-1]
-    C: np.ndarray
-    D: np.ndarray
-    N: int  #: whole frames of delay
-    frac_s: float  #: fractional delay tf, s (0 <= tf < T)
-    dt: float  #: frame time T, s
-
-    def freqresp(self, f_hz) -> np.ndarray:
-        """Response at ``z = exp(j 2 pi f T)``: array (n_out, n_in, n_f)."""
-        f = np.atleast_1d(np.asarray(f_hz, dtype=float))
-        z = np.exp(2j * np.pi * f * self.dt)
-        n = self.Phi.shape[0]
-        lam, V = np.linalg.eig(self.Phi)
-        try:
-            Vi = np.linalg.inv(V)
-            # 1-norm condition number of the eigenvectors (cheap; an SVD is not needed)
-            cond = np.abs(V).sum(axis=0).max() * np.abs(Vi).sum(axis=0).max()
-        except np.linalg.LinAlgError:
-            cond = np.inf
-        if cond < 1e8:
-            # modal form: C (zI - Phi)^-1 G = (C V) diag(1 / (z - lam)) (V^-1 G), cheap for many z
-            CV = self.C @ V
-            W0, W1 = Vi @ self.Gamma0, Vi @ self.Gamma1  # (n, n_in)
-            R = 1.0 / (z[None, :] - lam[:, None])  # (n, n_f)
-            G = W0[:, :, None] * R[:, None, :] + W1[:, :, None] * (R / z[None, :])[:, None, :]
-            H = np.einsum("oi,ikf->okf", CV, G)
-        else:  # (nearly) defective transition matrix: solve at each frequency
-            zI = z[:, None, None] * np.eye(n)[None]
-            Gs = np.linalg.solve(zI - self.Phi[None],
-                                 np.broadcast_to(self.Gamma0, (len(z),) + self.Gamma0.shape)
-                                 + self.Gamma1[None] / z[:, None, None])
-            H = np.einsum("ij,fjk->ikf", self.C, Gs)
-        H = H * z[None, None, :] ** (-self.N)
-        # D acts on the input value held at t = kT: u[k-N] if tf == 0 else u[k-N-1]
-        lag = self.N + (1 if self.frac_s > 0 else 0)
-        H = H + self.D[:, :, None] * z[None, None, :] ** (-lag)
-        return H
-
-
-def real_polyval(coeffs, x: float) -> float:
-    """A polynomial at a real point, 0.0 when the value is within its rounding error.
-
-    Horner's scheme in floating point errs by up to about ``2 n eps sum|c_i x^i|``
-    (Higham, *Accuracy and Stability of Numerical Algorithms*, §5.1); a value
-    below that bound cannot be told from an exact root.
-
-    Parameters
-    ----------
-    coeffs : sequence of float
-        Coefficients in descending powers.
-    x : float
-        The point.
-
-    Returns
-    -------
-    float
-    """
-    c = np.asarray(coeffs, dtype=float)
-    v = float(np.polyval(c, x))
-    bound = 4 * len(c) * np.finfo(float).eps * float(np.polyval(np.abs(c), abs(x)))
-    return 0.0 if abs(v) <= bound else v
-
-
-def split_delay(delay_s: float, dt: float) -> tuple[int, float]:
-    """Split a computation delay into whole frames and a fraction: ``tau = N T + t_f``.
-
-    Parameters
-    ----------
-    delay_s : float
-        The delay ``tau``, s (>= 0).
-    dt : float
-        The frame time ``T``, s.
-
-    Returns
-    -------
-    N : int
-        Whole frames of delay.
-    frac_s : float
-        The fractional delay ``t_f``, s, ``0 <= t_f < T``; a remainder below
-        ``1e-12 T`` (floating-point residue of a whole number of frames) is 0.
-    """
-    N = int(math.floor(delay_s / dt + 1e-12))
-    tf = delay_s - N * dt
-    if tf < 1e-12 * dt:
-        tf = 0.0
-    return N, tf
-
-
-def discretize_delayed(ss: StateSpace, dt: float, delay_s: float) -> DelayedZOH:
-    """Exact ZOH discretisation with an input delay of ``delay_s`` (any value >= 0)."""
-    N, tf = split_delay(delay_s, dt)
-    if tf == 0.0:
-        Phi, G_all = zoh_integrals(ss.A, ss.B, dt)
-        return DelayedZOH(Phi, G_all, np.zeros_like(G_all), ss.C, ss.D, N, 0.0, dt)
-    E0, G0_ = zoh_integrals(ss.A, ss.B, dt - tf)
-    E1, G1_ = zoh_integrals(ss.A, ss.B, tf)
-    # e^{AT} = e^{A(T - tf)} e^{A tf}: two exponentials serve the whole frame
-    return DelayedZOH(E0 @ E1, G0_, E0 @ G1_, ss.C, ss.D, N, tf, dt)
-
-
 # --------------------------------------------------------------------------- the broken loop
 
 
@@ -269,6 +144,22 @@ class BrokenLoop:
     c_q: TransferFunction  #: discrete q feedback path
     c_nz: TransferFunction  #: discrete Nz feedback path
     dt: float  #: frame time, s
+    #: the control law's responses per frequency grid, shared by the loops of one :class:`LoopFactory`
+    #: (the same law on the same grids, airframe after airframe); None: computed each time
+    law_cache: dict | None = field(default=None, compare=False, repr=False)
+
+    def law_freqresp(self, f: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(C_q, C_nz)`` at ``f`` (Hz)."""
+        cache = self.law_cache
+        if cache is None:
+            return self.c_q.freqresp(f, self.dt), self.c_nz.freqresp(f, self.dt)
+        key = (f.shape, f.tobytes())
+        got = cache.get(key)
+        if got is None:
+            if len(cache) >= 16:  # a few grids per segment: keep the memory bounded all the same
+                cache.clear()
+            got = cache[key] = (self.c_q.freqresp(f, self.dt), self.c_nz.freqresp(f, self.dt))
+        return got
 
     def plant_freqresp(self, f_hz) -> tuple[np.ndarray, np.ndarray]:
         """``(H_q, H_nz)`` at ``f_hz``: deg/s per deg and g per deg."""
@@ -278,8 +169,44 @@ class BrokenLoop:
     def freqresp(self, f_hz) -> np.ndarray:
         """Broken-loop response beta at ``f_hz`` (complex, dimensionless)."""
         f = np.asarray(f_hz, dtype=float)
+        if f.size == 1 and self.plant._modal is not None:
+            return np.full(f.shape, self._beta_at(float(f.reshape(-1)[0])), dtype=complex)
         Hq, Hnz = self.plant_freqresp(f)
-        return self.c_q.freqresp(f, self.dt) * Hq + self.c_nz.freqresp(f, self.dt) * Hnz
+        cq, cn = self.law_freqresp(f)
+        return cq * Hq + cn * Hnz
+
+    @functools.cached_property
+    def _scalar_terms(self):
+        lam, CV, W0, W1 = self.plant._modal
+        p = self.plant
+        lag = p.N + (1 if p.frac_s > 0 else 0)
+        return ([complex(v) for v in lam], [complex(v) for v in CV[0]], [complex(v) for v in CV[1]],
+                [complex(v) for v in W0[:, 0]], [complex(v) for v in W1[:, 0]], p.N, lag,
+                float(p.D[0, 0]), float(p.D[1, 0]))
+
+    def _beta_at(self, f_hz: float) -> complex:
+        """beta at one frequency in Python's complex arithmetic, the modal form of
+        :meth:`DelayedZOH.freqresp`: the margins' root finders ask one frequency at a time, where
+        numpy's per-call overhead is ten times the arithmetic."""
+        lam, cq, cn, w0, w1, N, lag, dq, dn = self._scalar_terms
+        z = cmath.exp(2j * math.pi * f_hz * self.dt)
+        zi = 1.0 / z
+        hq = hn = 0j
+        for li, a, b, g0, g1 in zip(lam, cq, cn, w0, w1):
+            r = (g0 + g1 * zi) / (z - li)
+            hq += a * r
+            hn += b * r
+        shift, held = zi ** N, zi ** lag
+        hq, hn = hq * shift + dq * held, hn * shift + dn * held
+
+        def tf(c: TransferFunction) -> complex:
+            num = den = 0j
+            for v in c.num:
+                num = num * z + v
+            for v in c.den:
+                den = den * z + v
+            return num / den
+        return tf(self.c_q) * hq + tf(self.c_nz) * hn
 
     def real_response(self, z: float) -> float | None:
         """beta at a real ``z`` (1: f = 0, -1: Nyquist), computed in real arithmetic.
@@ -382,6 +309,29 @@ def broken_loop(aircraft: Aircraft, sp: ShortPeriod, gear_down: bool, *, mach: f
     (:meth:`Aircraft.controller`: the gain schedule, if the aircraft has one); they are
     required so that no caller silently gets an unscheduled law.
     """
-    ctl: Controller = aircraft.controller(gear_down, mach, alt_ft)
-    plant = discretize_delayed(actuated_airframe(aircraft, sp), aircraft.dt, aircraft.delay_s)
-    return BrokenLoop(plant, ctl.q.discrete(aircraft.dt), ctl.nz.discrete(aircraft.dt), aircraft.dt)
+    return LoopFactory(aircraft, gear_down, mach=mach, alt_ft=alt_ft)(sp)
+
+
+class LoopFactory:
+    """The broken loops of many airframes at one flight condition: ``factory(sp) -> BrokenLoop``.
+
+    The control law at the condition (its gain schedule interpolated, Tustin-mapped at the FCS
+    rate) and the actuator's realisation are computed once, not per airframe: the fits' margins,
+    intervals and bound models build dozens of loops per segment.
+    """
+
+    def __init__(self, aircraft: Aircraft, gear_down: bool, *, mach: float, alt_ft: float):
+        ctl: Controller = aircraft.controller(gear_down, mach, alt_ft)
+        self.aircraft = aircraft
+        self.c_q, self.c_nz = ctl.q.discrete(aircraft.dt), ctl.nz.discrete(aircraft.dt)
+        self.actuator = tf_ss(aircraft.actuator)
+        self._law: dict = {}
+
+    def __call__(self, sp) -> BrokenLoop:
+        """The loop of ``sp`` (a :class:`ShortPeriod` or its parameter vector)."""
+        if not isinstance(sp, ShortPeriod):
+            sp = ShortPeriod.from_vector(sp)
+        ac = self.aircraft
+        af, _ = airframe_ss(sp, ac.nz_offset_m)
+        plant = discretize_delayed(series(self.actuator, af), ac.dt, ac.delay_s)
+        return BrokenLoop(plant, self.c_q, self.c_nz, ac.dt, law_cache=self._law)
