@@ -20,6 +20,7 @@ from .errors import SegmentError
 from .estimate.margins import loop_margins
 from .estimate.methods import METHODS, SegmentSignals, run_methods, segment_spectra
 from .estimate.qualify import extrapolation, identified_band, table_edge, too_short
+from .estimate.timing import timed
 from .estimate.quality import SegmentQuality, grade_segment
 from .estimate.robust import robust_margins
 from .estimate.segments import Segment
@@ -140,7 +141,8 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, setting
     t0 = time.perf_counter()
     lin_loop = broken_loop(aircraft, lin_sp, seg.gear_down, mach=seg.mach, alt_ft=seg.alt_ft)
     lin_m = loop_margins(lin_loop, zone=settings.methods.zone)
-    lin_r = robust_margins(lin_loop, lin_m)
+    with timed("robust"):
+        lin_r = robust_margins(lin_loop, lin_m)
     timer.add("linear", t0)
     lin = build.linear(lin_sp.as_dict(), lin_m, robust=lin_r)
     bad = seg.problem or flight.span_is_clean(seg.win_start_s, seg.win_end_s)
