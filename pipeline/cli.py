@@ -95,6 +95,9 @@ def parser() -> argparse.ArgumentParser:
     from .live.cli import add_live_options, add_watch_parser
 
     add_live_options(s)
+    from .jsbsim.cli import add_aircraft_parser
+
+    add_aircraft_parser(sub, kw)
     r = sub.add_parser("run", help="one flight: segments, quality, Methods I-III, margins, replay, report",
                        description="Process one flight log: label the 3-2-1-1 segments, grade the inputs, run "
                                    "Methods I-III on the flight data and on a replay, and write margins.csv, "
@@ -331,6 +334,12 @@ def _keygen(args) -> int:
     return EXIT_OK
 
 
+def _aircraft(args) -> int:
+    from .jsbsim.cli import aircraft_command
+
+    return aircraft_command(args, say=lambda t: _say(args, t))
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; the exit code."""
     try:
@@ -341,7 +350,7 @@ def main(argv: list[str] | None = None) -> int:
     _logging(args)
     try:
         return {"simulate": _simulate, "run": _run, "campaign": _campaign, "evidence": _evidence, "verify": _verify,
-                "keygen": _keygen, "watch": _watch}[args.command](args)
+                "keygen": _keygen, "watch": _watch, "aircraft": _aircraft}[args.command](args)
     except MarginsError as exc:
         print(f"margins {args.command}: {exc}", file=sys.stderr)
         return exit_code(exc)

@@ -255,6 +255,24 @@ class AircraftInfo(Section):
     """Free text: provenance of the tables, revision, remarks."""
 
 
+class JSBSimTable(Section):
+    """Where an aircraft file built by ``margins aircraft from-jsbsim`` came from, and how well the paper's
+    short-period form holds the model (optional; informative: nothing reads it to compute margins)."""
+
+    model: str
+    """The JSBSim model (a name in the jsbsim package's aircraft, or a model directory)."""
+    cg_shift_in: float = 0.0
+    """The CG shift (inches aft) the tables were linearised at."""
+    fit_residual_gear_up: list[list[float]] | None = None
+    """rms relative error of the fitted eqs. 2-4 over 0.5-40 rad/s per grid point (rows: mach, columns: alt_ft)."""
+    fit_residual_gear_down: list[list[float]] | None = None
+    """The same, undercarriage down."""
+    complex_nz_zeros_gear_up: list[list[bool]] | None = None
+    """Per grid point: the model's Nz/elevon zeros are complex (the paper's form cannot hold them)."""
+    complex_nz_zeros_gear_down: list[list[bool]] | None = None
+    """The same, undercarriage down."""
+
+
 class AircraftFile(Section):
     """An aircraft TOML file (DESIGN.md §5); unknown keys anywhere are errors, with a hint."""
 
@@ -280,6 +298,8 @@ class AircraftFile(Section):
     """Gain schedule of the control law per configuration (optional)."""
     envelope: Envelopes = Envelopes()
     """Declared flight envelope per configuration (optional)."""
+    jsbsim: JSBSimTable | None = None
+    """Provenance of an aircraft built from a JSBSim model (optional, informative)."""
 
     @model_validator(mode="after")
     def _actuator(self):

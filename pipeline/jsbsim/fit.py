@@ -1,0 +1,89 @@
+"""The paper's seven short-period parameters of a linearised JSBSim airframe, and how well they hold it.
+
+The linearised longitudinal model (:class:`~pipeline.jsbsim.model.Longitudinal`: speed, alpha,
+theta, q) has more structure than eqs. 2-4: the phugoid, and an Nz numerator whose zeros may be
+complex (``(s + z_h2)(s + z_h3)`` cannot hold those).  The parameters are therefore **fitted**:
+least squares on the relative complex error of q/elevon and Nz/elevon over ``w_rad_s`` (the band
+the margins live in), started from the (alpha, q) truncation; the fit residual (rms relative
+error over the band and both channels) is reported with them, and whether the model's own Nz
+zeros are complex.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..model.aircraft import ShortPeriod
+from .model import Longitudinal
+
+#: the band of the fit, rad/s: 0.5-40 rad/s (about 0.08-6.4 Hz), where the crossovers of a pitch law lie
+FIT_BAND_RAD_S = (0.5, 40.0)
+
+
+@dataclass(frozen=True)
+class ShortPeriodFit:
+    """The paper's parameters fitted to one grid point's linear model."""
+
+    sp: ShortPeriod
+    residual: float  #: rms relative error of q/elevon and Nz/elevon over the band (0.01 = 1 %)
+    complex_nz_zeros: bool  #: the model's own Nz/elevon zeros (short-period truncation) are complex
+    nz_zeros: tuple[complex, complex]  #: those zeros, 1/s (roots of the numerator)
+
+
+def _paper(x: np.ndarray, s: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    K_q, z_th2, a, b, K_nz, z_h2, z_h3 = x
+    den = s * s + a * s + b
+    return K_q * (s + z_th2) / den, K_nz * (s + z_h2) * (s + z_h3) / den
+
+
+def truncation(lon: Longitudinal) -> tuple[np.ndarray, tuple[complex, complex]]:
+    """Start values from the (alpha, q) block, and the Nz numerator's zeros of that block."""
+    i = [1, 3]
+    A, B = lon.A[np.ix_(i, i)], lon.B[i, 0]
+    Cn, Dn = lon.C[1, i], lon.D[1, 0]
+    a, b = -np.trace(A), np.linalg.det(A)
+    # q/d = (Md s + (Ma Zd - Za Md)) / den; Nz/d = Dn + Cn adj(sI - A) B / den
+    Za, Zq, Ma, Mq = A[0, 0], A[0, 1], A[1, 0], A[1, 1]
+    Zd, Md = B
+    K_q = Md
+    z_th2 = (Ma * Zd - Za * Md) / Md
+    # adj(sI - A) = [[s - Mq, Zq], [Ma, s - Za]]
+    n2 = Dn
+    n1 = Dn * a + Cn[0] * Zd + Cn[1] * Md
+    n0 = Dn * b + Cn[0] * (-Mq * Zd + Zq * Md) + Cn[1] * (Ma * Zd - Za * Md)
+    zeros = np.roots([n2, n1, n0]) if abs(n2) > 1e-12 else np.array([np.nan, np.nan])
+    r = -zeros  # (s + z) form: z = -root
+    if np.all(np.isreal(r)):
+        z2, z3 = sorted(np.real(r))
+    else:  # complex: the real pair with the same product and sum as near as a real pair can be
+        mag = float(np.sqrt(abs(n0 / n2)))
+        z2 = z3 = mag
+    return np.array([K_q, z_th2, a, b, n2, z2, z3], dtype=float), (complex(zeros[0]), complex(zeros[1]))
+
+
+def fit_short_period(lon: Longitudinal, *, band_rad_s: tuple[float, float] = FIT_BAND_RAD_S,
+                     n: int = 60) -> ShortPeriodFit:
+    """Fit eqs. 2-4 to ``lon`` over ``band_rad_s`` (module docstring)."""
+    from scipy.optimize import least_squares
+
+    w = np.geomspace(band_rad_s[0], band_rad_s[1], n)
+    hq, hn = lon.freqresp(w)
+    s = 1j * w
+    x0, zeros = truncation(lon)
+
+    def resid(x):
+        mq, mn = _paper(x, s)
+        eq, en = (mq - hq) / np.abs(hq), (mn - hn) / np.abs(hn)
+        return np.concatenate([eq.real, eq.imag, en.real, en.imag])
+
+    sol = least_squares(resid, x0, x_scale=np.maximum(np.abs(x0), 1e-3), method="lm", xtol=1e-12, ftol=1e-12)
+    x = sol.x
+    if x[5] > x[6]:  # z_h2 <= z_h3, as the tables are written
+        x[5], x[6] = x[6], x[5]
+    rms = float(np.sqrt(np.mean(resid(x) ** 2) * 2))  # per complex value: re^2 + im^2
+    return ShortPeriodFit(ShortPeriod.from_vector(x), rms, bool(np.iscomplex(zeros[0]) and abs(zeros[0].imag) > 1e-9),
+                          zeros)
+
+
+__all__ = ["ShortPeriodFit", "fit_short_period", "truncation", "FIT_BAND_RAD_S"]
