@@ -95,8 +95,9 @@ def parser() -> argparse.ArgumentParser:
     from .live.cli import add_live_options, add_watch_parser
 
     add_live_options(s)
-    from .jsbsim.cli import add_aircraft_parser
+    from .jsbsim.cli import add_aircraft_parser, add_engine_options
 
+    add_engine_options(s)
     add_aircraft_parser(sub, kw)
     r = sub.add_parser("run", help="one flight: segments, quality, Methods I-III, margins, replay, report",
                        description="Process one flight log: label the 3-2-1-1 segments, grade the inputs, run "
@@ -180,6 +181,12 @@ def _say(args, text: str) -> None:
 
 
 def _simulate(args) -> int:
+    if args.engine == "jsbsim":
+        from .jsbsim.cli import simulate_jsbsim
+
+        return simulate_jsbsim(args, say=lambda t: _say(args, t))
+    if args.jsbsim_model is not None or args.cg_shift_in is not None or args.jsbsim_root is not None:
+        raise UsageError("--jsbsim-model, --cg-shift-in and --jsbsim-root go with --engine jsbsim")
     if args.live:
         from .live.cli import simulate_live
 

@@ -37,6 +37,46 @@ def add_aircraft_parser(sub, kw: dict) -> None:
                         f"default: {default})")
 
 
+def add_engine_options(s: argparse.ArgumentParser) -> None:
+    """``margins simulate --engine jsbsim [--jsbsim-model M] [--cg-shift-in X] [--jsbsim-root DIR]``."""
+    g = s.add_argument_group("the flight dynamics (--engine jsbsim: JSBSim's nonlinear model)")
+    g.add_argument("--engine", choices=("builtin", "jsbsim"), default="builtin",
+                   help="builtin: this tool's short-period simulator (default); jsbsim: a JSBSim model flies the "
+                        "campaign with the aircraft file's pitch law (default campaign: the packaged "
+                        "jsbsim-f16.toml)")
+    g.add_argument("--jsbsim-model", default=None, metavar="MODEL",
+                   help="with --engine jsbsim: the JSBSim model flown (a model of the jsbsim package or a model "
+                        "directory; default f16)")
+    g.add_argument("--cg-shift-in", type=float, default=None, metavar="X",
+                   help="with --engine jsbsim: the CG of the model flown, inches aft of its own (default 9: "
+                        "relaxed stability)")
+    g.add_argument("--jsbsim-root", type=Path, default=None, metavar="DIR",
+                   help="with --engine jsbsim: a JSBSim root directory (default: the jsbsim package's data)")
+
+
+def simulate_jsbsim(args, say) -> int:
+    """``margins simulate --engine jsbsim``: the campaign flown by JSBSim; the exit code."""
+    from ..errors import EXIT_OK, UsageError
+    from ..resources import configs_dir, default_aircraft_dir
+    from ..threads import single_blas_thread
+    from .fly import write_jsbsim_campaign
+
+    if args.n_flights is not None or args.live:
+        raise UsageError("--engine jsbsim flies a campaign file: --n-flights and --live go with the builtin engine")
+    camp = args.campaign or configs_dir() / "campaign" / "jsbsim-f16.toml"
+    model = args.jsbsim_model or "f16"
+    cg = 9.0 if args.cg_shift_in is None else args.cg_shift_in
+    adir = args.aircraft_dir or default_aircraft_dir()
+    log.info("campaign: %s; aircraft: %s; JSBSim model %s, CG %+g in", camp, adir, model, cg)
+    with single_blas_thread():
+        paths = write_jsbsim_campaign(args.out, seed=args.seed, campaign_path=camp, aircraft_dir=adir,
+                                      model=model, cg_shift_in=cg,
+                                      jsbsim_root=args.jsbsim_root)
+    for p in paths:
+        say(str(p))
+    return EXIT_OK
+
+
 def parse_grid(items: list[str] | None) -> dict | None:
     """``--grid`` values as ``{config: (machs, alts)}`` (None: the default grid)."""
     from ..errors import UsageError
@@ -76,4 +116,4 @@ def aircraft_command(args, say=print) -> int:
     return EXIT_OK
 
 
-__all__ = ["add_aircraft_parser", "aircraft_command", "parse_grid"]
+__all__ = ["add_aircraft_parser", "aircraft_command", "parse_grid", "add_engine_options", "simulate_jsbsim"]

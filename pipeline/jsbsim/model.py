@@ -170,6 +170,7 @@ class JSBSimAirframe:
     def trim(self, mach: float, alt_ft: float, gear_down: bool) -> None:
         """Trim straight and level at ``mach`` and ``alt_ft`` (engine running, gear as given)."""
         f = self.fdm
+        f["atmosphere/turb-type"] = 0  # still air: a trim (and a linearisation) in turbulence does not converge
         f["ic/h-sl-ft"], f["ic/mach"], f["ic/gamma-deg"], f["ic/psi-true-deg"] = alt_ft, mach, 0.0, 0.0
         f["ic/phi-deg"] = 0.0
         f["gear/gear-cmd-norm"] = 1.0 if gear_down else 0.0

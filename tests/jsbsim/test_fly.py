@@ -1,0 +1,94 @@
+"""Flights flown by JSBSim (margins simulate --engine jsbsim): the truth's margins against JSBSim's own flight,
+and logs the pipeline reads."""
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("jsbsim")
+
+from pipeline.estimate.margins import loop_margins  # noqa: E402
+from pipeline.io.aircraft_file import load_aircraft  # noqa: E402
+from pipeline.jsbsim.fly import fly_block, true_loop  # noqa: E402
+from pipeline.jsbsim.model import JSBSimAirframe, working_copy  # noqa: E402
+from pipeline.sim.config import SimConfig  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[2]
+ADIR = ROOT / "configs" / "aircraft"
+
+
+@pytest.fixture(scope="module")
+def flown(tmp_path_factory):
+    root, name, half = working_copy("f16", tmp_path_factory.mktemp("f16"), cg_shift_in=9.0)
+    return JSBSimAirframe(root, name, half), load_aircraft(ADIR / "f16.toml")
+
+
+def _growth(af, ac, seg, gain) -> tuple[float, float]:
+    """q's rms (deg/s) 2-5 s after a stick pulse and over the last 4 s of 20, in still air without sensor noise."""
+    still = SimConfig(turbulence_sigma_mps=0.0, q_noise_dps=0.0, nz_noise_g=0.0)
+    stick = np.zeros(80 * 20)
+    stick[80:100] = 0.2
+    cols, _ = fly_block(af, ac, seg, stick, config=still, rng=np.random.default_rng(0), loop_gain=gain)
+    q = cols["q_dps"]
+    return float(np.std(q[160:400])), float(np.std(q[-320:]))
+
+
+def test_the_truths_gain_margins_are_where_jsbsim_goes_unstable(flown):
+    """Independent truth: the loop gain raised (lowered) past the predicted upper (lower) gain margin makes
+    JSBSim's nonlinear flight unstable; just inside it, the flight settles."""
+    af, ac = flown
+    seg = dict(mach=0.55, alt_ft=10000.0, gear_down=False)
+    loop = true_loop(ac, af.linearise(0.55, 10000.0, False))
+    m = loop_margins(loop)
+    # stable but for one neutral pole at z = 1: the Nz integral cancels Nz's zero at s = 0 (Nz = V/g gamma'),
+    # so the flight-path angle is free, as in the aircraft (the truth sidecar keeps the margins only)
+    z = np.linalg.eigvals(loop.closed_loop_matrix())
+    neutral = np.abs(z - 1.0) < 1e-9
+    assert neutral.sum() == 1 and np.max(np.abs(z[~neutral])) < 1.0
+    assert 8.0 < m.gm_db < 16.0 and -12.0 < m.gm_lower_db < -6.0
+    up, low = 10 ** (m.gm_db / 20), 10 ** (m.gm_lower_db / 20)
+    assert _growth(af, ac, seg, up * 1.15)[1] > 1.0  # a sustained (saturating) oscillation at the phase crossover
+    assert _growth(af, ac, seg, up / 1.15)[1] < 0.02  # settled
+    early, late = _growth(af, ac, seg, low / 1.15)
+    assert late > 1.2 * early  # the unstable airframe diverges without enough gain
+    early, late = _growth(af, ac, seg, low * 1.15)
+    assert late < early
+
+
+@pytest.mark.slow  # three processes, two JSBSim flights
+def test_simulate_engine_jsbsim_writes_logs_the_pipeline_reads(tmp_path):
+    camp = tmp_path / "c.toml"
+    camp.write_text('aircraft = "f16"\n\n[[segment]]\nname = "F3_seg1"\nflight = 3\nduration_s = 20.0\n'
+                    'gear_down = false\nmach = 0.5\nalt_ft = 9000.0\n')
+    exe = [sys.executable, "-m", "pipeline"]
+    sim = subprocess.run(exe + ["simulate", "--engine", "jsbsim", "--campaign", str(camp), "--out", str(tmp_path / "d"),
+                                "--aircraft-dir", str(ADIR), "--seed", "4"], capture_output=True, text=True)
+    assert sim.returncode == 0, sim.stderr
+    assert sim.stdout.split() == [str(tmp_path / "d" / "flight_003.parquet"), str(tmp_path / "d" / "flight_003.truth.json")]
+    truth = json.loads((tmp_path / "d" / "flight_003.truth.json").read_text())
+    assert truth["engine"] == {"name": "jsbsim", "model": "f16", "cg_shift_in": 9.0, "rate_hz": 960.0}
+    (t,) = truth["segments"]
+    assert t["complex_nz_zeros"] and t["true_params"]["b"] < 0 < t["design_params"]["b"]  # flown aft, table stock
+    run = subprocess.run(exe + ["run", "--flight", "3", "--data", str(tmp_path / "d"), "--out", str(tmp_path / "o"),
+                                "--aircraft-dir", str(ADIR), "--no-report", "-q"], capture_output=True, text=True)
+    assert run.returncode == 0, run.stderr
+    rows = list(csv.DictReader(open(tmp_path / "o" / "flight_003" / "margins.csv", encoding="utf-8")))
+    iv = [r for r in rows if (r["source"], r["method"]) == ("flight", "IV")]
+    assert [r["segment"] for r in iv] == ["F3_seg1"]
+    assert abs(float(iv[0]["start_s"]) - t["start_s"]) < 0.5
+    assert abs(float(iv[0]["pm_deg"]) - t["true_margins"]["pm_deg"]) < 5.0  # a margin, of the right size
+    again = subprocess.run(exe + ["simulate", "--engine", "jsbsim", "--campaign", str(camp), "--out",
+                                  str(tmp_path / "d2"), "--aircraft-dir", str(ADIR), "--seed", "4"], capture_output=True)
+    assert again.returncode == 0
+    for f in ("flight_003.parquet", "flight_003.truth.json"):  # reproducible: the same seed, the same bytes
+        assert (tmp_path / "d" / f).read_bytes() == (tmp_path / "d2" / f).read_bytes()
+
+
+def test_engine_options_go_with_the_jsbsim_engine():
+    out = subprocess.run([sys.executable, "-m", "pipeline", "simulate", "--jsbsim-model", "f16"], capture_output=True,
+                         text=True)
+    assert out.returncode == 2 and "go with --engine jsbsim" in out.stderr
