@@ -1,0 +1,164 @@
+"""JSBSim: Methods III and IV against the truth of a world this project's model did not make.
+
+Each case is one test point flown by JSBSim's F-16 (its CG 9 in aft: statically unstable) with
+the pitch law of ``configs/aircraft/f16.toml`` (:mod:`pipeline.jsbsim.fly`), the built-in
+pilot's test block and its piloted 3-2-1-1, one seed each; ``margins run`` (the pipeline as a
+user runs it, with the packaged settings) estimates the margins from the log, using the aircraft
+file built by ``margins aircraft from-jsbsim`` at the **stock** CG: its design tables are not the
+airframe flown, so an estimator that leans on them cannot pass.  The truth is the exact
+sampled-data loop of JSBSim's linearisation at the point and the CG flown.
+
+Per condition x turbulence (on: the simulator's light Dryden turbulence; off: still air, sensor
+noise only): bias, rms and max of the flight-data error of III, IV and the linear model (the
+design table), and the empirical coverage of III's and IV's 95 % intervals.  The nonlinearity
+check flies the same seeds at half and at double the stick amplitude (still air) and reports how
+far IV's margins move.  The issue's criteria (IV's bias within 0.3 dB and 1.0 deg, its rms within
+0.5 dB and 1.5 deg at every condition) get PASS / FAIL.
+"""
+from __future__ import annotations
+
+import dataclasses
+import math
+import tempfile
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+ADIR = ROOT / "configs" / "aircraft"
+CONDITIONS = ((0.45, 6000.0), (0.55, 10000.0), (0.6, 15000.0))
+MARGINS = (("gm_db", "dB"), ("pm_deg", "deg"), ("gm_lower_db", "dB"))
+METHODS = ("III", "IV")
+
+
+def _case(args) -> list[dict]:
+    """Fly one test point and estimate it; one row per amplitude factor flown."""
+    mach, alt, seed, turbulence, amplitudes = args
+    from pipeline.io.aircraft_file import load_aircraft
+    from pipeline.jsbsim.fly import fly_flight
+    from pipeline.jsbsim.model import JSBSimAirframe, working_copy
+    from pipeline.run import run_flight
+    from pipeline.sim.campaign import write_flight_files
+    from pipeline.sim.config import SimConfig
+    from pipeline.threads import single_blas_thread
+
+    ac = load_aircraft(ADIR / "f16.toml")
+    seg = {"name": "F1_seg1", "flight": 1, "duration_s": 20.0, "gear_down": False, "mach": mach, "alt_ft": alt}
+    rows = []
+    with tempfile.TemporaryDirectory() as d, single_blas_thread():
+        d = Path(d)
+        root, name, half = working_copy("f16", d / "jsb", cg_shift_in=9.0)
+        af = JSBSimAirframe(root, name, half)
+        for amp in amplitudes:
+            base = SimConfig()
+            cfg = dataclasses.replace(base, stick_amplitude=base.stick_amplitude * amp,
+                                      turbulence_sigma_mps=base.turbulence_sigma_mps if turbulence else 0.0)
+            df, truth = fly_flight(ac, 1, [seg], airframe=af, config=cfg, seed=seed)
+            data = d / f"data{amp}"
+            write_flight_files(data, df, truth)
+            o = run_flight(1, data_dir=data, out_dir=d / f"out{amp}", aircraft_dir=ADIR, report=False)
+            t = truth["segments"][0]
+            # the segment the pipeline labelled at the flown 3-2-1-1 (matched by start time)
+            segs = [s for s in o.results.segments if abs(s.segment.start_s - t["start_s"]) < 1.0]
+            row = {"mach": mach, "alt_ft": alt, "seed": seed, "turbulence": turbulence, "amplitude": amp,
+                   "found": bool(segs)}
+            for k, _ in MARGINS:
+                row[f"true_{k}"] = _num(t["true_margins"].get(k))
+                row[f"linear_{k}"] = _num(t["linear_margins"].get(k))
+            if segs:
+                for e in segs[0].estimates:
+                    if e.source == "flight" and e.method in METHODS:
+                        row[f"{e.method}_usable"] = e.usable
+                        row[f"{e.method}_status"] = e.status
+                        for k, _ in MARGINS:
+                            row[f"{e.method}_{k}"] = _num(getattr(e.margins, k))
+                            iv = e.margins.interval
+                            lo, hi = (getattr(iv, f"{k}_lo"), getattr(iv, f"{k}_hi")) if iv is not None else (None, None)
+                            row[f"{e.method}_{k}_lo"], row[f"{e.method}_{k}_hi"] = _num(lo), _num(hi)
+            rows.append(row)
+    return rows
+
+
+def _num(v) -> float:
+    return math.nan if v is None else float(v)
+
+
+def _stats(rows, who: str, k: str) -> dict:
+    use = [r for r in rows if r["found"] and math.isfinite(r.get(f"{who}_{k}", math.nan))
+           and math.isfinite(r[f"true_{k}"])]
+    if not use:
+        return {"n": 0}
+    e = np.array([r[f"{who}_{k}"] - r[f"true_{k}"] for r in use])
+    out = {"n": len(use), "bias": float(e.mean()), "rms": float(np.sqrt(np.mean(e ** 2))), "max": float(np.abs(e).max())}
+    if who in METHODS:
+        lo = np.array([r.get(f"{who}_{k}_lo", math.nan) for r in use])
+        hi = np.array([r.get(f"{who}_{k}_hi", math.nan) for r in use])
+        t = np.array([r[f"true_{k}"] for r in use])
+        have = np.isfinite(lo) & np.isfinite(hi)
+        out["cov"] = float(np.mean((lo[have] <= t[have]) & (t[have] <= hi[have]))) if have.any() else math.nan
+    return out
+
+
+def _fmt(v, d=2) -> str:
+    return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.{d}f}"
+
+
+def run_jsbsim(results_dir: Path, *, seeds: int = 10, workers: int = 2) -> str:
+    """Run the benchmark; the markdown, also written to ``results_dir/jsbsim.md``."""
+    jobs = [(m, h, s, turb, (1.0,)) for m, h in CONDITIONS for turb in (True, False) for s in range(seeds)]
+    nl_seeds = min(seeds, 5)
+    jobs += [(m, h, s, False, (0.5, 2.0)) for m, h in CONDITIONS for s in range(nl_seeds)]
+    with ProcessPoolExecutor(max_workers=workers) as ex:
+        rows = [r for rs in ex.map(_case, jobs) for r in rs]
+    nominal = [r for r in rows if r["amplitude"] == 1.0]
+    L = ["# JSBSim: Methods III and IV against JSBSim's truth", "",
+         f"F-16 of the jsbsim package, CG 9 in aft, flown with configs/aircraft/f16.toml's law; the estimator's "
+         f"tables built at the stock CG. {len(CONDITIONS)} conditions x {seeds} seeds x turbulence on / off "
+         f"(one test point each); flight data; errors = estimate - truth (exact loop of JSBSim's linearisation).", "",
+         "| condition | turbulence | who | n | GM bias | GM rms | GM max | PM bias | PM rms | PM max | "
+         "GM- bias | GM- rms | 95 % coverage GM / PM / GM- |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    checks = []
+    for m, h in CONDITIONS:
+        for turb in (True, False):
+            sel = [r for r in nominal if (r["mach"], r["alt_ft"], r["turbulence"]) == (m, h, turb)]
+            found = sum(r["found"] for r in sel)
+            for who in ("linear", "III", "IV"):
+                st = {k: _stats(sel, who, k) for k, _ in MARGINS}
+                cov = " / ".join(_fmt(st[k].get("cov")) for k, _ in MARGINS) if who != "linear" else "-"
+                L.append(f"| M {m:g}, {h:g} ft | {'on' if turb else 'off'} | {who} | {st['pm_deg'].get('n', 0)}/{found} "
+                         f"| {_fmt(st['gm_db'].get('bias'))} | {_fmt(st['gm_db'].get('rms'))} | {_fmt(st['gm_db'].get('max'))} "
+                         f"| {_fmt(st['pm_deg'].get('bias'))} | {_fmt(st['pm_deg'].get('rms'))} | {_fmt(st['pm_deg'].get('max'))} "
+                         f"| {_fmt(st['gm_lower_db'].get('bias'))} | {_fmt(st['gm_lower_db'].get('rms'))} | {cov} |")
+                if who == "IV":
+                    g, p = st["gm_db"], st["pm_deg"]
+                    ok = g.get("n", 0) > 0 and abs(g["bias"]) <= 0.3 and abs(p["bias"]) <= 1.0 and \
+                        g["rms"] <= 0.5 and p["rms"] <= 1.5
+                    checks.append((f"IV at Mach {m:g}, {h:g} ft, turbulence {'on' if turb else 'off'}: |bias| <= 0.3 dB "
+                                   f"/ 1.0 deg, rms <= 0.5 dB / 1.5 deg", ok))
+    L += ["", "Nonlinearity: IV's flight-data margins at half and double the stick amplitude minus at the nominal one "
+          f"(still air, seeds 0-{nl_seeds - 1}; mean and max |change|):", "",
+          "| condition | amplitude | GM change mean / max (dB) | PM change mean / max (deg) |", "|---|---|---|---|"]
+    base = {(r["mach"], r["alt_ft"], r["seed"]): r for r in nominal if not r["turbulence"]}
+    for m, h in CONDITIONS:
+        for amp in (0.5, 2.0):
+            d = {k: [] for k in ("gm_db", "pm_deg")}
+            for r in rows:
+                if r["amplitude"] == amp and (r["mach"], r["alt_ft"]) == (m, h):
+                    b = base.get((m, h, r["seed"]))
+                    for k in d:
+                        if b and math.isfinite(r.get(f"IV_{k}", math.nan)) and math.isfinite(b.get(f"IV_{k}", math.nan)):
+                            d[k].append(r[f"IV_{k}"] - b[f"IV_{k}"])
+            L.append(f"| M {m:g}, {h:g} ft | x{amp:g} | " + " | ".join(
+                f"{_fmt(float(np.mean(v)) if v else None)} / {_fmt(float(np.max(np.abs(v))) if v else None)}"
+                for v in d.values()) + " |")
+    statuses = sorted({r.get("IV_status", "") for r in nominal if r["found"]})
+    L += ["", "IV's statuses seen: " + "; ".join(f"`{s}`" for s in statuses), "", "## Criteria", ""]
+    L += [f"- {'PASS' if ok else 'FAIL'}: {what}" for what, ok in checks]
+    text = "\n".join(L) + "\n"
+    results_dir.mkdir(parents=True, exist_ok=True)
+    (results_dir / "jsbsim.md").write_text(text)
+    return text
+
+
+__all__ = ["run_jsbsim"]
