@@ -14,8 +14,10 @@ law run here, frame by frame at the FCS rate:
   step, :data:`~pipeline.jsbsim.model.SIM_RATE_HZ`); the file's actuator (exactly discretised at
   the JSBSim step) drives the elevator, which JSBSim holds over each of its steps;
 * turbulence is JSBSim's own (``atmosphere/turb-type`` 3, the MIL-F-8785C Dryden model; the
-  20 ft wind set so that its low-altitude sigma_w is ``SimConfig.turbulence_sigma_mps``, light
-  severity above), seeded from the flight's generator.
+  20 ft wind set so that its low-altitude sigma_w is ``SimConfig.turbulence_sigma_mps``, and above
+  2000 ft the table's intensity at a probability of exceedance of 1e-3: sigma_w about 1-1.5 m/s at
+  5-15 kft, the lightest of the table that does not vanish there), seeded from the flight's
+  generator; none when ``turbulence_sigma_mps`` is 0.
 
 Every test block starts from a trim at its test point (the built-in simulator flies a transition
 instead: here the stick's transition corrections are flown at the point).  The truth of each
@@ -58,7 +60,9 @@ def _turbulence(af: JSBSimAirframe, config: SimConfig, rng: np.random.Generator)
         f["atmosphere/turb-type"] = 3
         # MIL-F-8785C low altitude: sigma_w = 0.1 W20
         f["atmosphere/turbulence/milspec/windspeed_at_20ft_AGL-fps"] = 10.0 * config.turbulence_sigma_mps * FT_PER_M
-        f["atmosphere/turbulence/milspec/severity"] = 1
+        # above 2000 ft the intensity is the table's at a probability of exceedance: index 3 (1e-3) is the
+        # lightest that does not vanish at 10-20 kft (sigma_w about 1-1.5 m/s at 5-15 kft; 1e-2 is zero there)
+        f["atmosphere/turbulence/milspec/severity"] = 3
     else:
         f["atmosphere/turb-type"] = 0
 
