@@ -48,3 +48,14 @@ def test_settings_tables_still_importable_from_their_modules():
     assert spectra.SpectrumConfig is config.SpectrumConfig
     assert margins.ExclusionZone is config.ExclusionZone
     assert plausibility.PlausibilityConfig is plausibility_config.PlausibilityConfig
+
+
+def test_the_command_lines_help_imports_no_numerics():
+    """``margins --help`` and a subcommand's help build the whole parser: no numerics for that either."""
+    code = ("import json, sys\nfrom pipeline.cli import parser\np = parser()\n"
+            "for argv in (['--help'], ['aircraft', 'from-jsbsim', '--help'], ['simulate', '--help']):\n"
+            "    try:\n        p.parse_args(argv)\n    except SystemExit:\n        pass\n"
+            f"print(json.dumps(sorted({{k.split('.')[0] for k in sys.modules}} & set({list(HEAVY)!r}))))\n")
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert res.returncode == 0, res.stderr
+    assert json.loads(res.stdout.strip().splitlines()[-1]) == []

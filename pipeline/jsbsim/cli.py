@@ -10,7 +10,7 @@ log = logging.getLogger("pipeline.cli")
 
 def add_aircraft_parser(sub, kw: dict) -> None:
     """``margins aircraft from-jsbsim MODEL --aircraft-dir DIR --name NAME [--grid ...] [--cg-shift-in X]``."""
-    from .aircraft_toml import GRID
+    from .grid import GRID
 
     a = sub.add_parser("aircraft", help="make aircraft definitions (from-jsbsim: from a JSBSim model)",
                        description="Make aircraft definitions.", **kw)
@@ -98,7 +98,7 @@ def parse_grid(items: list[str] | None) -> dict | None:
         out[parts[0]] = (machs, alts)
     if "gear_up" not in out:
         raise UsageError("--grid: a gear_up grid is needed (gear_down: the default grid when not given)")
-    from .aircraft_toml import GRID
+    from .grid import GRID
 
     out.setdefault("gear_down", GRID["gear_down"])
     return out
