@@ -20,18 +20,12 @@ import tempfile
 import time
 from pathlib import Path
 
+from .campaign import _load, _row  # the benchmarks' one table-row and load-average format
+
 ROOT = Path(__file__).resolve().parents[1]
 ADIR = ROOT / "configs" / "aircraft"
 #: the parts of Methods I-III with their classical margins (the target's sum)
 I_III = ("I", "II", "III")
-
-
-def _load() -> str:
-    return " / ".join(f"{x:.2f}" for x in os.getloadavg())
-
-
-def _row(what: str, value: str, target: str = "-", ok: bool | None = None) -> str:
-    return f"| {what} | {value} | {target} | {'-' if ok is None else ('PASS' if ok else 'FAIL')} |"
 
 
 def _segments(data: Path, out: Path, repeats: int) -> list[str]:

@@ -38,7 +38,7 @@ from ..model.aircraft import Aircraft
 from ..model.discrete import StateSpace, discretize_delayed, zoh_integrals
 from ..model.loop import BrokenLoop, broken_loop, series, tf_ss
 from ..sim.config import SimConfig
-from ..sim.flight import _LOG_COLUMNS, _block_stick, _margins_dict, flight_seed
+from ..sim.flight import _LOG_COLUMNS, _block_stick, _margins_dict, block_truth, flight_seed
 from .fit import fit_short_period
 from .model import SIM_RATE_HZ, JSBSimAirframe, Longitudinal
 
@@ -73,7 +73,7 @@ def fly_block(af: JSBSimAirframe, aircraft: Aircraft, seg: dict, stick: np.ndarr
 
     ``loop_gain`` scales the law's feedback (1: the law as designed); the stability tests raise it by a
     gain margin."""
-    from ..sim.closed_loop import _controller_ss, _padded
+    from ..sim.closed_loop import _controller_ss, _feedback, _padded
     from scipy.signal import lfilter
 
     gd = bool(seg["gear_down"])
@@ -106,10 +106,7 @@ def fly_block(af: JSBSimAirframe, aircraft: Aircraft, seg: dict, stick: np.ndarr
         nz = float(f["accelerations/Nz"])
         q_log[k], nz_log[k] = q, nz + nn[k]
         m_log[k], h_log[k] = f["velocities/mach"], f["position/h-sl-ft"]
-        mn = nz - nz_trim + nn[k]
-        fb = ctl.C @ xc + ctl.D[0] * q + ctl.D[1] * mn
-        xc = ctl.A @ xc + ctl.B[:, 0] * q + ctl.B[:, 1] * mn
-        p2[k] = p1[k] - loop_gain * fb
+        p2[k], xc = _feedback(ctl, xc, q, nz - nz_trim + nn[k], p1[k], loop_gain)  # the simulator's law step
         held[k * S + lag: (k + 1) * S + lag] = p2[k]
         for j in range(S):
             u = held[k * S + j]
@@ -125,17 +122,13 @@ def fly_block(af: JSBSimAirframe, aircraft: Aircraft, seg: dict, stick: np.ndarr
 def _truth_segment(aircraft: Aircraft, name: str, seg: dict, blk, lon: Longitudinal) -> dict:
     gd = bool(seg["gear_down"])
     mach, alt = float(seg["mach"]), float(seg["alt_ft"])
-    dur = float(seg["duration_s"])
     design = aircraft.model_at(mach, alt, gd)
     fit = fit_short_period(lon)
     return {
-        "name": name, "start_s": blk.start_s, "end_s": blk.end_s,
-        "window_start_s": blk.start_s - blk.pre_s, "window_end_s": blk.start_s - blk.pre_s + dur, "duration_s": dur,
-        "mach": mach, "alt_ft": alt, "gear_down": gd, "pulse_s": blk.manoeuvre.pulse_s,
-        "amplitude": blk.manoeuvre.amplitude, "true_params": fit.sp.as_dict(), "design_params": design.as_dict(),
+        **block_truth(name, seg, blk), "true_params": fit.sp.as_dict(), "design_params": design.as_dict(),
         "true_margins": _margins_dict(loop_margins(true_loop(aircraft, lon))),
         "linear_margins": _margins_dict(loop_margins(broken_loop(aircraft, design, gd, mach=mach, alt_ft=alt))),
-        "other_inputs": blk.others, "fit_residual": fit.residual, "complex_nz_zeros": fit.complex_nz_zeros,
+        "fit_residual": fit.residual, "complex_nz_zeros": fit.complex_nz_zeros,
         "trim_alpha_deg": lon.alpha_deg, "trim_elevon_deg": lon.elevon_deg,
     }
 

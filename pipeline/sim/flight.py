@@ -172,17 +172,23 @@ def _truth_segment(aircraft: Aircraft, name: str, seg: dict, blk: _Block, sp: Sh
     """The truth of one test point (see :func:`simulate_flight`)."""
     gd = bool(seg["gear_down"])
     mach, alt = float(seg["mach"]), float(seg["alt_ft"])
-    dur = float(seg["duration_s"])
     # the law flown at the point (scheduled at its nominal condition, as in the simulation)
     ml = _margins_dict(loop_margins(broken_loop(aircraft, design, gd, mach=mach, alt_ft=alt)))
     mt = _margins_dict(loop_margins(broken_loop(aircraft, sp, gd, mach=mach, alt_ft=alt)))
+    return {**block_truth(name, seg, blk), "true_params": sp.as_dict(), "design_params": design.as_dict(),
+            "true_margins": mt, "linear_margins": ml}
+
+
+def block_truth(name: str, seg: dict, blk: _Block) -> dict:
+    """The truth of a test block that does not depend on the airframe: its times, the Table-1 window, the
+    condition, the 3-2-1-1 and the other inputs (shared with the JSBSim flights, :mod:`pipeline.jsbsim.fly`)."""
+    dur = float(seg["duration_s"])
     start_s, pre, man = blk.start_s, blk.pre_s, blk.manoeuvre
     return {
         "name": name, "start_s": start_s, "end_s": blk.end_s,
         "window_start_s": start_s - pre, "window_end_s": start_s - pre + dur, "duration_s": dur,
-        "mach": mach, "alt_ft": alt, "gear_down": gd, "pulse_s": man.pulse_s, "amplitude": man.amplitude,
-        "true_params": sp.as_dict(), "design_params": design.as_dict(),
-        "true_margins": mt, "linear_margins": ml, "other_inputs": blk.others,
+        "mach": float(seg["mach"]), "alt_ft": float(seg["alt_ft"]), "gear_down": bool(seg["gear_down"]),
+        "pulse_s": man.pulse_s, "amplitude": man.amplitude, "other_inputs": blk.others,
     }
 
 

@@ -5,24 +5,17 @@ import io
 import threading
 from pathlib import Path
 
-import pyarrow.parquet as pq
 import pytest
 
-from pipeline.live.stream import FollowFile, write_stream
+from pipeline.live.stream import FollowFile
 from pipeline.live.watch import watch
 from pipeline.run import run_flight
 from pipeline.settings import Settings
+from streams import flight_log, stream_bytes
 
 ROOT = Path(__file__).resolve().parents[2]
 ADIR = ROOT / "configs" / "aircraft"
 EOS = 8  # the Arrow IPC end-of-stream marker: continuation token and a zero length
-
-
-def _stream_bytes(df, md) -> bytes:
-    buf = io.BytesIO()
-    write_stream(df, buf, flight=int(md["flight"]), aircraft=md["aircraft"], sample_rate_hz=float(md["sample_rate_hz"]),
-                 speed=None)
-    return buf.getvalue()
 
 
 def _rows(b):
@@ -34,18 +27,16 @@ def _rows(b):
 
 @pytest.mark.slow  # flight 8 (500 s, five test points) through the watcher and a browser, ~40 s
 def test_the_live_page_gains_each_verdict_as_the_stream_advances(campaign_dir, tmp_path, browser):
-    t = pq.read_table(campaign_dir / "flight_008.parquet")
-    md = {k.decode(): v.decode() for k, v in t.schema.metadata.items()}
-    df = t.to_pandas()
+    df, md = flight_log(campaign_dir, 8)
     batch = run_flight(8, data_dir=campaign_dir, out_dir=tmp_path / "batch", aircraft_dir=ADIR, report=False)
     segs = batch.segments
-    raw = _stream_bytes(df, md)
+    raw = stream_bytes(df, md)
     # the recorder pauses 3 s after the first test point's analysis window, then after the second's
     cuts = []
     for s in segs[:2]:
         per = round(0.25 * float(md["sample_rate_hz"]))  # write_stream's rows per batch
         k = -(-int((df["time_s"] <= s.segment.win_end_s + 3.0).sum()) // per) * per
-        prefix = _stream_bytes(df.iloc[:k], md)[:-EOS]
+        prefix = stream_bytes(df.iloc[:k], md)[:-EOS]
         assert raw.startswith(prefix)  # the same batches: the file holds exactly the stream up to `mid`
         cuts.append(len(prefix))
     path = tmp_path / "tele.arrows"

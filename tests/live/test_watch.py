@@ -17,23 +17,17 @@ from pipeline.live.watch import watch
 from pipeline.results import fmt
 from pipeline.run import run_flight
 from pipeline.settings import Settings
+from streams import flight_log, stream_bytes
 
 ROOT = Path(__file__).resolve().parents[2]
 ADIR = ROOT / "configs" / "aircraft"
 
 
-def _log(campaign_dir, n):
-    t = pq.read_table(campaign_dir / f"flight_{n:03d}.parquet")
-    md = {k.decode(): v.decode() for k, v in t.schema.metadata.items()}
-    return t.to_pandas(), md
+_log = flight_log
 
 
 def _stream(df, md) -> io.BytesIO:
-    buf = io.BytesIO()
-    write_stream(df, buf, flight=int(md["flight"]), aircraft=md["aircraft"], sample_rate_hz=float(md["sample_rate_hz"]),
-                 speed=None)
-    buf.seek(0)
-    return buf
+    return io.BytesIO(stream_bytes(df, md))
 
 
 def _rows(path):
