@@ -46,6 +46,7 @@ def _estimate(case, source: str, settings) -> dict:
     from pipeline.estimate.method_iv import method_iv
     from pipeline.estimate.methods import SegmentSignals, method_iii, segment_spectra
     from pipeline.estimate.qualify import extrapolation, identified_band
+    from pipeline.estimate.status import Status
     from pipeline.io.aircraft_file import load_aircraft
 
     s = settings
@@ -68,6 +69,7 @@ def _estimate(case, source: str, settings) -> dict:
                                                                 "pm_deg": "pm_flag"}[n] in flags)
     for r in (iii, method_iv(sp, ac, **cond)):
         row[f"{r.method}_usable"] = r.usable
+        row[f"{r.method}_unmodelled"] = any(i.code is Status.UNMODELLED for i in r.issues)
         for k, _ in MARGINS:
             row[f"{r.method}_{k}"] = _num(getattr(r.margins, k))
             lo, hi = getattr(r.interval, k) if r.interval is not None else (math.nan, math.nan)
@@ -264,6 +266,25 @@ def _fusion_table(rows: list[dict]) -> list[str]:
     return lines
 
 
+def _note_table(rows: list[dict]) -> list[str]:
+    """Per world x source: how often IV's estimate carries the note, and IV's errors with and without it."""
+    L = ["| world | source | IV estimates | with the note | PM rms / max without (deg) | PM rms / max with (deg) "
+         "| GM rms / max without (dB) | GM rms / max with (dB) |", "|---|---|---|---|---|---|---|---|"]
+
+    def err(sel, k):
+        e = np.array([r[f"IV_{k}"] - r[f"true_{k}"] for r in sel
+                      if math.isfinite(r[f"IV_{k}"]) and math.isfinite(r[f"true_{k}"])])
+        return f"{np.sqrt(np.mean(e ** 2)):.2f} / {np.max(np.abs(e)):.2f}" if e.size else "—"
+    for w in WORLDS:
+        for src in SOURCES:
+            sel = [r for r in rows if r["world"] == w and r["source"] == src and r["III_usable"] and r["IV_usable"]]
+            noted = [r for r in sel if r.get("IV_unmodelled")]
+            clean = [r for r in sel if not r.get("IV_unmodelled")]
+            L.append(f"| {w} | {src} | {len(sel)} | {len(noted)} ({len(noted) / max(len(sel), 1):.1%}) "
+                     f"| {err(clean, 'pm_deg')} | {err(noted, 'pm_deg')} | {err(clean, 'gm_db')} | {err(noted, 'gm_db')} |")
+    return L
+
+
 def run_estimators(results: Path, *, seeds: int = 20, workers: int = 2, trials: int = 20,
                    cache: str | None = None, config: str | None = None) -> str:
     """Run the Monte Carlo, write ``estimators.md`` and ``estimators.csv`` under ``results``; return the text.
@@ -285,7 +306,11 @@ def run_estimators(results: Path, *, seeds: int = 20, workers: int = 2, trials: 
         *lines, "", "## Interval coverage where Method III's fit extrapolates", "",
         "A margin is extrapolated when its crossover lies outside the bins Method III's fit used (typically the "
         "lower gain margin near 0.08 Hz, below the 0.1 Hz band).", "",
-        *_extrapolated_table(rows), "", "## Fusion (Method IV, one far-from-table airframe per trial, F6_seg1 condition)", "",
+        *_extrapolated_table(rows), "", "## The whiteness test of Method IV's residuals (the `unmodelled` note)", "",
+        "On this simulator the model structure holds and the airframe is linear: the note's rate is its false-alarm "
+        "rate here (`[methods.iv] whiteness_alpha` on white residuals; gust bursts are not white). Errors of IV split "
+        "by the note, over the segments of the table above.", "",
+        *_note_table(rows), "", "## Fusion (Method IV, one far-from-table airframe per trial, F6_seg1 condition)", "",
         *_fusion_table(fusion), "", "## Done-when criteria", "", *_criteria(stats), ""])
     results.mkdir(parents=True, exist_ok=True)
     (results / "estimators.md").write_text(text)

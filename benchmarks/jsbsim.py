@@ -71,6 +71,7 @@ def _case(args) -> list[dict]:
                     if e.source == "flight" and e.method in METHODS:
                         row[f"{e.method}_usable"] = e.usable
                         row[f"{e.method}_status"] = e.status
+                        row[f"{e.method}_unmodelled"] = any(i.code.value == "unmodelled" for i in e.issues)
                         for k, _ in MARGINS:
                             row[f"{e.method}_{k}"] = _num(getattr(e.margins, k))
                             iv = e.margins.interval
@@ -104,6 +105,20 @@ def _fmt(v, d=2) -> str:
     return "-" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.{d}f}"
 
 
+def _note_split(nominal: list[dict]) -> list[str]:
+    """IV's errors on the estimates with and without the ``unmodelled`` note (all conditions)."""
+    L = ["IV's errors split by the `unmodelled` note (its residual is not white: the model does not hold all of the "
+         "data), all conditions and both turbulence settings:", "",
+         "| note | n | GM rms / max | PM rms / max | GM- rms / max | 95 % coverage GM / PM / GM- |", "|---|---|---|---|---|---|"]
+    for flag in (False, True):
+        sel = [r for r in nominal if r["found"] and bool(r.get("IV_unmodelled")) is flag]
+        st = {k: _stats(sel, "IV", k) for k, _ in MARGINS}
+        L.append(f"| {'unmodelled' if flag else 'white'} | {len(sel)} | "
+                 + " | ".join(f"{_fmt(st[k].get('rms'))} / {_fmt(st[k].get('max'))}" for k, _ in MARGINS)
+                 + " | " + " / ".join(_fmt(st[k].get("cov")) for k, _ in MARGINS) + " |")
+    return L
+
+
 def run_jsbsim(results_dir: Path, *, seeds: int = 10, workers: int = 2) -> str:
     """Run the benchmark; the markdown, also written to ``results_dir/jsbsim.md``."""
     jobs = [(m, h, s, turb, (1.0,)) for m, h in CONDITIONS for turb in (True, False) for s in range(seeds)]
@@ -117,7 +132,8 @@ def run_jsbsim(results_dir: Path, *, seeds: int = 10, workers: int = 2) -> str:
          f"tables built at the stock CG. {len(CONDITIONS)} conditions x {seeds} seeds x turbulence on / off "
          f"(one test point each); flight data; errors = estimate - truth (exact loop of JSBSim's linearisation).", "",
          "| condition | turbulence | who | n | GM bias | GM rms | GM max | PM bias | PM rms | PM max | "
-         "GM- bias | GM- rms | 95 % coverage GM / PM / GM- |", "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+         "GM- bias | GM- rms | 95 % coverage GM / PM / GM- | unmodelled |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     checks = []
     for m, h in CONDITIONS:
         for turb in (True, False):
@@ -126,10 +142,13 @@ def run_jsbsim(results_dir: Path, *, seeds: int = 10, workers: int = 2) -> str:
             for who in ("linear", "III", "IV"):
                 st = {k: _stats(sel, who, k) for k, _ in MARGINS}
                 cov = " / ".join(_fmt(st[k].get("cov")) for k, _ in MARGINS) if who != "linear" else "-"
+                noted = f"{sum(bool(r.get(f'{who}_unmodelled')) for r in sel if r['found'])}/{found}" \
+                    if who == "IV" else "-"
                 L.append(f"| M {m:g}, {h:g} ft | {'on' if turb else 'off'} | {who} | {st['pm_deg'].get('n', 0)}/{found} "
                          f"| {_fmt(st['gm_db'].get('bias'))} | {_fmt(st['gm_db'].get('rms'))} | {_fmt(st['gm_db'].get('max'))} "
                          f"| {_fmt(st['pm_deg'].get('bias'))} | {_fmt(st['pm_deg'].get('rms'))} | {_fmt(st['pm_deg'].get('max'))} "
-                         f"| {_fmt(st['gm_lower_db'].get('bias'))} | {_fmt(st['gm_lower_db'].get('rms'))} | {cov} |")
+                         f"| {_fmt(st['gm_lower_db'].get('bias'))} | {_fmt(st['gm_lower_db'].get('rms'))} | {cov} "
+                         f"| {noted} |")
                 if who == "IV":
                     g, p = st["gm_db"], st["pm_deg"]
                     ok = g.get("n", 0) > 0 and abs(g["bias"]) <= 0.3 and abs(p["bias"]) <= 1.0 and \
@@ -152,8 +171,12 @@ def run_jsbsim(results_dir: Path, *, seeds: int = 10, workers: int = 2) -> str:
             L.append(f"| M {m:g}, {h:g} ft | x{amp:g} | " + " | ".join(
                 f"{_fmt(float(np.mean(v)) if v else None)} / {_fmt(float(np.max(np.abs(v))) if v else None)}"
                 for v in d.values()) + " |")
-    statuses = sorted({r.get("IV_status", "") for r in nominal if r["found"]})
-    L += ["", "IV's statuses seen: " + "; ".join(f"`{s}`" for s in statuses), "", "## Criteria", ""]
+    # the note's details (its statistics) differ on every row: its word alone
+    statuses = sorted({"; ".join("unmodelled: …" if e.startswith("unmodelled") else e for e in
+                                 r.get("IV_status", "").split("; ")) for r in nominal if r["found"]})
+    L += ["", "IV's statuses seen: " + "; ".join(f"`{s}`" for s in statuses), ""]
+    L += _note_split(nominal)
+    L += ["", "## Criteria", ""]
     L += [f"- {'PASS' if ok else 'FAIL'}: {what}" for what, ok in checks]
     text = "\n".join(L) + "\n"
     results_dir.mkdir(parents=True, exist_ok=True)

@@ -41,7 +41,7 @@ from dataclasses import dataclass
 from statistics import NormalDist
 from typing import Callable, Iterable, Mapping, Sequence
 
-from ..estimate.status import Status
+from ..estimate.status import Status, join_entries
 from ..results.table import CSV_COLUMNS
 from .fusion_config import FusionConfig
 
@@ -307,13 +307,14 @@ def _level(members: Sequence[ManoeuvreEstimate]) -> tuple[float | None, list[str
 
 
 def _status(members: Sequence[ManoeuvreEstimate]) -> str:
-    """``ok``, or each qualifier of the members with the members that carry it as its details."""
-    parts = []
-    for word in (s.value for s in Status if s.qualifier):
-        segs = [e.segment for e in members if word in e.qualifiers]
+    """``ok``, or each qualifier of the members with the members that carry it as its details (notes after ``ok; ``)."""
+    parts, codes = [], []
+    for code in (s for s in Status if s.qualifier):
+        segs = [e.segment for e in members if code.value in e.qualifiers]
         if segs:
-            parts.append(f"{word}: {', '.join(segs)}")
-    return "; ".join(parts) or Status.OK.value
+            parts.append(f"{code.value}: {', '.join(segs)}")
+            codes.append(code)
+    return join_entries(parts, codes)
 
 
 def fuse_group(members: Sequence[ManoeuvreEstimate], *, config: FusionConfig) -> FusedPoint:

@@ -124,6 +124,10 @@ class EstimatorConfig(Section):
     zero by the smoothing; 0.8 chosen by benchmarks/estimators.py)."""
     max_nfev: int = Field(300, ge=1)
     """Least-squares evaluation budget of each pass."""
+    whiteness_lags: int = Field(6, ge=1)
+    """Frequency lags of the portmanteau test of the final fit's whitened residuals (``unmodelled`` note)."""
+    whiteness_alpha: float = Field(1e-4, gt=0.0, lt=1.0)
+    """False-alarm probability of that test on white residuals, both channels together (0 < alpha < 1)."""
 
 
 class MethodConfig(Section):

@@ -29,7 +29,10 @@ channels whose responses differ by two orders) alike.  Method IV instead:
    (maximum a posteriori).  The benchmark flies airframes 10-15 % off their table
    to check that this does not make the estimate lean on the table
    (``benchmarks/estimators.py``);
-4. **says how well it knows**: the posterior covariance ``s^2 (J'J)^-1`` through
+4. **tests its own structure**: the final whitened residuals must be white across frequency;
+   when they are not, the estimate carries the note ``unmodelled`` (``ok; unmodelled: …``):
+   the model does not hold all of the data (:mod:`pipeline.estimate.structure`);
+5. **says how well it knows**: the posterior covariance ``s^2 (J'J)^-1`` through
    the exact margins gives each margin's interval
    (:mod:`pipeline.estimate.intervals`), with Student-t ends on ``4 smooth_bins``
    degrees of freedom (the real residuals each noise estimate rests on).
@@ -55,6 +58,7 @@ from .intervals import gauss_newton_cov, loop_maker, model_interval, smoothed_po
 from .margins import Margins, loop_margins
 from .robust import robust_margins
 from .status import Issue, Status
+from .structure import whiteness
 from .timing import timed
 
 #: the method's name in margins.csv
@@ -153,6 +157,29 @@ def _fit(sp, model: _ClosedLoop, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     return sol, resid, 4 * n, c.iterations + 1
 
 
+#: relative rms misfit of the fit below which the whiteness test is not run: a misfit of 1e-4 of the
+#: response moves a margin by about 1e-3 dB (20 log10(1 + 1e-4)); noise-free data fit that closely,
+#: and their residual is the record's numerical remainder, never white and never of consequence
+NEGLIGIBLE_MISFIT = 1e-4
+
+
+def _whiteness_note(sp, model: _ClosedLoop, x: np.ndarray, fun: np.ndarray, n_data: int,
+                    c: EstimatorConfig) -> Issue | None:
+    """The ``unmodelled`` note of the final pass's whitened residuals ``fun`` (:func:`_fit`'s layout), or None.
+
+    Only after a reweighting pass are the residuals whitened by the noise measured in each bin, and
+    only a misfit above :data:`NEGLIGIBLE_MISFIT` of the response is tested."""
+    if c.iterations == 0:
+        return None
+    pq, pn = model(x)
+    rel = max(float(np.linalg.norm(d - p) / (np.linalg.norm(d) or 1.0)) for d, p in ((sp.Q, pq), (sp.NZ, pn)))
+    if rel < NEGLIGIBLE_MISFIT:
+        return None
+    n = n_data // 4
+    w = (fun[:n] + 1j * fun[n:2 * n], fun[2 * n:3 * n] + 1j * fun[3 * n:4 * n])
+    return whiteness(w, lags=c.whiteness_lags, alpha=c.whiteness_alpha).issue()
+
+
 def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach: float, alt_ft: float,
               config: MethodConfig = MethodConfig(), f_dense_hz: np.ndarray | None = None):
     """Method IV on one source's spectra: the fitted loop's margins and their intervals.
@@ -202,8 +229,9 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
                             method="posterior covariance of the noise-weighted fit through the exact margins"
                                    + (f", Student-t with {dof:g} degrees of freedom" if dof else ""), dof=dof)
     on_bound = tuple(n for n, v, a, b in zip(PARAM_NAMES, sol.x, lo, hi) if min(v - a, b - v) <= 1e-3 * (b - a))
-    if on_bound:
-        m = dataclasses.replace(m, issues=m.issues + (Issue(Status.ON_BOUND, ", ".join(on_bound)),))
+    notes = ((Issue(Status.ON_BOUND, ", ".join(on_bound)),) if on_bound else ()) + tuple(
+        i for i in [_whiteness_note(sp, model, sol.x, sol.fun, n_data, config.iv)] if i is not None)
+    m = dataclasses.replace(m, issues=m.issues + notes)
     hq, hn = model.plant(sol.x, sp.f_hz)
     fit = FitResult(ShortPeriod.from_vector(sol.x), x0, lo, hi, float(np.sqrt(np.sum(sol.fun[:n_data] ** 2))),
                     float(np.sqrt(np.sum(resid(np.clip(xv, lo, hi))[:n_data] ** 2))), len(sp.f_hz), len(sp.f_hz),

@@ -13,7 +13,12 @@ issues most severe first, joined by ``"; "``; ``ok`` alone when none applies::
     noisy: …                   a measured curve with too many crossings
     on bound: <params>         Method III parameters on their bounds         (qualifier)
     extrapolated: <margin> at <f> Hz outside <band>                           (qualifier)
+    unmodelled: …              the fit's residual is not white noise           (note)
     ok
+
+A *note* says something about a usable estimate that is not wrong with it but
+must be read with it: when only notes apply the text is ``ok; <notes>`` (it
+still starts with ``ok``, so DESIGN.md's rule of usable statuses holds unchanged).
 
 A margin is *usable* when nothing worse than a qualifier applies, i.e. its
 status starts with ``ok``, ``on bound`` or ``extrapolated`` (DESIGN.md §5).
@@ -39,6 +44,7 @@ class Status(str, enum.Enum):
     NOISY = "noisy"
     ON_BOUND = "on bound"
     EXTRAPOLATED = "extrapolated"
+    UNMODELLED = "unmodelled"
     OK = "ok"
 
     @property
@@ -48,8 +54,13 @@ class Status(str, enum.Enum):
 
     @property
     def qualifier(self) -> bool:
-        """True for the words that qualify a usable margin (on bound, extrapolated)."""
-        return self in (Status.ON_BOUND, Status.EXTRAPOLATED)
+        """True for the words that qualify a usable margin (on bound, extrapolated, and the notes)."""
+        return self in (Status.ON_BOUND, Status.EXTRAPOLATED, Status.UNMODELLED)
+
+    @property
+    def note(self) -> bool:
+        """True for the words that follow ``ok`` (``ok; unmodelled: …``): usable, read with the note."""
+        return self is Status.UNMODELLED
 
 
 _ORDER = {s: i for i, s in enumerate(Status)}
@@ -79,9 +90,17 @@ def ordered(issues: Iterable[Issue]) -> tuple[Issue, ...]:
 
 
 def status_text(issues: Iterable[Issue]) -> str:
-    """The status column: issues most severe first joined by ``"; "``, or ``"ok"``."""
-    iss = ordered(issues)
-    return "; ".join(i.text for i in iss) if iss else Status.OK.value
+    """The status column: issues most severe first joined by ``"; "``, or ``"ok"``; notes alone follow ``ok; ``."""
+    return join_entries([i.text for i in ordered(issues)], [i.code for i in ordered(issues)])
+
+
+def join_entries(texts: list[str], codes: list[Status]) -> str:
+    """Entry texts (most severe first) as one status: ``ok`` when none, ``ok; …`` when all are notes."""
+    if not texts:
+        return Status.OK.value
+    if all(c.note for c in codes):
+        texts = [Status.OK.value, *texts]
+    return "; ".join(texts)
 
 
 def usable(issues: Iterable[Issue]) -> bool:
@@ -95,4 +114,4 @@ def headline(issues: Iterable[Issue]) -> Status:
     return iss[0].code if iss else Status.OK
 
 
-__all__ = ["Status", "Issue", "ordered", "status_text", "usable", "headline"]
+__all__ = ["Status", "Issue", "ordered", "status_text", "join_entries", "usable", "headline"]

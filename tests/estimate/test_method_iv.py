@@ -46,6 +46,7 @@ def test_noise_free_method_iv_recovers_a_far_from_table_airframe(k):
     spec = _fly(sp, mach, alt, gd, np.random.default_rng(3), noisy=False)
     iv = method_iv(spec, AC, x0=design, gear_down=gd, mach=mach, alt_ft=alt)
     assert iv.usable, iv.status
+    assert "unmodelled" not in iv.status  # a misfit of 1e-4 of the response is not tested: nothing it could bias
     assert iv.margins.gm_db == pytest.approx(truth.gm_db, abs=0.05)
     assert iv.margins.pm_deg == pytest.approx(truth.pm_deg, abs=0.1)
     assert iv.margins.gm_lower_db == pytest.approx(truth.gm_lower_db, abs=0.05)
@@ -69,11 +70,13 @@ def test_intervals_cover_the_truth_on_a_fixed_seed_set():
     rng = np.random.default_rng(11)
     hits = {"III": [], "IV": []}
     err = {"III": [], "IV": []}
+    notes = 0
     for _ in range(24):
         spec = _fly(sp, mach, alt, gd, rng, noisy=True, tail=14.0)
         for r in (method_iii(spec, AC, x0=design, gear_down=gd, mach=mach, alt_ft=alt),
                   method_iv(spec, AC, x0=design, gear_down=gd, mach=mach, alt_ft=alt)):
             assert r.usable and r.interval is not None, r.status
+            notes += "unmodelled" in r.status
             for name in ("gm_db", "pm_deg"):
                 lo, hi = getattr(r.interval, name)
                 t = getattr(truth, name)
@@ -84,6 +87,8 @@ def test_intervals_cover_the_truth_on_a_fixed_seed_set():
     assert cover["IV"] >= 0.85 and cover["III"] >= 0.8, cover
     rms = {m: float(np.sqrt(np.mean(np.square(e)))) for m, e in err.items()}
     assert rms["IV"] <= rms["III"], rms
+    # the model holds this airframe: the whiteness test of IV's residuals (alpha 1e-4) stays quiet
+    assert notes <= 1, notes
 
 
 def test_default_sim_config_keeps_far_offsets_off():

@@ -92,3 +92,33 @@ def test_engine_options_go_with_the_jsbsim_engine():
     out = subprocess.run([sys.executable, "-m", "pipeline", "simulate", "--jsbsim-model", "f16"], capture_output=True,
                          text=True)
     assert out.returncode == 2 and "go with --engine jsbsim" in out.stderr
+
+
+@pytest.mark.slow  # two JSBSim flights, each estimated
+def test_method_iv_says_when_its_model_does_not_hold_a_jsbsim_flight(flown, tmp_path):
+    """Still air, the F-16 9 in aft: at the campaign's stick amplitude (about -1 to +2.7 g) the airframe's
+    response is not the linear two-state model's, and IV's whitened residual shows it (the ``unmodelled``
+    note); at 0.3 of it the response is linear enough, the residual is white and the lower gain margin
+    is much closer to the linearisation's."""
+    import dataclasses
+
+    from pipeline.jsbsim.fly import fly_flight
+    from pipeline.run import run_flight
+    from pipeline.sim.campaign import write_flight_files
+
+    af, ac = flown
+    seg = {"name": "F1_seg1", "flight": 1, "duration_s": 20.0, "gear_down": False, "mach": 0.45, "alt_ft": 6000.0}
+    err, status = {}, {}
+    for amp in (1.0, 0.3):
+        cfg = dataclasses.replace(SimConfig(), turbulence_sigma_mps=0.0, stick_amplitude=amp)
+        df, truth = fly_flight(ac, 1, [seg], airframe=af, config=cfg, seed=0)
+        write_flight_files(tmp_path / f"d{amp}", df, truth)
+        out = run_flight(1, data_dir=tmp_path / f"d{amp}", out_dir=tmp_path / f"o{amp}", aircraft_dir=ADIR, report=False)
+        (t,) = truth["segments"]
+        (e,) = [e for s in out.results.segments if abs(s.segment.start_s - t["start_s"]) < 1.0
+                for e in s.estimates if (e.source, e.method) == ("flight", "IV")]
+        status[amp] = e.status
+        err[amp] = abs(e.margins.gm_lower_db - t["true_margins"]["gm_lower_db"])
+    assert status[1.0].startswith("ok; unmodelled: residual not white in q"), status
+    assert "unmodelled" not in status[0.3], status
+    assert err[0.3] < 1.0 < err[1.0], err

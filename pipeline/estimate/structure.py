@@ -1,0 +1,100 @@
+"""Does the fitted model hold the data?  A whiteness test of a fit's residuals across frequency.
+
+A fit's noise-whitened residuals (Method IV's, :mod:`pipeline.estimate.method_iv`) are, when the
+model structure holds the airframe and the disturbance is stationary noise, independent from one
+frequency bin to the next: the bins of one rectangular record's discrete Fourier transform are
+uncorrelated for stationary noise, and the whitening gives each bin unit variance.  What the model
+cannot hold is not like that:
+
+* a misfit that is smooth in frequency (a zero pair the paper's ``(s + z_h2)(s + z_h3)`` cannot
+  make, a mode the two-state short period does not have) moves neighbouring bins' residuals
+  together: the weights, estimated from the residuals of the neighbours, absorb its size but not
+  its coherence;
+* a response localised in time, at ``t0`` into the record (the harmonics of a nonlinear
+  aerodynamic response during the 3-2-1-1's biggest pulse, a gust burst), adds a term whose phase
+  turns by ``2 pi t0 / T`` from bin to bin: correlated at every frequency lag.
+
+The test is the portmanteau (Box-Pierce) statistic over frequency lags ``k = 1 … lags`` of each
+channel's complex whitened residual ``w``,
+
+    r_k = sum_i w_{i+k} conj(w_i) / sum_i |w_i|^2,        Q = 2 n sum_k |r_k|^2,
+
+which for independent circular complex residuals is chi-squared with ``2 lags`` degrees of freedom
+(each ``r_k`` has independent real and imaginary parts of variance ``1 / 2n``).  Each channel is
+tested at ``alpha / 2`` (Bonferroni over the two channels).  The test cannot tell which of the
+causes it sees (structure, nonlinearity, a non-stationary gust), and says so; on the built-in
+simulator, where the structure holds and the aircraft is linear, it fires on gust bursts only
+(``benchmarks/results/jsbsim.md`` gives the rates on both worlds).
+
+No plotting here.
+"""
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.special import gammaincc
+
+from .status import Issue, Status
+
+#: the channels' names in the order of the residuals
+CHANNELS = ("q", "Nz")
+
+
+@dataclass(frozen=True)
+class Whiteness:
+    """Portmanteau test of one fit's whitened residuals, per channel."""
+
+    q_stat: tuple[float, ...]  #: portmanteau statistic Q of each channel (:data:`CHANNELS` order)
+    p_value: tuple[float, ...]  #: chi-squared (2 ``lags`` dof) upper-tail probability of each Q
+    lags: int  #: frequency lags summed
+    n_bins: int  #: bins tested
+    alpha: float  #: family-wise false-alarm probability of the test (both channels)
+
+    @property
+    def white(self) -> bool:
+        """True when no channel rejects whiteness at ``alpha / 2``."""
+        return all(not p < 0.5 * self.alpha for p in self.p_value)
+
+    def issue(self) -> Issue | None:
+        """The ``unmodelled`` note when a channel is not white (None: white)."""
+        if self.white:
+            return None
+        bad = [f"{c} (Q = {q:.0f} on {2 * self.lags} dof, p = {p:.0e})"
+               for c, q, p in zip(CHANNELS, self.q_stat, self.p_value) if p < 0.5 * self.alpha]
+        return Issue(Status.UNMODELLED,
+                     "residual not white in " + ", ".join(bad) + ": the model does not hold all of the data "
+                     "(unmodelled dynamics, a nonlinear response or a gust burst); the margins may be biased "
+                     "and the interval too narrow")
+
+
+def portmanteau(w: np.ndarray, lags: int) -> float:
+    """Box-Pierce statistic ``2 n sum_k |r_k|^2`` of a complex sequence over frequency lags 1 … ``lags``."""
+    w = np.asarray(w, dtype=complex)
+    n = len(w)
+    p = float(np.sum(np.abs(w) ** 2))
+    if n <= lags or p <= 0.0:
+        return math.nan
+    r = np.array([np.sum(w[k:] * np.conj(w[:-k])) for k in range(1, lags + 1)]) / p
+    return float(2 * n * np.sum(np.abs(r) ** 2))
+
+
+def whiteness(channels: tuple[np.ndarray, ...], *, lags: int = 6, alpha: float = 1e-4) -> Whiteness:
+    """Test each channel's whitened complex residuals (one per bin, in frequency order) for whiteness.
+
+    Parameters
+    ----------
+    channels
+        Whitened residuals of q and Nz, complex, unit variance per bin under the noise model.
+    lags
+        Frequency lags of the portmanteau statistic.
+    alpha
+        False-alarm probability of the whole test (both channels) when the residuals are white.
+    """
+    qs = tuple(portmanteau(w, lags) for w in channels)
+    ps = tuple(float(gammaincc(lags, 0.5 * q)) if math.isfinite(q) else math.nan for q in qs)
+    return Whiteness(qs, ps, lags, min(len(w) for w in channels), alpha)
+
+
+__all__ = ["Whiteness", "whiteness", "portmanteau", "CHANNELS"]
