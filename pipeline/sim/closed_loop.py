@@ -60,6 +60,7 @@ class _Controller(NamedTuple):
     B: np.ndarray  #: (n, 2)
     C: np.ndarray  #: (n,)
     D: np.ndarray  #: (2,)
+    nq: int  #: states of the q path (the first ``nq``); the Nz path's follow
 
 
 def _controller_ss(aircraft: Aircraft, gear_down: bool, mach: float, alt_ft: float) -> _Controller:
@@ -73,7 +74,26 @@ def _controller_ss(aircraft: Aircraft, gear_down: bool, mach: float, alt_ft: flo
     B[:nq, 0], B[nq:, 1] = cq.B[:, 0], cn.B[:, 0]
     C = np.concatenate([cq.C[0], cn.C[0]])
     D = np.array([cq.D[0, 0], cn.D[0, 0]])
-    return _Controller(A, B, C, D)
+    return _Controller(A, B, C, D, nq)
+
+
+def transfer_controller_state(xc: np.ndarray, old: _Controller, new: _Controller) -> np.ndarray:
+    """The controller state to go on with when the configuration (gear) changes from ``old`` to ``new``.
+
+    Same state counts: ``xc`` as it is (the filters go on; a scheduled or reconfigured gain changes
+    their output at once).  Different counts (a user's gear-down filter of another order): a
+    bumpless transfer, path by path, the smallest new state whose output ``C_new x_new`` equals the
+    old path's ``C_old x_old`` (its least-norm solution), so that the feedback does not jump.
+    """
+    if old.A.shape == new.A.shape and old.nq == new.nq:
+        return xc
+    out = np.zeros(new.A.shape[0])
+    for so, sn in ((slice(0, old.nq), slice(0, new.nq)), (slice(old.nq, None), slice(new.nq, None))):
+        c = new.C[sn]
+        cc = float(c @ c)
+        if cc > 0:
+            out[sn] = c * (float(old.C[so] @ xc[so]) / cc)
+    return out
 
 
 @dataclass
@@ -86,6 +106,7 @@ class LoopState:
     u_hist: np.ndarray  #: P2 of the last N+1 frames, oldest first
     xg: np.ndarray | None  #: gust-filter state
     act: np.ndarray  #: limited path only: [limited elevon deg] (empty until used)
+    ctl: _Controller | None = None  #: the controller ``xc`` belongs to (None: unknown, taken as the next one)
 
 
 class _Exogenous(NamedTuple):
@@ -235,6 +256,7 @@ def simulate_chunk(aircraft: Aircraft, sp: ShortPeriod, *, gear_down: bool, stic
     bs, as_ = _padded(aircraft.stick_filter.discrete(dt))
     if state is None:
         state = _initial_state(fm, ctl, as_)
+    xc0 = state.xc if state.ctl is None else transfer_controller_state(state.xc, state.ctl, ctl)
     p1, zs = lfilter(bs, as_, stick, zi=state.xs)
     # turbulence on the sub-step grid, alpha_g in deg
     V = true_airspeed_mps(mach, alt_ft)
@@ -245,11 +267,11 @@ def simulate_chunk(aircraft: Aircraft, sp: ShortPeriod, *, gear_down: bool, stic
     hist = np.concatenate([state.u_hist, np.zeros(K)])
     off = L  # hist[off + k] = P2[k]
     if config.actuator_rate_limit_dps is None and config.actuator_position_limit_deg is None:
-        x, xc, q_true, nz_true, p2 = _run_linear(fm, ctl, ex, g, state.x.copy(), state.xc.copy(), hist, off)
+        x, xc, q_true, nz_true, p2 = _run_linear(fm, ctl, ex, g, state.x.copy(), xc0.copy(), hist, off)
         act = state.act
     else:
         x, xc, act, q_true, nz_true, p2 = _run_limited(aircraft, sp, fm, config, ctl, ex, g, state.x.copy(),
-                                                       state.xc.copy(), state.act, hist, off)
+                                                       xc0.copy(), state.act, hist, off)
     out = {
         "stick": stick.copy(),
         "p1_deg": np.asarray(p1, dtype=float),
@@ -260,7 +282,7 @@ def simulate_chunk(aircraft: Aircraft, sp: ShortPeriod, *, gear_down: bool, stic
         "nz_true_g": nz_true,
         "wg_mps": wg.reshape(K, S)[:, 0].copy() if K else np.zeros(0),
     }
-    return out, LoopState(x, xc, zs, hist[K: K + L].copy(), xg, act)
+    return out, LoopState(x, xc, zs, hist[K: K + L].copy(), xg, act, ctl)
 
 
 def simulate_closed_loop(aircraft: Aircraft, sp: ShortPeriod, *, gear_down: bool, stick, mach: float,

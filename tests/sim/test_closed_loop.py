@@ -177,3 +177,38 @@ def test_turbulence_intensity_and_response(ac, points):
     assert out["wg_mps"].std() == pytest.approx(cfg.turbulence_sigma_mps, rel=0.25)
     assert 0.002 < out["nz_g"].std() < 0.3
     assert 0.01 < out["q_dps"].std() < 2.0
+
+
+
+def test_a_gear_change_between_controllers_of_different_orders_is_bumpless(tmp_path):
+    """The gear-down q path of a first order, the gear-up one of a second: the chunk after the change goes on
+    from the state of the one before (it used to crash), each path's state output carrying over without a jump."""
+    from pipeline.io.aircraft_file import load_aircraft
+    from pipeline.sim.closed_loop import _controller_ss, simulate_chunk, transfer_controller_state
+
+    from pathlib import Path
+
+    text = (Path(__file__).resolve().parents[2] / "configs" / "aircraft" / "lca-like.toml").read_text()
+    head, rest = text.split("[controller.gear_down.q]", 1)
+    rest = rest.split("[controller.gear_down.nz]", 1)[1]
+    a = math.exp(-2 * math.pi * 4.0 / 80.0)  # a 4 Hz first-order filter at 80 Hz with the original's gain
+    first = f'[controller.gear_down.q]\ndomain = "z"\nnum = [{0.24 * (1 - a)}]\nden = [1.0, {-a}]\n\n[controller.gear_down.nz]'
+    (tmp_path / "mixed.toml").write_text(head + first + rest)
+    mixed = load_aircraft("mixed", tmp_path)
+    mach, alt = 0.4, 11000.0
+    up, down = (_controller_ss(mixed, g, mach, alt) for g in (False, True))
+    assert (up.nq, down.nq) == (2, 1) and up.A.shape != down.A.shape  # the case: different state counts
+    kw = dict(mach=mach, alt_ft=alt, config=SimConfig(), loop_gain=None, turbulence=False, noise=False,
+              rng=np.random.default_rng(0))
+    out1, st1 = simulate_chunk(mixed, mixed.model_at(mach, alt, False), gear_down=False,
+                               stick=np.r_[np.ones(40), np.zeros(8)], state=None, **kw)
+    assert np.any(st1.xc != 0)  # the transfer has something to carry
+    out2, st2 = simulate_chunk(mixed, mixed.model_at(mach, alt, True), gear_down=True, stick=np.zeros(80),
+                               state=st1, **kw)
+    assert st2.xc.shape == (down.A.shape[0],)
+    assert np.all(np.isfinite(out2["p2_deg"])) and np.all(np.isfinite(out2["q_dps"]))
+    xc = transfer_controller_state(st1.xc, up, down)
+    for old, new, s_old, s_new in ((up, down, slice(0, 2), slice(0, 1)), (up, down, slice(2, None), slice(1, None))):
+        assert new.C[s_new] @ xc[s_new] == pytest.approx(old.C[s_old] @ st1.xc[s_old], rel=1e-12)
+    # the same orders: the state carries over as it is (the filters go on, only their gains change)
+    assert transfer_controller_state(st1.xc, up, up) is st1.xc
