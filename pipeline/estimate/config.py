@@ -235,6 +235,8 @@ class SegmentConfig(Section):
     """Windows stop this long before neighbouring stick activity."""
     max_residual: float = Field(0.15, gt=0.0)
     """Largest rms misfit of the plateaus-and-ramps model, over the amplitude."""
+    min_amp_frac: float = Field(0.2, ge=0.0, le=1.0)
+    """Smallest 3-2-1-1 amplitude, as a fraction of the flight's largest stick input (smaller: corrections)."""
 
     @model_validator(mode="after")
     def _pulse_range(self):

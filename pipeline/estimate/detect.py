@@ -22,8 +22,10 @@ that the 3-2-1-1 is still labelled and the gap's bad span fails it).  Its steps:
    ``amp_ratio_max`` of one another.  Doublets (1:1), single pulses and corrections fail.
 5. *edges*: ``start_s`` is the departure from trim before the first pulse (the last sample
    within ``edge_frac`` of the amplitude of trim), ``end_s`` the return to trim after the last.
+6. *size*: a 3-2-1-1 under ``min_amp_frac`` of the flight's largest stick input is the pilot's
+   corrections drawing the shape by chance (once in 721 simulated segments, at 0.09; real ones 0.6+).
 
-Step 6, the P1 cross-check, and the override file are :mod:`pipeline.estimate.segments`';
+Step 7, the P1 cross-check, and the override file are :mod:`pipeline.estimate.segments`';
 the array helpers (runs of a mask, level crossings) are :mod:`pipeline.model.sigproc`.
 """
 from __future__ import annotations
@@ -37,7 +39,7 @@ import numpy as np
 import pandas as pd
 
 from ..io.plausibility import GAP_FACTOR
-from ..model.sigproc import crossing, edge_back, edge_fwd, fill, mask_runs, movavg
+from ..model.sigproc import bridge_gaps, crossing, edge_back, edge_fwd, fill, mask_runs, movavg
 
 if TYPE_CHECKING:
     from ..io.flightlog import Flight
@@ -106,17 +108,12 @@ def _stick(flight: Flight) -> tuple[np.ndarray, np.ndarray]:
     spans = [(a, b) for a, b, ch, _ in flight.bad_spans if ch == "stick_pitch"]
     if spans:
         v = np.where(np.any([(t >= a) & (t <= b) for a, b in spans], axis=0), np.nan, v)
-    v, fs, dts = fill(v), flight.sample_rate_hz, np.diff(t)
-    steps = [(i, int(round(dts[i] * fs))) for i in np.flatnonzero(dts > GAP_FACTOR / fs)]
-    if not steps:
-        return t, v
-    tg = np.sort(np.concatenate([t] + [t[i] + np.arange(1, n) * dts[i] / n for i, n in steps]))
-    return tg, np.interp(tg, t, v)
+    return bridge_gaps(t, fill(v), fs=flight.sample_rate_hz, gap_factor=GAP_FACTOR)
 
 
 def _prepare(flight: Flight, cfg: SegmentConfig):
-    """Step 1: ``(t, s, trim, x, xr, sigma, thr)``: time, smoothed stick, trim, smoothed and raw
-    deviation from trim, noise level, activity threshold (on the grid of :func:`_stick`)."""
+    """Step 1: ``(t, s, trim, x, xr, sigma, thr, big)``: time, smoothed stick, trim, smoothed and raw deviation
+    from trim, noise level, activity threshold, largest input (99.9 % of |x|), on the grid of :func:`_stick`."""
     t, raw = _stick(flight)
     fs = flight.sample_rate_hz
     s = movavg(raw, max(1, int(round(cfg.smooth_s * fs))))
@@ -127,7 +124,7 @@ def _prepare(flight: Flight, cfg: SegmentConfig):
     sigma = float(np.median(np.abs(dr - np.median(dr))) / 0.6745 / math.sqrt(2.0)) if len(dr) else 0.0
     big = float(np.percentile(np.abs(x), 99.9)) if len(x) else 0.0
     thr = max(cfg.noise_k * sigma, cfg.activity_frac * big, cfg.min_activity, 1e-9)
-    return t, s, trim, x, raw - trim, sigma, thr
+    return t, s, trim, x, raw - trim, sigma, thr, big
 
 
 def _bursts(t, x, thr, cfg: SegmentConfig, fs: float) -> list[_Burst]:
@@ -379,7 +376,7 @@ def detect_3211(flight: Flight, cfg: SegmentConfig) -> Detection:
     Detection
         The candidates in time order and the other stick activity.
     """
-    t, s, trim, x, xr, sigma, thr = _prepare(flight, cfg)
+    t, s, trim, x, xr, sigma, thr, big = _prepare(flight, cfg)
     fs = flight.sample_rate_hz
     cands: list[Candidate] = []
     activity: list[tuple[float, float]] = []  # spans of stick activity not in a segment
@@ -394,6 +391,10 @@ def detect_3211(flight: Flight, cfg: SegmentConfig) -> Detection:
                           flight.path, b.t0, b.t1, len(ps))
             continue
         burst_cands, burst_activity = _burst_candidates(t, s, x, xr, b, ps, found, cfg, fs, edge_n)
-        cands += burst_cands
-        activity += burst_activity
+        small = [c for c in burst_cands if c.amp < cfg.min_amp_frac * big]  # step 6: the pilot's corrections
+        for c in small:
+            log.debug("%s: t=%.2f s: a 3-2-1-1 shape of amplitude %.3f < min_amp_frac x %.3f (the flight's "
+                      "largest input): corrections", flight.path, c.start, c.amp, big)
+        cands += [c for c in burst_cands if c not in small]
+        activity += burst_activity + [(c.start, c.end) for c in small]
     return Detection(t, x, cands, activity, thr)

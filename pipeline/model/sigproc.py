@@ -41,6 +41,17 @@ def fill(v: np.ndarray) -> np.ndarray:
     return np.interp(idx, idx[ok], v[ok])
 
 
+def bridge_gaps(t: np.ndarray, v: np.ndarray, *, fs: float, gap_factor: float) -> tuple[np.ndarray, np.ndarray]:
+    """``(t, v)`` with the samples a time gap (a step over ``gap_factor / fs``) lacks inserted on the
+    nominal grid, their values interpolated linearly."""
+    dts = np.diff(t)
+    steps = [(i, int(round(dts[i] * fs))) for i in np.flatnonzero(dts > gap_factor / fs)]
+    if not steps:
+        return t, v
+    tg = np.sort(np.concatenate([t] + [t[i] + np.arange(1, n) * dts[i] / n for i, n in steps]))
+    return tg, np.interp(tg, t, v)
+
+
 def movavg(v: np.ndarray, n: int) -> np.ndarray:
     """Centred moving average over ``n`` samples, the ends padded with the end values."""
     if n <= 1:

@@ -91,3 +91,20 @@ def test_corrupted_stick_values_do_not_hide_the_3211s(tmp_path):
     segs = find_segments(f, overrides_dir=None)
     check(segs, log.truth)
     assert [s.problem is None for s in segs] == [True, True]  # the block is outside both windows
+
+
+def test_a_small_copy_of_the_shape_is_corrections_not_a_test_input(tmp_path):
+    """A 3-2-1-1 at 0.1 of the flight's real ones (the pilot's corrections drew one in a simulated flight):
+    activity, not a segment; at half the size (a nonlinearity check flown in the same flight) a segment;
+    with min_amp_frac = 0 every size is a segment."""
+    log = (Log(200.0, seed=5)
+           .add(p3211(20.0, 0.7, A=0.1), truth=False)
+           .add(p3211(60.0, 1.0))
+           .add(p3211(110.0, 1.0, A=0.5)))
+    f = log.write(tmp_path)
+    segs = find_segments(f, overrides_dir=None)
+    check(segs, log.truth)
+    assert [s.name for s in segs] == ["F5_seg1", "F5_seg2"]
+    det = detect_3211(f, SegmentConfig())
+    assert any(a <= 20.5 and b >= 24.0 for a, b in det.activity)  # kept as neighbouring activity
+    assert len(find_segments(f, config=SegmentConfig(min_amp_frac=0.0), overrides_dir=None)) == 3
