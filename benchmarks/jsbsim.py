@@ -13,7 +13,10 @@ noise only): bias, rms and max of the flight-data error of III, IV and the linea
 design table), and the empirical coverage of III's and IV's 95 % intervals.  The nonlinearity
 check flies the same seeds at half and at double the stick amplitude (still air) and reports how
 far IV's margins move.  The issue's criteria (IV's bias within 0.3 dB and 1.0 deg, its rms within
-0.5 dB and 1.5 deg at every condition) get PASS / FAIL.
+0.5 dB and 1.5 deg at every condition) get PASS / FAIL.  The same seeds are flown again at
+``SMALL`` (0.3) of the stick amplitude, inside the airframe's linear range, with the same criteria
+for the record: what is left there is the model structure and the noise, not the nonlinear
+response.  IV's errors are split by its ``unmodelled`` note (the whiteness test of its residuals).
 """
 from __future__ import annotations
 
@@ -30,6 +33,8 @@ ADIR = ROOT / "configs" / "aircraft"
 CONDITIONS = ((0.45, 6000.0), (0.55, 10000.0), (0.6, 15000.0))
 MARGINS = (("gm_db", "dB"), ("pm_deg", "deg"), ("gm_lower_db", "dB"))
 METHODS = ("III", "IV")
+#: the stick amplitude factor of the linear-range flights
+SMALL = 0.3
 
 
 def _case(args) -> list[dict]:
@@ -119,25 +124,15 @@ def _note_split(nominal: list[dict]) -> list[str]:
     return L
 
 
-def run_jsbsim(results_dir: Path, *, seeds: int = 10, workers: int = 2) -> str:
-    """Run the benchmark; the markdown, also written to ``results_dir/jsbsim.md``."""
-    jobs = [(m, h, s, turb, (1.0,)) for m, h in CONDITIONS for turb in (True, False) for s in range(seeds)]
-    nl_seeds = min(seeds, 5)
-    jobs += [(m, h, s, False, (0.5, 2.0)) for m, h in CONDITIONS for s in range(nl_seeds)]
-    with ProcessPoolExecutor(max_workers=workers) as ex:
-        rows = [r for rs in ex.map(_case, jobs) for r in rs]
-    nominal = [r for r in rows if r["amplitude"] == 1.0]
-    L = ["# JSBSim: Methods III and IV against JSBSim's truth", "",
-         f"F-16 of the jsbsim package, CG 9 in aft, flown with configs/aircraft/f16.toml's law; the estimator's "
-         f"tables built at the stock CG. {len(CONDITIONS)} conditions x {seeds} seeds x turbulence on / off "
-         f"(one test point each); flight data; errors = estimate - truth (exact loop of JSBSim's linearisation).", "",
-         "| condition | turbulence | who | n | GM bias | GM rms | GM max | PM bias | PM rms | PM max | "
+def _condition_table(sel_rows: list[dict]) -> tuple[list[str], list[tuple[str, bool]]]:
+    """Per condition x turbulence, the linear model's, III's and IV's error statistics; IV's criteria."""
+    L = ["| condition | turbulence | who | n | GM bias | GM rms | GM max | PM bias | PM rms | PM max | "
          "GM- bias | GM- rms | 95 % coverage GM / PM / GM- | unmodelled |",
          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     checks = []
     for m, h in CONDITIONS:
         for turb in (True, False):
-            sel = [r for r in nominal if (r["mach"], r["alt_ft"], r["turbulence"]) == (m, h, turb)]
+            sel = [r for r in sel_rows if (r["mach"], r["alt_ft"], r["turbulence"]) == (m, h, turb)]
             found = sum(r["found"] for r in sel)
             for who in ("linear", "III", "IV"):
                 st = {k: _stats(sel, who, k) for k, _ in MARGINS}
@@ -155,6 +150,29 @@ def run_jsbsim(results_dir: Path, *, seeds: int = 10, workers: int = 2) -> str:
                         g["rms"] <= 0.5 and p["rms"] <= 1.5
                     checks.append((f"IV at Mach {m:g}, {h:g} ft, turbulence {'on' if turb else 'off'}: |bias| <= 0.3 dB "
                                    f"/ 1.0 deg, rms <= 0.5 dB / 1.5 deg", ok))
+    return L, checks
+
+
+def run_jsbsim(results_dir: Path, *, seeds: int = 10, workers: int = 2) -> str:
+    """Run the benchmark; the markdown, also written to ``results_dir/jsbsim.md``."""
+    jobs = [(m, h, s, turb, (1.0,)) for m, h in CONDITIONS for turb in (True, False) for s in range(seeds)]
+    nl_seeds = min(seeds, 5)
+    jobs += [(m, h, s, False, (0.5, 2.0)) for m, h in CONDITIONS for s in range(nl_seeds)]
+    jobs += [(m, h, s, turb, (SMALL,)) for m, h in CONDITIONS for turb in (True, False) for s in range(seeds)]
+    with ProcessPoolExecutor(max_workers=workers) as ex:
+        rows = [r for rs in ex.map(_case, jobs) for r in rs]
+    nominal = [r for r in rows if r["amplitude"] == 1.0]
+    L = ["# JSBSim: Methods III and IV against JSBSim's truth", "",
+         f"F-16 of the jsbsim package, CG 9 in aft, flown with configs/aircraft/f16.toml's law; the estimator's "
+         f"tables built at the stock CG. {len(CONDITIONS)} conditions x {seeds} seeds x turbulence on / off "
+         f"(one test point each); flight data; errors = estimate - truth (exact loop of JSBSim's linearisation).", ""]
+    table, checks = _condition_table(nominal)
+    L += table
+    small, small_checks = _condition_table([r for r in rows if r["amplitude"] == SMALL])
+    L += ["", f"The same seeds flown at {SMALL:g} of the stick amplitude (Nz within about 0.6 g of 1 g instead of -1 to "
+          "+2.7 g): inside the airframe's linear range, where the truth (a linearisation) is the airframe flown. "
+          "The same criteria, for the record (the issue's are those of the table above):", "", *small, "",
+          *[f"- {'PASS' if ok else 'FAIL'} (x{SMALL:g}): {what}" for what, ok in small_checks]]
     L += ["", "Nonlinearity: IV's flight-data margins at half and double the stick amplitude minus at the nominal one "
           f"(still air, seeds 0-{nl_seeds - 1}; mean and max |change|):", "",
           "| condition | amplitude | GM change mean / max (dB) | PM change mean / max (deg) |", "|---|---|---|---|"]

@@ -99,9 +99,9 @@ def parser() -> argparse.ArgumentParser:
 
     add_engine_options(s)
     add_aircraft_parser(sub, kw)
-    r = sub.add_parser("run", help="one flight: segments, quality, Methods I-III, margins, replay, report",
+    r = sub.add_parser("run", help="one flight: segments, quality, Methods I-IV, margins, replay, report",
                        description="Process one flight log: label the 3-2-1-1 segments, grade the inputs, run "
-                                   "Methods I-III on the flight data and on a replay, and write margins.csv, "
+                                   "Methods I-IV on the flight data and on a replay, and write margins.csv, "
                                    "results.json and the HTML/PDF report into OUT/flight_<NNN>/.", **kw)
     r.add_argument("--flight", type=int, required=True, metavar="N", help="flight number N (reads flight_<NNN>.parquet)")
     _inputs(r)

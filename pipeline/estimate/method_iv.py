@@ -46,15 +46,17 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from typing import NamedTuple
 
 import numpy as np
 from scipy.optimize import least_squares
 
-from ..model.aircraft import PARAM_NAMES, Aircraft, ShortPeriod
+from ..model.aircraft import NZQ_NAMES, PARAM_NAMES, Aircraft, NzQuadratic, ShortPeriod
+from ..model.loop import LoopFactory
 from ..model.modal import ModalPlant
 from .config import EstimatorConfig, MethodConfig
 from .fitting import StackedResiduals
-from .intervals import gauss_newton_cov, loop_maker, model_interval, smoothed_power
+from .intervals import gauss_newton_cov, model_interval, smoothed_power
 from .margins import Margins, loop_margins
 from .robust import robust_margins
 from .status import Issue, Status
@@ -68,13 +70,13 @@ NAME = "IV"
 class _ClosedLoop:
     """Predicted Q and NZ spectra from P1 for parameters X (the exact plant and the known law)."""
 
-    def __init__(self, aircraft: Aircraft, sp, gear_down: bool, mach: float, alt_ft: float):
+    def __init__(self, aircraft: Aircraft, sp, gear_down: bool, mach: float, alt_ft: float, nz_form: str = "zeros"):
 
         ctl = aircraft.controller(gear_down, mach, alt_ft)
         self.f = sp.f_hz
         self.cq = ctl.q.discrete(aircraft.dt).freqresp(self.f, aircraft.dt)
         self.cn = ctl.nz.discrete(aircraft.dt).freqresp(self.f, aircraft.dt)
-        self.plant = ModalPlant(aircraft)  # the exact P2 -> (q, Nz) response of X, as Method III's
+        self.plant = ModalPlant(aircraft, nz_form=nz_form)  # the exact P2 -> (q, Nz) response of X, as III's
         self.P1 = sp.P1
 
     def __call__(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -120,15 +122,20 @@ def _smooth(x: np.ndarray, half_width: int) -> np.ndarray:
     return np.convolve(x, ker, "same") / np.convolve(np.ones_like(x), ker, "same")
 
 
-def _fit(sp, model: _ClosedLoop, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, c: EstimatorConfig):
-    """The reweighted MAP fit; ``(solution, residual function, number of data residuals, passes)``."""
+def _fit(sp, model: _ClosedLoop, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, c: EstimatorConfig,
+         weights=None, x_start: np.ndarray | None = None):
+    """The reweighted MAP fit; ``(solution, residual function, number of data residuals, weights)``.
+
+    ``weights``: the whitener ``(l11, l21, l22)`` of a previous fit, kept fixed (one pass, no
+    reweighting: two models compared on the same noise); ``x_start``: where to start (default ``x0``)."""
     Q, NZ = sp.Q, sp.NZ
     n = len(Q)
     half = 0.5 * (hi - lo)
     prior_sd = c.prior_scatter * half if c.prior_scatter > 0 else None
     # the first pass weights each channel by its mean output power: unit-free, channels on a par
     W = (np.full(n, math.sqrt(float(np.mean(np.abs(Q) ** 2))) or 1.0), np.zeros(n, complex),
-         np.full(n, math.sqrt(float(np.mean(np.abs(NZ) ** 2))) or 1.0))
+         np.full(n, math.sqrt(float(np.mean(np.abs(NZ) ** 2))) or 1.0)) if weights is None else weights
+    passes = c.iterations if weights is None else 0
 
     def make(W):
         l11, l21, l22 = W
@@ -143,18 +150,18 @@ def _fit(sp, model: _ClosedLoop, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
             return np.concatenate(r, axis=-1)
         return StackedResiduals(resid, lo, hi)
 
-    x = np.clip(x0, lo, hi)
+    x = np.clip(x0 if x_start is None else x_start, lo, hi)
     sol = resid = None
-    for k in range(c.iterations + 1):
+    for k in range(passes + 1):
         resid = make(W)
         sol = least_squares(resid.fun, x, jac=resid.jac, bounds=(lo, hi), x_scale=hi - lo, method="trf",
                             max_nfev=c.max_nfev,
                             xtol=1e-10, ftol=1e-10)
         x = sol.x
-        if k < c.iterations:
+        if k < passes:
             pq, pn = model(x)
             W = _whitener(Q - pq, NZ - pn, c.smooth_bins, c.channel_correlation)
-    return sol, resid, 4 * n, c.iterations + 1
+    return sol, resid, 4 * n, W
 
 
 #: relative rms misfit of the fit below which the whiteness test is not run: a misfit of 1e-4 of the
@@ -178,6 +185,70 @@ def _whiteness_note(sp, model: _ClosedLoop, x: np.ndarray, fun: np.ndarray, n_da
     n = n_data // 4
     w = (fun[:n] + 1j * fun[n:2 * n], fun[2 * n:3 * n] + 1j * fun[3 * n:4 * n])
     return whiteness(w, lags=c.whiteness_lags, alpha=c.whiteness_alpha).issue()
+
+
+class _Structure(NamedTuple):
+    """The fit Method IV keeps: its model form, solution, residuals, bounds, loops and the note saying so."""
+
+    form: str  #: "zeros" (the paper's) or "coefficients" (the general Nz numerator)
+    sol: object  #: scipy's least-squares result
+    resid: StackedResiduals
+    model: _ClosedLoop
+    x0: np.ndarray  #: prior centre (the table) in the form's parameters
+    lo: np.ndarray
+    hi: np.ndarray
+    names: tuple[str, ...]
+    note: Issue | None
+
+
+def _general_bounds(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Bounds of the general numerator's (nz_sum, nz_prod) from the paper's on (z_h2, z_h3): their sums and the
+    extreme corner products (the same box of zeros, closed under complex pairs of that size)."""
+    corners = [lo[5] * lo[6], lo[5] * hi[6], hi[5] * lo[6], hi[5] * hi[6]]
+    return np.r_[lo[:5], lo[5] + lo[6], min(corners)], np.r_[hi[:5], hi[5] + hi[6], max(corners)]
+
+
+def _structure(sp, aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi, c: EstimatorConfig) -> _Structure:
+    """Fit the paper's form; with ``nz_structure = "auto"`` test it against the general Nz numerator.
+
+    The test is a likelihood ratio on the **same** noise weights (the paper fit's final whitener,
+    kept fixed while the general form is fitted from the paper's solution): with each model's own
+    weights the whitened costs are both about the number of residuals (the weights are estimated
+    from the residuals), and no ratio would show.  ``LR = J_paper - J_general`` of the data
+    residuals; the general form has no more parameters but reaches complex zero pairs, so under the
+    paper's form LR is at most about chi-squared with 1 dof: the general form is kept when
+    ``LR > chi2_1(1 - nz_alpha)`` and its zeros are complex, and then refitted with its own weights.
+    """
+    xv = x0.as_vector()
+    model = _ClosedLoop(aircraft, sp, *cond)
+    sol, resid, n_data, W = _fit(sp, model, xv, lo, hi, c)
+    paper = _Structure("zeros", sol, resid, model, xv, lo, hi, PARAM_NAMES, None)
+    glo, ghi = _general_bounds(lo, hi)
+    s2_min = 0.0 if glo[5] <= 0.0 <= ghi[5] else min(glo[5] ** 2, ghi[5] ** 2)
+    if c.nz_structure == "paper" or s2_min >= 4.0 * ghi[6]:  # or the bounds admit no complex pair
+        return paper
+    gx0 = NzQuadratic.of(x0).as_vector()
+    gmodel = _ClosedLoop(aircraft, sp, *cond, nz_form="coefficients")
+    start = np.clip(NzQuadratic.of(ShortPeriod.from_vector(sol.x)).as_vector(), glo, ghi)
+    fixed, _, _, _ = _fit(sp, gmodel, gx0, glo, ghi, c, weights=W, x_start=start)
+    lr = float(np.sum(sol.fun[:n_data] ** 2) - np.sum(fixed.fun[:n_data] ** 2))
+    if not (lr > chi2_1_quantile(1.0 - c.nz_alpha) and NzQuadratic.from_vector(fixed.x).complex_zeros):
+        return paper
+    gsol, gresid, _, _ = _fit(sp, gmodel, gx0, glo, ghi, c, x_start=fixed.x)
+    q = NzQuadratic.from_vector(gsol.x)
+    if not q.complex_zeros:  # the reweighted fit went back to real zeros: the paper's form holds them
+        return paper
+    z = q.nz_zeros[0]
+    note = Issue(Status.STRUCTURE, f"Nz zeros complex ({z.real:.3g} ± {abs(z.imag):.3g}j 1/s): the general Nz "
+                                   f"numerator fitted (likelihood ratio {lr:.1f} against the paper's real zeros)")
+    return _Structure("coefficients", gsol, gresid, gmodel, gx0, glo, ghi, NZQ_NAMES, note)
+
+
+def chi2_1_quantile(p: float) -> float:
+    """Quantile of chi-squared with 1 degree of freedom (the square of a normal quantile)."""
+    from scipy.special import ndtri
+
+    return float(ndtri(0.5 + 0.5 * p) ** 2)
 
 
 def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach: float, alt_ft: float,
@@ -211,14 +282,13 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
         why = f"too few bins in the band ({len(sp.f_hz)}; need {need})"
         return MethodResult(NAME, nan_m, f_dense_hz, nan_beta, (Issue(Status.TOO_SHORT, why),))
     lo, hi = aircraft.bounds.around(x0)
-    xv = x0.as_vector()
-    model = _ClosedLoop(aircraft, sp, gear_down, mach, alt_ft)
     try:
-        sol, resid, n_data, _ = _fit(sp, model, xv, lo, hi, config.iv)
+        st = _structure(sp, aircraft, (gear_down, mach, alt_ft), x0, lo, hi, config.iv)
     except (ValueError, np.linalg.LinAlgError) as exc:  # e.g. X without a physical (alpha, q) realisation
         return MethodResult(NAME, nan_m, f_dense_hz, nan_beta,
                             (Issue(Status.INTERNAL_ERROR, f"Method IV fit failed: {exc}"),))
-    loop_of = loop_maker(aircraft, gear_down, mach, alt_ft)
+    sol, resid, n_data, model, lo, hi = st.sol, st.resid, 4 * len(sp.f_hz), st.model, st.lo, st.hi
+    loop_of = LoopFactory(aircraft, gear_down, mach=mach, alt_ft=alt_ft, nz_form=st.form)
     loop = loop_of(sol.x)
     m = loop_margins(loop, zone=config.zone, subject="the fitted model's")
     cov = gauss_newton_cov(sol.jac, sol.fun, n_data)
@@ -228,13 +298,14 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
         iv = model_interval(loop_of, sol.x, m, cov, width=hi - lo, nyquist_hz=nyq, level=config.confidence,
                             method="posterior covariance of the noise-weighted fit through the exact margins"
                                    + (f", Student-t with {dof:g} degrees of freedom" if dof else ""), dof=dof)
-    on_bound = tuple(n for n, v, a, b in zip(PARAM_NAMES, sol.x, lo, hi) if min(v - a, b - v) <= 1e-3 * (b - a))
+    on_bound = tuple(n for n, v, a, b in zip(st.names, sol.x, lo, hi) if min(v - a, b - v) <= 1e-3 * (b - a))
     notes = ((Issue(Status.ON_BOUND, ", ".join(on_bound)),) if on_bound else ()) + tuple(
-        i for i in [_whiteness_note(sp, model, sol.x, sol.fun, n_data, config.iv)] if i is not None)
+        i for i in [st.note, _whiteness_note(sp, model, sol.x, sol.fun, n_data, config.iv)] if i is not None)
     m = dataclasses.replace(m, issues=m.issues + notes)
     hq, hn = model.plant(sol.x, sp.f_hz)
-    fit = FitResult(ShortPeriod.from_vector(sol.x), x0, lo, hi, float(np.sqrt(np.sum(sol.fun[:n_data] ** 2))),
-                    float(np.sqrt(np.sum(resid(np.clip(xv, lo, hi))[:n_data] ** 2))), len(sp.f_hz), len(sp.f_hz),
+    kind = NzQuadratic if st.form == "coefficients" else ShortPeriod
+    fit = FitResult(kind.from_vector(sol.x), kind.from_vector(st.x0), lo, hi, float(np.sqrt(np.sum(sol.fun[:n_data] ** 2))),
+                    float(np.sqrt(np.sum(resid(np.clip(st.x0, lo, hi))[:n_data] ** 2))), len(sp.f_hz), len(sp.f_hz),
                     on_bound, int(sol.nfev), hq, hn, loop_of(lo).freqresp(f_dense_hz), loop_of(hi).freqresp(f_dense_hz),
                     f_dense_hz)
     with timed("robust"):

@@ -13,6 +13,7 @@ issues most severe first, joined by ``"; "``; ``ok`` alone when none applies::
     noisy: …                   a measured curve with too many crossings
     on bound: <params>         Method III parameters on their bounds         (qualifier)
     extrapolated: <margin> at <f> Hz outside <band>                           (qualifier)
+    structure: …               Method IV fitted the general Nz numerator       (note)
     unmodelled: …              the fit's residual is not white noise           (note)
     ok
 
@@ -44,6 +45,7 @@ class Status(str, enum.Enum):
     NOISY = "noisy"
     ON_BOUND = "on bound"
     EXTRAPOLATED = "extrapolated"
+    STRUCTURE = "structure"
     UNMODELLED = "unmodelled"
     OK = "ok"
 
@@ -55,12 +57,12 @@ class Status(str, enum.Enum):
     @property
     def qualifier(self) -> bool:
         """True for the words that qualify a usable margin (on bound, extrapolated, and the notes)."""
-        return self in (Status.ON_BOUND, Status.EXTRAPOLATED, Status.UNMODELLED)
+        return self in (Status.ON_BOUND, Status.EXTRAPOLATED, Status.STRUCTURE, Status.UNMODELLED)
 
     @property
     def note(self) -> bool:
         """True for the words that follow ``ok`` (``ok; unmodelled: …``): usable, read with the note."""
-        return self is Status.UNMODELLED
+        return self in (Status.STRUCTURE, Status.UNMODELLED)
 
 
 _ORDER = {s: i for i, s in enumerate(Status)}

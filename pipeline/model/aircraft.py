@@ -119,6 +119,16 @@ class ShortPeriod:
         return {n: float(getattr(self, n)) for n in PARAM_NAMES}
 
     @property
+    def nz_sum(self) -> float:
+        """``z_h2 + z_h3``: the Nz numerator is ``K_nz (s^2 + nz_sum s + nz_prod)``, 1/s."""
+        return self.z_h2 + self.z_h3
+
+    @property
+    def nz_prod(self) -> float:
+        """``z_h2 z_h3``, 1/s^2."""
+        return self.z_h2 * self.z_h3
+
+    @property
     def unstable_root(self) -> float:
         """Largest real part of the short-period roots, 1/s."""
         return float(np.max(np.roots([1.0, self.a, self.b]).real))
@@ -128,6 +138,56 @@ class ShortPeriod:
         """Time to double amplitude of the divergent mode, s (inf if stable)."""
         p = self.unstable_root
         return math.log(2.0) / p if p > 0 else math.inf
+
+
+#: The parameters of :class:`NzQuadratic`, in its vector order.
+NZQ_NAMES: tuple[str, ...] = ("K_q", "z_th2", "a", "b", "K_nz", "nz_sum", "nz_prod")
+
+
+@dataclass(frozen=True)
+class NzQuadratic:
+    """The short-period airframe with a general second-order Nz numerator (beyond the paper).
+
+    ``P_q`` as :class:`ShortPeriod`; ``P_nzcg(s) = K_nz (s^2 + nz_sum s + nz_prod) / (s^2 + a s + b)``,
+    whose zeros may be a complex pair (``nz_sum^2 < 4 nz_prod``), which eq. (4)'s
+    ``(s + z_h2)(s + z_h3)`` with real zeros cannot hold (an airframe whose Nz/elevon zeros are
+    complex, as JSBSim's F-16's are).  It has the same (alpha, q) realisation
+    (:func:`pipeline.model.loop.physical_derivatives` needs only the sum and the product).
+    """
+
+    K_q: float  #: pitch-rate gain, (deg/s)/deg
+    z_th2: float  #: pitch-rate numerator zero, 1/s
+    a: float  #: 2 zeta w_n, 1/s
+    b: float  #: w_n^2, 1/s^2 (negative: unstable)
+    K_nz: float  #: normal-acceleration gain at the CG, g/deg
+    nz_sum: float  #: Nz numerator's s coefficient (the zeros' sum, negated roots), 1/s
+    nz_prod: float  #: Nz numerator's constant coefficient (the zeros' product), 1/s^2
+
+    def as_vector(self) -> np.ndarray:
+        return np.array([getattr(self, n) for n in NZQ_NAMES], dtype=float)
+
+    @classmethod
+    def from_vector(cls, x) -> "NzQuadratic":
+        return cls(*(float(v) for v in x))
+
+    def as_dict(self) -> dict[str, float]:
+        return {n: float(getattr(self, n)) for n in NZQ_NAMES}
+
+    @classmethod
+    def of(cls, sp: ShortPeriod) -> "NzQuadratic":
+        """The same airframe as ``sp``, in these parameters."""
+        return cls(sp.K_q, sp.z_th2, sp.a, sp.b, sp.K_nz, sp.nz_sum, sp.nz_prod)
+
+    @property
+    def complex_zeros(self) -> bool:
+        """True when the Nz numerator's zeros are a complex pair."""
+        return self.nz_sum ** 2 < 4.0 * self.nz_prod
+
+    @property
+    def nz_zeros(self) -> tuple[complex, complex]:
+        """The Nz numerator's roots (the zeros ``s`` of ``s^2 + nz_sum s + nz_prod``), 1/s."""
+        r = np.roots([1.0, self.nz_sum, self.nz_prod])
+        return complex(r[0]), complex(r[1])
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.signal import tf2ss
 
-from .aircraft import G0, Aircraft, Controller, ShortPeriod, TransferFunction
+from .aircraft import G0, Aircraft, Controller, NzQuadratic, ShortPeriod, TransferFunction
 # the discretisation lives in its own module; its names are part of this one's interface
 from .discrete import (DelayedZOH, StateSpace, discretize_delayed, real_polyval, split_delay,  # noqa: F401
                        zoh_integrals)
@@ -63,7 +63,7 @@ def physical_derivatives(sp: ShortPeriod) -> dict[str, float]:
         If ``sp`` has no physical (alpha, q) realisation (``M_a`` or ``M_d`` ~ 0).
     """
     Md = sp.K_q
-    Mq = -(sp.z_h2 + sp.z_h3)  # the Nz numerator's zeros sum to -M_q for a short-period model
+    Mq = -(sp.z_h2 + sp.z_h3) if isinstance(sp, ShortPeriod) else -sp.nz_sum  # the zeros sum to -M_q
     Za = -sp.a - Mq
     Ma = Za * Mq - sp.b
     if abs(Ma) < 1e-9 or abs(Md) < 1e-12:
@@ -93,8 +93,8 @@ def airframe_ss(sp: ShortPeriod, nz_offset_m: float) -> tuple[StateSpace, np.nda
     A = np.array([[Za, 1.0], [Ma, Mq]])
     B = np.array([[Zd], [Md]])
     # Nz_cg = K_nz + K_nz[(z2+z3-a) s + (z2 z3 - b)]/den : solve the strictly proper part for C
-    n1 = sp.K_nz * (sp.z_h2 + sp.z_h3 - sp.a)
-    n0 = sp.K_nz * (sp.z_h2 * sp.z_h3 - sp.b)
+    n1 = sp.K_nz * (sp.nz_sum - sp.a)  # nz_sum, nz_prod: z_h2 + z_h3, z_h2 z_h3 of a ShortPeriod
+    n0 = sp.K_nz * (sp.nz_prod - sp.b)
     # alpha/d numerator: Zd s + (Md - Mq Zd); q/d numerator: Md s + (Ma Zd - Za Md)
     M = np.array([[Zd, Md], [Md - Mq * Zd, Ma * Zd - Za * Md]])
     c = np.linalg.solve(M, np.array([n1, n0]))
@@ -320,17 +320,20 @@ class LoopFactory:
     intervals and bound models build dozens of loops per segment.
     """
 
-    def __init__(self, aircraft: Aircraft, gear_down: bool, *, mach: float, alt_ft: float):
+    def __init__(self, aircraft: Aircraft, gear_down: bool, *, mach: float, alt_ft: float,
+                 nz_form: str = "zeros"):
         ctl: Controller = aircraft.controller(gear_down, mach, alt_ft)
         self.aircraft = aircraft
+        #: what a parameter vector is: "zeros" a ShortPeriod's, "coefficients" an NzQuadratic's
+        self.nz_form = nz_form
         self.c_q, self.c_nz = ctl.q.discrete(aircraft.dt), ctl.nz.discrete(aircraft.dt)
         self.actuator = tf_ss(aircraft.actuator)
         self._law: dict = {}
 
     def __call__(self, sp) -> BrokenLoop:
-        """The loop of ``sp`` (a :class:`ShortPeriod` or its parameter vector)."""
-        if not isinstance(sp, ShortPeriod):
-            sp = ShortPeriod.from_vector(sp)
+        """The loop of ``sp`` (a :class:`ShortPeriod`, an :class:`NzQuadratic` or a parameter vector)."""
+        if not isinstance(sp, (ShortPeriod, NzQuadratic)):
+            sp = (NzQuadratic if self.nz_form == "coefficients" else ShortPeriod).from_vector(sp)
         ac = self.aircraft
         af, _ = airframe_ss(sp, ac.nz_offset_m)
         plant = discretize_delayed(series(self.actuator, af), ac.dt, ac.delay_s)

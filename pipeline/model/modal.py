@@ -31,7 +31,7 @@ import math
 
 import numpy as np
 
-from .aircraft import G0, Aircraft, ShortPeriod
+from .aircraft import G0, Aircraft, NzQuadratic, ShortPeriod
 
 #: pole separation (relative to the largest pole magnitude, at least 1/s) below which a
 #: parameter vector goes through the state-space path: the partial fractions' rounding grows as
@@ -48,10 +48,12 @@ class ModalPlant:
         Its actuator (continuous), frame time, computation delay and Nz sensor offset.
     """
 
-    def __init__(self, aircraft: Aircraft):
+    def __init__(self, aircraft: Aircraft, *, nz_form: str = "zeros"):
         from .loop import split_delay
 
         self.aircraft = aircraft
+        #: columns 5 and 6 of a vector: "zeros" (z_h2, z_h3) or "coefficients" (nz_sum, nz_prod)
+        self.nz_form = nz_form
         act = aircraft.actuator
         num = np.trim_zeros(np.asarray(act.num, dtype=float), "f")
         den = np.trim_zeros(np.asarray(act.den, dtype=float), "f")
@@ -71,6 +73,12 @@ class ModalPlant:
         self.n_poles = len(poles) + 2
         self._eye = np.eye(self.n_poles)
         self._big = np.where(np.eye(self.n_poles) > 0, np.inf, -0.0)  # masks the diagonal out of the gap
+
+    def _nz_numerator(self, p: np.ndarray, c5: np.ndarray, c6: np.ndarray) -> np.ndarray:
+        """The monic Nz numerator at ``p``: ``(p + z_h2)(p + z_h3)``, or ``p^2 + nz_sum p + nz_prod``."""
+        if self.nz_form == "coefficients":
+            return p * p + c5 * p + c6
+        return (p + c5) * (p + c6)  # factored: the rounding of the paper's form as it always was
 
     def _act_num_at(self, p: np.ndarray) -> np.ndarray:
         """The actuator's numerator (over its leading denominator coefficient) at the poles."""
@@ -92,7 +100,8 @@ class ModalPlant:
 
         if self._exact is None:
             self._exact = tf_ss(self.aircraft.actuator)
-        af, _ = airframe_ss(ShortPeriod.from_vector(x), self.aircraft.nz_offset_m)
+        sp = (NzQuadratic if self.nz_form == "coefficients" else ShortPeriod).from_vector(x)
+        af, _ = airframe_ss(sp, self.aircraft.nz_offset_m)
         H = discretize_delayed(series(self._exact, af), self.aircraft.dt, self.aircraft.delay_s).freqresp(f_hz)
         return H[0, 0], H[1, 0]
 
@@ -109,9 +118,9 @@ class ModalPlant:
         one = X.ndim == 1
         X = np.atleast_2d(X)
         f = np.atleast_1d(np.asarray(f_hz, dtype=float))
-        K_q, z_th2, a, b, K_nz, z_h2, z_h3 = X.T
+        K_q, z_th2, a, b, K_nz, c5, c6 = X.T
         # the realisability test of physical_derivatives, so that both paths refuse the same vectors
-        Mq = -(z_h2 + z_h3)
+        Mq = -(c5 if self.nz_form == "coefficients" else c5 + c6)
         Ma = (-a - Mq) * Mq - b
         if np.any(np.abs(Ma) < 1e-9) or np.any(np.abs(K_q) < 1e-12):
             bad = X[int(np.argmax((np.abs(Ma) < 1e-9) | (np.abs(K_q) < 1e-12)))]
@@ -136,7 +145,7 @@ class ModalPlant:
         close = (gap < MIN_SEPARATION * scale) | (small * self.dt < 1e-8)
         pz = p + z_th2[:, None]
         nq = K_q[:, None] * pz
-        nn = K_nz[:, None] * (p + z_h2[:, None]) * (p + z_h3[:, None]) + self.k_off * p * nq
+        nn = K_nz[:, None] * self._nz_numerator(p, c5[:, None], c6[:, None]) + self.k_off * p * nq
         an = self._act_num_at(p)
         T, tf = self.dt, self.frac_s
         z, zi, shift = self._unit_circle(f)

@@ -50,7 +50,8 @@ class Fit(Record):
     """Method III's fit of the short-period parameters X (docs/conventions.md, Method III)."""
 
     x: dict[str, Num]
-    """Fitted parameters (K_q (deg/s)/deg, z_th2 1/s, a 1/s, b 1/s², K_nz g/deg, z_h2 1/s, z_h3 1/s)."""
+    """Fitted parameters (K_q (deg/s)/deg, z_th2 1/s, a 1/s, b 1/s², K_nz g/deg, z_h2 1/s, z_h3 1/s); Method IV
+    with the general Nz numerator (status ``structure``): nz_sum 1/s and nz_prod 1/s² in place of z_h2, z_h3."""
     x0: dict[str, Num]
     """Design-table values at the segment's flight condition (the centre of the bounds)."""
     lower: Floats

@@ -103,3 +103,54 @@ def test_offset_airframe_is_far_and_inside_the_bounds():
     rel = np.abs(x / x0 - 1.0) * 100
     assert np.all((rel >= 10.0 - 1e-9) & (rel <= 15.0 + 1e-9)), rel
     assert np.all((x >= lo) & (x <= hi))
+
+
+
+F16 = load_aircraft("f16", ROOT / "configs" / "aircraft")  # its tables from JSBSim: real-pair Nz zeros near 15/s
+
+
+def _complex_zero_airframe(design):
+    """The design airframe with its Nz zeros moved to a complex pair inside the bounds (sum 0.85x, product 1.3x:
+    zeros about -12.5 +- 11.2j 1/s), the structure of JSBSim's F-16 that eq. 4's real zeros cannot hold."""
+    from pipeline.model.aircraft import NzQuadratic
+
+    q = NzQuadratic.of(design)
+    return NzQuadratic(q.K_q, q.z_th2, q.a, q.b, q.K_nz, 0.85 * q.nz_sum, 1.3 * q.nz_prod)
+
+
+@pytest.mark.parametrize("noisy", [False, pytest.param(True, marks=pytest.mark.slow)])
+def test_method_iv_fits_complex_nz_zeros_where_the_data_need_them(noisy):
+    """An airframe with complex Nz zeros flown by the simulator (the F-16 file's law): IV's test rejects the
+    paper's real zeros, fits the general numerator (status ``structure``) and recovers the exact margins
+    (noise-free within 0.05 dB / 0.1 deg; with sensor noise closer than the paper's form over 8 manoeuvres);
+    the paper's form (``nz_structure = "paper"``) cannot.  (In turbulence the test has no power on these
+    manoeuvres: the paper's form is kept, as the JSBSim benchmark shows too.)"""
+    from pipeline.estimate.config import EstimatorConfig, MethodConfig
+    from pipeline.model.loop import LoopFactory
+
+    mach, alt, gd = 0.55, 10000.0, False
+    design = F16.model_at(mach, alt, gd)
+    flown = _complex_zero_airframe(design)
+    assert flown.complex_zeros
+    truth = loop_margins(LoopFactory(F16, gd, mach=mach, alt_ft=alt)(flown))
+    paper_only = MethodConfig(iv=EstimatorConfig(nz_structure="paper"))
+    rng = np.random.default_rng(5)
+    err = {"auto": [], "paper": []}
+    for _ in range(8 if noisy else 1):
+        man = pilot_3211(rng, fs=F16.sample_rate_hz, pulse_s=1.0, amplitude=1.0, lead_s=3.0, tail_s=14.0)
+        out = simulate_closed_loop(F16, flown, gear_down=gd, stick=man.stick, mach=mach, alt_ft=alt, rng=rng,
+                                   turbulence=False, noise=noisy)
+        spec = segment_spectra(SegmentSignals.from_window(fs=F16.sample_rate_hz, p1=out["p1_deg"], p2=out["p2_deg"],
+                                                          q=out["q_dps"], nz=out["nz_g"], input_start_s=man.start_s))
+        auto = method_iv(spec, F16, x0=design, gear_down=gd, mach=mach, alt_ft=alt)
+        paper = method_iv(spec, F16, x0=design, gear_down=gd, mach=mach, alt_ft=alt, config=paper_only)
+        assert auto.usable and "structure: Nz zeros complex" in auto.status, auto.status
+        assert "structure" not in paper.status
+        for k, r in (("auto", auto), ("paper", paper)):
+            err[k].append((r.margins.gm_db - truth.gm_db, r.margins.pm_deg - truth.pm_deg))
+    e = {k: np.sqrt(np.mean(np.square(v), axis=0)) for k, v in err.items()}
+    if not noisy:
+        assert e["auto"][0] < 0.05 and e["auto"][1] < 0.1, e
+        assert e["paper"][0] > 0.1 or e["paper"][1] > 0.3, e  # the test can fail: the paper's form is off here
+    else:
+        assert e["auto"][0] < e["paper"][0] and e["auto"][1] < e["paper"][1], e

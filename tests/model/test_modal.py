@@ -79,3 +79,31 @@ def test_the_loop_at_one_frequency_equals_the_loop_on_a_grid():
         again = fac(sp)
         assert np.array_equal(again.freqresp(f), grid) and np.array_equal(fac(sp.as_vector()).freqresp(f), grid)
         assert again.spectral_radius() == loop.spectral_radius()
+
+
+def test_the_general_nz_numerator_form_equals_the_state_space_path_and_the_paper_form():
+    """``nz_form = "coefficients"`` (an NzQuadratic: complex Nz zeros allowed): the closed form equals the
+    state-space path for complex pairs, and for a real pair it is the paper's form of the same zeros."""
+    from pipeline.model.aircraft import NzQuadratic
+
+    ac = load_aircraft(ROOT / "configs" / "aircraft" / "f16.toml")
+    general, paper = ModalPlant(ac, nz_form="coefficients"), ModalPlant(ac)
+    f = np.linspace(0.02, 0.499 * ac.sample_rate_hz, 257)
+    sp = ac.model_at(0.55, 10000.0, False)
+    q = NzQuadratic.of(sp)
+    rng = np.random.default_rng(4)
+    xs = [dataclasses.replace(q, nz_sum=s * q.nz_sum, nz_prod=p * q.nz_prod)
+          for s, p in zip(0.8 + 0.4 * rng.random(10), 0.7 + 0.7 * rng.random(10))]
+    assert 2 <= sum(x.complex_zeros for x in xs) <= 8  # complex pairs and real ones among them
+    for x in xs:
+        hq, hn = general(x.as_vector(), f)
+        rq, rn = general._state_space(x.as_vector(), f)
+        assert np.max(np.abs(hn - rn) / np.abs(rn)) < 1e-8 and np.max(np.abs(hq - rq) / np.abs(rq)) < 1e-8
+    real = dataclasses.replace(sp, z_h2=0.8 * sp.z_h2)
+    hq, hn = general(NzQuadratic.of(real).as_vector(), f)
+    pq, pn = paper(real.as_vector(), f)
+    assert np.max(np.abs(hn - pn) / np.abs(pn)) < 1e-10 and np.max(np.abs(hq - pq) / np.abs(pq)) < 1e-10
+    # the loops agree as well
+    lg = LoopFactory(ac, False, mach=0.55, alt_ft=10000.0, nz_form="coefficients")(NzQuadratic.of(real).as_vector())
+    lp = LoopFactory(ac, False, mach=0.55, alt_ft=10000.0)(real)
+    assert np.allclose(lg.freqresp(f[:50]), lp.freqresp(f[:50]), rtol=1e-10)
