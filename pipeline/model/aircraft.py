@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import ClassVar
 from pathlib import Path
 
 import numpy as np
@@ -91,8 +92,24 @@ class TransferFunction:
         return float(np.polyval(self.num, x) / np.polyval(self.den, x))
 
 
+class _ParamVector:
+    """The vector and dict forms of a frozen dataclass of floats, in the order of its ``_names``."""
+
+    _names: tuple[str, ...] = ()
+
+    def as_vector(self) -> np.ndarray:
+        return np.array([getattr(self, n) for n in self._names], dtype=float)
+
+    @classmethod
+    def from_vector(cls, x):
+        return cls(*(float(v) for v in x))
+
+    def as_dict(self) -> dict[str, float]:
+        return {n: float(getattr(self, n)) for n in self._names}
+
+
 @dataclass(frozen=True)
-class ShortPeriod:
+class ShortPeriod(_ParamVector):
     """Short-period transfer-function parameters (DESIGN.md §3, eqs. 2-4).
 
     ``P_q(s) = K_q (s + z_th2) / (s^2 + a s + b)`` (deg/s per deg of elevon) and
@@ -107,16 +124,7 @@ class ShortPeriod:
     K_nz: float  #: normal-acceleration gain at the CG, g/deg
     z_h2: float  #: first Nz numerator zero, 1/s
     z_h3: float  #: second Nz numerator zero, 1/s
-
-    def as_vector(self) -> np.ndarray:
-        return np.array([getattr(self, n) for n in PARAM_NAMES], dtype=float)
-
-    @classmethod
-    def from_vector(cls, x) -> "ShortPeriod":
-        return cls(*(float(v) for v in x))
-
-    def as_dict(self) -> dict[str, float]:
-        return {n: float(getattr(self, n)) for n in PARAM_NAMES}
+    _names: ClassVar[tuple[str, ...]] = PARAM_NAMES
 
     @property
     def nz_sum(self) -> float:
@@ -145,7 +153,7 @@ NZQ_NAMES: tuple[str, ...] = ("K_q", "z_th2", "a", "b", "K_nz", "nz_sum", "nz_pr
 
 
 @dataclass(frozen=True)
-class NzQuadratic:
+class NzQuadratic(_ParamVector):
     """The short-period airframe with a general second-order Nz numerator (beyond the paper).
 
     ``P_q`` as :class:`ShortPeriod`; ``P_nzcg(s) = K_nz (s^2 + nz_sum s + nz_prod) / (s^2 + a s + b)``,
@@ -162,16 +170,7 @@ class NzQuadratic:
     K_nz: float  #: normal-acceleration gain at the CG, g/deg
     nz_sum: float  #: Nz numerator's s coefficient (the zeros' sum, negated roots), 1/s
     nz_prod: float  #: Nz numerator's constant coefficient (the zeros' product), 1/s^2
-
-    def as_vector(self) -> np.ndarray:
-        return np.array([getattr(self, n) for n in NZQ_NAMES], dtype=float)
-
-    @classmethod
-    def from_vector(cls, x) -> "NzQuadratic":
-        return cls(*(float(v) for v in x))
-
-    def as_dict(self) -> dict[str, float]:
-        return {n: float(getattr(self, n)) for n in NZQ_NAMES}
+    _names: ClassVar[tuple[str, ...]] = NZQ_NAMES
 
     @classmethod
     def of(cls, sp: ShortPeriod) -> "NzQuadratic":
