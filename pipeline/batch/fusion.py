@@ -28,7 +28,8 @@ member gives an interval for is not fused (``None``): no number is made up.
 **As rows** (:func:`pipeline.batch.fusion_table.fused_rows`): ``flight`` and ``segment`` join the members' with ``+``
 (``6+8``, ``F6_seg1+F8_seg3``), ``method`` is the method with ``-fused`` (``IV-fused``).
 ``status`` keeps the fixed vocabulary of :mod:`pipeline.estimate.status`: only usable members are
-fused, so it is ``ok``, or the qualifiers (``on bound``, ``extrapolated``) of the members, with
+fused, so it is ``ok``, or the qualifiers (``on bound``, ``extrapolated``) and notes (``structure``,
+``unmodelled``, after ``ok; ``) of the members, with
 the members named as the details.  The note (widening, skipped members) is not a status word and
 goes in ``verdict_reason``; with a requirement, ``verdict`` is the fused point's (:func:`fused_verdict`)
 and its reason comes first in ``verdict_reason``.
