@@ -22,11 +22,9 @@ that the 3-2-1-1 is still labelled and the gap's bad span fails it).  Its steps:
    ``amp_ratio_max`` of one another.  Doublets (1:1), single pulses and corrections fail.
 5. *edges*: ``start_s`` is the departure from trim before the first pulse (the last sample
    within ``edge_frac`` of the amplitude of trim), ``end_s`` the return to trim after the last.
-6. *size*: a 3-2-1-1 under ``min_amp_frac`` of the flight's largest stick input is the pilot's
-   corrections drawing the shape by chance (once in 721 simulated segments, at 0.09; real ones 0.6+).
+6. *size*: a 3-2-1-1 under ``min_amp_frac`` of the flight's largest stick input is corrections.
 
-Step 7, the P1 cross-check, and the override file are :mod:`pipeline.estimate.segments`';
-the array helpers (runs of a mask, level crossings) are :mod:`pipeline.model.sigproc`.
+Step 7 (the P1 cross-check), overrides: :mod:`pipeline.estimate.segments`; array helpers: :mod:`pipeline.model.sigproc`.
 """
 from __future__ import annotations
 
@@ -95,6 +93,7 @@ class Detection(NamedTuple):
     candidates: list[Candidate]  #: the 3-2-1-1s, in burst order
     activity: list[tuple[float, float]]  #: (start, end) of the stick activity not in a 3-2-1-1
     threshold: float  #: activity threshold, stick units
+    largest: float  #: the flight's largest stick input the thresholds are relative to, stick units
 
 
 # --------------------------------------------------------------------------- detection steps
@@ -111,7 +110,7 @@ def _stick(flight: Flight) -> tuple[np.ndarray, np.ndarray]:
     return bridge_gaps(t, fill(v), fs=flight.sample_rate_hz, gap_factor=GAP_FACTOR)
 
 
-def _prepare(flight: Flight, cfg: SegmentConfig):
+def _prepare(flight: Flight, cfg: SegmentConfig, largest_input: float = 0.0):
     """Step 1: ``(t, s, trim, x, xr, sigma, thr, big)``: time, smoothed stick, trim, smoothed and raw deviation
     from trim, noise level, activity threshold, largest input (99.9 % of |x|), on the grid of :func:`_stick`."""
     t, raw = _stick(flight)
@@ -122,7 +121,7 @@ def _prepare(flight: Flight, cfg: SegmentConfig):
     x = s - trim
     dr = np.diff(raw)
     sigma = float(np.median(np.abs(dr - np.median(dr))) / 0.6745 / math.sqrt(2.0)) if len(dr) else 0.0
-    big = float(np.percentile(np.abs(x), 99.9)) if len(x) else 0.0
+    big = max(float(np.percentile(np.abs(x), 99.9)) if len(x) else 0.0, largest_input)
     thr = max(cfg.noise_k * sigma, cfg.activity_frac * big, cfg.min_activity, 1e-9)
     return t, s, trim, x, raw - trim, sigma, thr, big
 
@@ -361,7 +360,7 @@ def _burst_candidates(t, s, x, xr, b: _Burst, ps: list[_Pulse], found, cfg: Segm
     return cands, activity
 
 
-def detect_3211(flight: Flight, cfg: SegmentConfig) -> Detection:
+def detect_3211(flight: Flight, cfg: SegmentConfig, *, largest_input: float = 0.0) -> Detection:
     """Every 3-2-1-1 in the pitch stick of ``flight`` (steps 1-5 of the module docstring).
 
     Parameters
@@ -370,17 +369,18 @@ def detect_3211(flight: Flight, cfg: SegmentConfig) -> Detection:
         The whole-flight log.
     cfg : SegmentConfig
         Detection settings.
+    largest_input : float
+        Floor on the flight's largest stick input (a live view's buffer may have lost it), stick units.
 
     Returns
     -------
     Detection
         The candidates in time order and the other stick activity.
     """
-    t, s, trim, x, xr, sigma, thr, big = _prepare(flight, cfg)
-    fs = flight.sample_rate_hz
+    t, s, trim, x, xr, sigma, thr, big = _prepare(flight, cfg, largest_input)
+    fs, edge_n = flight.sample_rate_hz, max(1, int(round(3.0 * flight.sample_rate_hz)))
     cands: list[Candidate] = []
     activity: list[tuple[float, float]] = []  # spans of stick activity not in a segment
-    edge_n = max(1, int(round(3.0 * fs)))
     for b in _bursts(t, x, thr, cfg, fs):
         ps = _burst_pulses(t, x, b, cfg, fs)
         found = _find_3211s(t, x, xr, ps, cfg, fs, flight.path)
@@ -397,4 +397,4 @@ def detect_3211(flight: Flight, cfg: SegmentConfig) -> Detection:
                       "largest input): corrections", flight.path, c.start, c.amp, big)
         cands += [c for c in burst_cands if c not in small]
         activity += burst_activity + [(c.start, c.end) for c in small]
-    return Detection(t, x, cands, activity, thr)
+    return Detection(t, x, cands, activity, thr, big)

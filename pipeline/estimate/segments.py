@@ -35,9 +35,9 @@ from ..errors import SegmentOverrideError
 from ..io.flightlog import Flight
 from ..io.overrides import load_overrides, override_path
 from .config import SegmentConfig
-from .detect import PATTERN, Candidate, detect_3211
+from .detect import PATTERN, Candidate, _prepare, detect_3211
 
-__all__ = ["PATTERN", "Segment", "SegmentConfig", "SegmentOverrideError", "find_segments", "load_overrides",
+__all__ = ["PATTERN", "Segment", "SegmentConfig", "SegmentOverrideError", "find_segments", "largest_input", "load_overrides",
            "override_path"]
 
 
@@ -279,8 +279,14 @@ def _segment(flight: Flight, it: dict, name: str, others: list[tuple[float, floa
         detected_name=it["detected_name"], residual=float(it.get("residual", math.nan)))
 
 
+def largest_input(flight: Flight, *, config: SegmentConfig = SegmentConfig()) -> float:
+    """The flight's largest stick input off trim (99.9th percentile, stick units): the detection's thresholds
+    are fractions of it (``activity_frac``, ``min_amp_frac``)."""
+    return _prepare(flight, config)[-1]
+
+
 def find_segments(flight: Flight, *, config: SegmentConfig = SegmentConfig(),
-                  overrides_dir="configs/segments") -> list[Segment]:
+                  overrides_dir="configs/segments", largest_input: float = 0.0) -> list[Segment]:
     """Every piloted 3-2-1-1 of ``flight``, overrides applied, named ``F<flight>_seg<n>`` in time order.
 
     Each segment's ``problem`` is set when a bad span of the log (NaN run, gap, values beyond the
@@ -295,6 +301,8 @@ def find_segments(flight: Flight, *, config: SegmentConfig = SegmentConfig(),
         Detection and window settings.
     overrides_dir : str or pathlib.Path or None
         Directory of the override files ``flight_<NNN>.toml``; ``None`` ignores override files.
+    largest_input : float
+        A floor on the flight's largest stick input (:func:`~pipeline.estimate.detect.detect_3211`).
 
     Returns
     -------
@@ -307,7 +315,7 @@ def find_segments(flight: Flight, *, config: SegmentConfig = SegmentConfig(),
         If the override file exists but is invalid (file and key named).
     """
     cfg = config
-    t, x, cands, activity, _ = detect_3211(flight, cfg)
+    t, x, cands, activity, _, _ = detect_3211(flight, cfg, largest_input=largest_input)
     fno = flight.flight
     items = _detected_items(cands, fno)
     if overrides_dir is not None:

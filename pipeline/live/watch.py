@@ -27,7 +27,7 @@ import pyarrow.parquet as pq
 
 from ..analyse import Timer
 from ..errors import MarginsError
-from ..estimate.segments import find_segments
+from ..estimate.segments import find_segments, largest_input
 from ..estimate.verdict import HEADLINE_METHOD
 from ..io.flightlog import CHANNELS, FLOAT_CHANNELS, _aircraft, _metadata, _parse_metadata, checked_flight
 from ..results import fmt
@@ -108,6 +108,7 @@ class Watcher:
         self._buf: dict[str, np.ndarray] = {}  # the ring buffer: the last keep_s seconds, per channel
         self._writer = None
         self._last_t = self._last_detect = None
+        self._largest = 0.0  # the largest stick input of the flight so far (the detection's thresholds)
         self._done: dict[float, str] = {}  # start_s -> name of the segments given a verdict
         self._pending: dict[float, tuple[str, float]] = {}  # detected, window not over: start -> (name, win end)
         self._unwritten: list[pa.Table] = []  # batches received, not yet in the log file (one row group per flush)
@@ -169,7 +170,9 @@ class Watcher:
 
     def _detect(self, arrived: float | None) -> None:
         fl = self._flight()
-        segs = find_segments(fl, config=self.settings.segments, overrides_dir=None)
+        # the thresholds are fractions of the flight's largest input: the largest so far, not the buffer's
+        segs = find_segments(fl, config=self.settings.segments, overrides_dir=None, largest_input=self._largest)
+        self._largest = max(self._largest, largest_input(fl, config=self.settings.segments))
         t_buf0 = float(fl.data["time_s"].iloc[0])
         for seg in segs:
             # the same input as one seen before: its start within 2 s (the detector refines it as data arrive)

@@ -168,3 +168,51 @@ def test_the_live_page_shows_each_verdict_offline(campaign_dir, tmp_path):
     row = re.search(r'<tr class="point" id="seg-F10_seg1">(.*?)</tr>', page, re.S).group(1)
     assert v.verdict.upper() in row and "0.385" in row
     assert '<img id="nichols" src="data:image/png;base64,' in page
+
+
+def _with_late_corrections(df):
+    """Flight 10 (one 3-2-1-1 at 47 s) lengthened to 300 s with copies of its first 40 s (stick and P1 at a fifth:
+    a calmer pilot), and at 250 s the pilot's corrections drawing a 3-2-1-1 at 0.15 of the real one's size
+    (P1 through the stick filter)."""
+    import numpy as np
+    from scipy.signal import lfilter
+
+    from pipeline.io.aircraft_file import load_aircraft
+
+    fs = 80.0
+    quiet = df[df["time_s"] < 40.0]
+    parts, t_end = [df], float(df["time_s"].iloc[-1])
+    while t_end < 300.0:
+        q = quiet.copy()
+        q["time_s"] = t_end + (np.arange(len(q)) + 1) / fs
+        q["stick_pitch"] *= 0.2
+        q["p1_deg"] *= 0.2
+        parts.append(q)
+        t_end = float(q["time_s"].iloc[-1])
+    out = pd.concat(parts, ignore_index=True)
+    t = out["time_s"].to_numpy()
+    shape = np.zeros(len(t))
+    for (a, b), lv in zip(((250.0, 252.1), (252.1, 253.5), (253.5, 254.2), (254.2, 254.9)), (0.15, -0.15, 0.15, -0.15)):
+        shape[(t >= a) & (t < b)] = lv
+    tf = load_aircraft("lca-like", ADIR).stick_filter.discrete(1.0 / fs)
+    out["stick_pitch"] = out["stick_pitch"] + shape
+    out["p1_deg"] = out["p1_deg"] + lfilter(np.atleast_1d(tf.num), np.atleast_1d(tf.den), shape)
+    return out
+
+
+@pytest.mark.slow  # a 300 s flight through the watcher, ~10 s
+def test_live_thresholds_are_those_of_the_flight_so_far_not_of_the_buffer(campaign_dir, tmp_path):
+    """150 s after the flight's only 3-2-1-1 has left the buffer, corrections at 0.15 of its size draw the
+    shape: the batch run takes them as corrections (``min_amp_frac``), and so does the live view, whose
+    thresholds are relative to the largest input flown so far, not to what is left in its buffer."""
+    from pipeline.estimate.segments import find_segments
+    from pipeline.io.flightlog import read_flight, write_flight
+
+    df, md = _log(campaign_dir, 10)
+    long = _with_late_corrections(df)
+    p = write_flight(long, tmp_path / "flight_010.parquet", flight=10, aircraft="lca-like", sample_rate_hz=80.0)
+    segs = find_segments(read_flight(p, aircraft_dir=ADIR), overrides_dir=None)
+    assert [round(s.start_s) for s in segs] == [47]  # the batch: one test point
+    r = watch(_stream(long, md), name="s", out=tmp_path / "live", settings=Settings(), aircraft_dir=ADIR,
+              report=False, say=lambda s: None)
+    assert [round(v.start_s) for v in r.verdicts] == [47], [(v.segment, v.start_s) for v in r.verdicts]
