@@ -22,9 +22,11 @@ channel's complex whitened residual ``w``,
 which for independent circular complex residuals is chi-squared with ``2 lags`` degrees of freedom
 (each ``r_k`` has independent real and imaginary parts of variance ``1 / 2n``).  Each channel is
 tested at ``alpha / 2`` (Bonferroni over the two channels).  The test cannot tell which of the
-causes it sees (structure, nonlinearity, a non-stationary gust), and says so; on the built-in
-simulator, where the structure holds and the aircraft is linear, it fires on gust bursts only
-(``benchmarks/results/jsbsim.md`` gives the rates on both worlds).
+causes it sees (structure, nonlinearity, a non-stationary gust, the transient of a record that does
+not start and end at rest, for which the output-error model has no term), and says so; on the
+built-in simulator, where the structure holds and the aircraft is linear, it fires on 2-5 % of the
+lca-like's flight estimates, and on most of an F-16-like airframe's in turbulence (record
+transients: ``benchmarks/ESTIMATORS.md``).
 
 No plotting here.
 """
@@ -65,7 +67,8 @@ class Whiteness:
                for c, q, p in zip(CHANNELS, self.q_stat, self.p_value) if p < 0.5 * self.alpha]
         return Issue(Status.UNMODELLED,
                      "residual not white in " + ", ".join(bad) + ": the model does not hold all of the data "
-                     "(unmodelled dynamics, a nonlinear response or a gust burst); the margins may be biased "
+                     "(unmodelled dynamics, a nonlinear response, a gust burst, a record not at rest at its ends); "
+                     "the margins may be biased "
                      "and the interval too narrow")
 
 
