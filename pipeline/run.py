@@ -101,9 +101,13 @@ def _results(flight: Flight, aircraft: Aircraft, outcomes: list[SegmentOutcome],
     prov = Provenance(version=__version__, commit=git_commit(), input=_ref(flight.path, flight.sha256),
                       aircraft_file=_ref(aircraft.path), settings_file=_ref(inputs.get("settings")),
                       overrides_file=_ref(inputs.get("overrides")))
+    from .batch.fusion_results import flight_fused
+
+    segments = [o.result for o in outcomes]
     return FlightResults(flight=flight.flight, aircraft=aircraft.name, sample_rate_hz=flight.sample_rate_hz,
                          provenance=prov, settings=settings, warnings=list(flight.warnings),
-                         segments=[o.result for o in outcomes], ranking=ranking)
+                         segments=segments, ranking=ranking,
+                         fused=flight_fused(segments, flight=flight.flight, settings=settings))
 
 
 def _segments(flight: Flight, aircraft: Aircraft, settings: Settings, timer: Timer, debug: bool):

@@ -104,6 +104,7 @@ class FusedPoint:
     status: str = "ok"  #: ``ok`` or the members' qualifiers (fixed vocabulary, members as details)
     method: str = "IV"  #: the method whose estimates were fused
     source: str = "flight"  #: ``flight`` or ``replay``
+    issues: tuple = ()  #: the status as ``(Status, details)`` entries (:func:`fused_issues`)
 
 
 # --------------------------------------------------------------------------- reading rows
@@ -307,15 +308,20 @@ def _level(members: Sequence[ManoeuvreEstimate]) -> tuple[float | None, list[str
     return levels[-1], [f"intervals at {pct} combined, given at {100 * levels[-1]:g} %"]
 
 
-def _status(members: Sequence[ManoeuvreEstimate]) -> str:
-    """``ok``, or each qualifier of the members with the members that carry it as its details (notes after ``ok; ``)."""
-    parts, codes = [], []
+def fused_issues(members: Sequence[ManoeuvreEstimate]) -> tuple[tuple[Status, str], ...]:
+    """Each qualifier or note of the members, with the members that carry it as its details, by severity."""
+    out = []
     for code in (s for s in Status if s.qualifier):
         segs = [e.segment for e in members if code.value in e.qualifiers]
         if segs:
-            parts.append(f"{code.value}: {', '.join(segs)}")
-            codes.append(code)
-    return join_entries(parts, codes)
+            out.append((code, ", ".join(segs)))
+    return tuple(out)
+
+
+def _status(members: Sequence[ManoeuvreEstimate]) -> str:
+    """``ok``, or each qualifier of the members with the members that carry it as its details (notes after ``ok; ``)."""
+    iss = fused_issues(members)
+    return join_entries([f"{c.value}: {d}" for c, d in iss], [c for c, _ in iss])
 
 
 def fuse_group(members: Sequence[ManoeuvreEstimate], *, config: FusionConfig) -> FusedPoint:
@@ -343,7 +349,8 @@ def fuse_group(members: Sequence[ManoeuvreEstimate], *, config: FusionConfig) ->
     return FusedPoint(segments=tuple(e.segment for e in members), flights=tuple(sorted({e.flight for e in members})),
                       mach=sum(e.mach for e in members) / n, alt_ft=sum(e.alt_ft for e in members) / n,
                       gear_down=members[0].gear_down, n=n, level=level, note="; ".join(notes),
-                      status=_status(members), method=config.method, source=config.source, **fields)
+                      status=_status(members), method=config.method, source=config.source,
+                      issues=fused_issues(members), **fields)
 
 
 def fuse(estimates: Iterable[ManoeuvreEstimate], *, config: FusionConfig) -> list[FusedPoint]:

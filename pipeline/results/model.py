@@ -297,7 +297,8 @@ class FlightResults(Record):
     ranking: list[RankEntry] = []
     """Input-quality ranking, best first."""
     fused: list[FusedEstimate] = []
-    """Estimates fused across segments (empty until an estimator gives them)."""
+    """The flight's manoeuvres at the same flight condition fused (``[fusion]``; :mod:`pipeline.batch.fusion_results`):
+    one entry per condition flown by at least ``min_manoeuvres`` usable ones (empty: none repeats)."""
 
 
 __all__ = ["SCHEMA_VERSION", "Record", "FreqResponse", "Crossing", "ZoneCheck", "MarginInterval", "RobustSet", "MarginSet",
