@@ -94,8 +94,10 @@ def verdict(*, usable: bool, status: str, gm_db, gm_lower_db, pm_deg, zone_passe
         return "inconclusive", "; ".join(unsure)
     lower = (f"lower gain margin {gm_lower_db:.2f} dB ≤ {r.gm_lower_db_max:.2f} dB" if gm_lower_db is not None
              else "no lower gain margin")
+    # zone_passed None: no curve was checked here (a fused point: its members' rows say); never claim it
+    zone = "outside the exclusion zone" if zone_passed else "the exclusion zone not checked here"
     return "cleared", (f"upper gain margin {gm_db:.2f} dB ≥ {r.gm_db_min:.2f} dB, {lower}, "
-                       f"phase margin {pm_deg:.2f}° ≥ {r.pm_deg_min:.2f}°, outside the exclusion zone")
+                       f"phase margin {pm_deg:.2f}° ≥ {r.pm_deg_min:.2f}°, {zone}")
 
 
 __all__ = ["RequirementConfig", "verdict", "HEADLINE_METHOD", "Verdict"]

@@ -69,6 +69,12 @@ def test_a_test_point_flown_twice_in_one_flight_is_fused_in_results_json(tmp_pat
             assert half == pytest.approx(z / math.sqrt(sum(w)), rel=1e-6)
             assert all(half < 0.5 * (hi - lo) for _, lo, hi in iv)
     assert e["verdict"] in ("cleared", "not cleared", "inconclusive") and e["verdict_reason"]
+    # the report's summary shows it, members and interval (the HTML alone: no figures, no PDF)
+    from pipeline.report.html import render_html
+    from pipeline.results.io import read_results
+
+    html = render_html(read_results(tmp_path / "o" / "flight_003" / "results.json"))
+    assert "Test points flown more than once" in html and "F3_seg1 + F3_seg2" in html
     # margins.csv keeps its rows: per segment and method, no fused rows
     rows = (tmp_path / "o" / "flight_003" / "margins.csv").read_text().splitlines()
     assert not any("IV-fused" in r for r in rows)
