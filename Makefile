@@ -66,9 +66,10 @@ campaign-dask: $(LOGS) check-pango
 	echo "dask scheduler $$addr, 2 workers (logs in $$logs)"; sleep 2; \
 	$(VENV)/bin/margins campaign --data $(DATA) --out $(OUT) $(CONFIGS) --executor dask --scheduler $$addr
 
-# everything, slow tests included (wheel install, PDFs): what CI runs
+# everything, slow tests included (wheel install, PDFs): what CI runs; on both cores like test-fast
+# (serially it took 8-10 min on this 2-core machine, at the limit; -n 2: about 6 min)
 test: $(STAMP)
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q -n 2 --dist loadfile
 
 # the development loop: the tests not marked slow, on both cores (pytest-xdist; a module's tests
 # stay together in one worker, so module fixtures are built once)
