@@ -63,7 +63,7 @@ def physical_derivatives(sp: ShortPeriod) -> dict[str, float]:
         If ``sp`` has no physical (alpha, q) realisation (``M_a`` or ``M_d`` ~ 0).
     """
     Md = sp.K_q
-    Mq = -(sp.z_h2 + sp.z_h3) if isinstance(sp, ShortPeriod) else -sp.nz_sum  # the zeros sum to -M_q
+    Mq = -sp.nz_sum  # the Nz numerator's zeros sum to -M_q for a short-period model
     Za = -sp.a - Mq
     Ma = Za * Mq - sp.b
     if abs(Ma) < 1e-9 or abs(Md) < 1e-12:

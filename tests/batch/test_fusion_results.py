@@ -9,32 +9,10 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 ADIR = ROOT / "configs" / "aircraft"
-CAMPAIGN = """aircraft = "lca-like"
-
-[[segment]]
-name = "F3_seg1"
-flight = 3
-duration_s = 20.0
-gear_down = false
-mach = 0.538
-alt_ft = 9500.0
-
-[[segment]]
-name = "F3_seg2"
-flight = 3
-duration_s = 20.0
-gear_down = false
-mach = 0.538
-alt_ft = 9500.0
-
-[[segment]]
-name = "F3_seg3"
-flight = 3
-duration_s = 20.0
-gear_down = false
-mach = 0.409
-alt_ft = 27000.0
-"""
+#: flight 3: F3_seg1 and F3_seg2 at one condition, F3_seg3 at another
+CAMPAIGN = 'aircraft = "lca-like"\n' + "".join(
+    f'\n[[segment]]\nname = "F3_seg{i}"\nflight = 3\nduration_s = 20.0\ngear_down = false\nmach = {m}\nalt_ft = {h}\n'
+    for i, (m, h) in enumerate(((0.538, 9500.0), (0.538, 9500.0), (0.409, 27000.0)), start=1))
 
 
 @pytest.mark.slow  # a simulated flight of three test points, run in two processes
