@@ -21,6 +21,7 @@ Worlds (``world``):
 from __future__ import annotations
 
 import json
+import pickle
 import tempfile
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -96,6 +97,18 @@ def collect(world: str, seed: int) -> list[Case]:
                                 {"flight": {k: w[k] for k in ("p1", "p2", "q", "nz")}, "replay": rp},
                                 t, seg.stick_trim))
     return out
+
+
+def cached_cases(world: str, seed: int, cache: str | None) -> list[Case]:
+    """:func:`collect`, kept in ``<cache>/<world>_<seed>.pkl`` and read from there on the next run (None: no cache)."""
+    path = Path(cache) / f"{world}_{seed}.pkl" if cache else None
+    if path is not None and path.exists():
+        return pickle.loads(path.read_bytes())
+    cases = collect(world, seed)
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_bytes(pickle.dumps(cases))
+    return cases
 
 
 def reference(case: Case, source: str) -> dict:

@@ -29,13 +29,13 @@ FAIL per criterion); the tables go to ``benchmarks/results/estimators.md``.
 from __future__ import annotations
 
 import math
-import pickle
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 import numpy as np
 
-from .cases import WORLDS, collect, reference
+from .bound import bound_table
+from .cases import WORLDS, cached_cases, reference
 
 MARGINS = (("gm_db", "dB"), ("gm_lower_db", "dB"), ("pm_deg", "deg"))
 SOURCES = ("flight", "replay")
@@ -87,15 +87,7 @@ def _world_seed(args) -> list[dict]:
     from pipeline.threads import single_blas_thread
 
     settings = load_settings(config)  # the packaged defaults without --config
-
-    path = Path(cache) / f"{world}_{seed}.pkl" if cache else None
-    if path is not None and path.exists():
-        cases = pickle.loads(path.read_bytes())
-    else:
-        cases = collect(world, seed)
-        if path is not None:
-            path.parent.mkdir(parents=True, exist_ok=True)
-            path.write_bytes(pickle.dumps(cases))
+    cases = cached_cases(world, seed, cache)
     with single_blas_thread():
         return [_estimate(c, src, settings) for c in cases for src in SOURCES]
 
@@ -292,11 +284,15 @@ def run_estimators(results: Path, *, seeds: int = 20, workers: int = 2, trials: 
     ``config``: a settings file (e.g. a candidate's ``[methods.iv]``); None: the packaged defaults.
     The fusion experiment always uses the defaults."""
     import csv
+    import tempfile
 
-    jobs = [(w, s, cache, config) for w in WORLDS for s in range(seeds)]
-    with ProcessPoolExecutor(max_workers=workers) as ex:
-        rows = [r for part in ex.map(_world_seed, jobs) for r in part]
-        fusion = [r for part in ex.map(_fusion_trial, [(t, cache) for t in range(trials)]) for r in part]
+    with tempfile.TemporaryDirectory() as tmp:
+        cache = cache or tmp  # the information bound reads the same simulated segments again
+        jobs = [(w, s, cache, config) for w in WORLDS for s in range(seeds)]
+        with ProcessPoolExecutor(max_workers=workers) as ex:
+            rows = [r for part in ex.map(_world_seed, jobs) for r in part]
+            fusion = [r for part in ex.map(_fusion_trial, [(t, cache) for t in range(trials)]) for r in part]
+        bound = bound_table(rows, seeds=seeds, cache=cache)
     lines, stats = _table(rows)
     text = "\n".join([
         f"# Estimators: Method III vs Method IV ({seeds} seeds x {len(WORLDS)} worlds, flight and replay)", "",
@@ -311,7 +307,13 @@ def run_estimators(results: Path, *, seeds: int = 20, workers: int = 2, trials: 
         "rate here (`[methods.iv] whiteness_alpha` on white residuals; gust bursts are not white). Errors of IV split "
         "by the note, over the segments of the table above.", "",
         *_note_table(rows), "", "## Fusion (Method IV, one far-from-table airframe per trial, F6_seg1 condition)", "",
-        *_fusion_table(fusion), "", "## Done-when criteria", "", *_criteria(stats), ""])
+        *_fusion_table(fusion), "", "## The information bound at the test points where IV scatters most", "",
+        "Flight data, each world's two test points with the largest scatter of IV's phase margin over the seeds, "
+        "against the oracle Cramér–Rao bound with IV's prior (`benchmarks/bound.py`: the true parameters and the "
+        "noise's true spectrum, which no estimator has). IV sd / bound near 1: IV is efficient there. The last "
+        "column but one: the probability that an efficient estimator's errors over these seeds all stay within "
+        "the issue's limit on the largest error.", "",
+        *bound, "", "## Done-when criteria", "", *_criteria(stats), ""])
     results.mkdir(parents=True, exist_ok=True)
     (results / "estimators.md").write_text(text)
     with open(results / "estimators.csv", "w", newline="") as fh:
