@@ -138,6 +138,7 @@ def _fusion_trial(args) -> list[dict]:
     sp = offset_aircraft(design, rng, min_pct=10.0, max_pct=15.0, bounds=ac.bounds.around(design),
                          accept=lambda x: broken_loop(ac, x, gd, mach=mach, alt_ft=alt).spectral_radius() < 1.0)
     truth = loop_margins(broken_loop(ac, sp, gd, mach=mach, alt_ft=alt), zone=s.methods.zone)
+    table = loop_margins(broken_loop(ac, design, gd, mach=mach, alt_ft=alt), zone=s.methods.zone)
     est = []
     with single_blas_thread():
         for _ in range(8):
@@ -165,8 +166,11 @@ def _fusion_trial(args) -> list[dict]:
             t = getattr(truth, k)
             if None in sds or not all(map(math.isfinite, vals + sds + [t])):
                 continue
-            m, sd, _ = inverse_variance(vals, sds)
-            rows.append({"trial": trial, "n": n, "margin": k, "err": m - t, "sd": sd})
+            i = [m for m, _ in MARGINS].index(k)
+            priors = [(getattr(table, k), r.interval.prior_sd[i]) for r in est[:n]]  # the table's prior, once
+            m, sd, _ = inverse_variance(vals, sds, priors)
+            m_n, sd_n, _ = inverse_variance(vals, sds)  # the prior counted once per manoeuvre (before 2026-12-22)
+            rows.append({"trial": trial, "n": n, "margin": k, "err": m - t, "sd": sd, "err_n": m_n - t, "sd_n": sd_n})
     return rows
 
 
@@ -244,17 +248,18 @@ def _extrapolated_table(rows: list[dict]) -> list[str]:
 
 def _fusion_table(rows: list[dict]) -> list[str]:
     lines = ["| margin | manoeuvres fused | trials | rms error | rms error × √n | median reported sd | "
-             "coverage (±1.96 sd) |", "|---|---|---|---|---|---|---|"]
+             "coverage (±1.96 sd) | the prior counted n times: rms error / coverage |",
+             "|---|---|---|---|---|---|---|---|"]
     for k, _ in MARGINS[::2]:
         for n in (1, 2, 4, 8):
             sub = [r for r in rows if r["margin"] == k and r["n"] == n]
             if not sub:
                 continue
-            e = np.array([r["err"] for r in sub])
-            sd = np.array([r["sd"] for r in sub])
-            rms = float(np.sqrt(np.mean(e ** 2)))
+            e, sd = np.array([r["err"] for r in sub]), np.array([r["sd"] for r in sub])
+            e_n, sd_n = np.array([r["err_n"] for r in sub]), np.array([r["sd_n"] for r in sub])
+            rms, rms_n = float(np.sqrt(np.mean(e ** 2))), float(np.sqrt(np.mean(e_n ** 2)))
             lines.append(f"| {k} | {n} | {len(sub)} | {rms:.3f} | {rms * math.sqrt(n):.3f} | {np.median(sd):.3f} | "
-                         f"{np.mean(np.abs(e) <= 1.96 * sd):.2f} |")
+                         f"{np.mean(np.abs(e) <= 1.96 * sd):.2f} | {rms_n:.3f} / {np.mean(np.abs(e_n) <= 1.96 * sd_n):.2f} |")
     return lines
 
 

@@ -21,6 +21,11 @@ The fused interval is x̄ ± z σ at the members' level (the highest, should the
 widening makes the interval conservative: for consistent members it covers the truth about 96 %
 of the time at the 95 % level (n = 2 … 8), rather than 95 %.
 
+**The design table counted once.**  A Method IV estimate is a posterior: the table's prior is in
+every member.  When each member gives the prior's own sd of the margin (``*_prior_sd``) and its
+centre (the row's ``linear_*`` margin), :func:`inverse_variance` fuses the members' likelihoods and
+adds the prior once; otherwise (Method III, an older CSV) the plain mean above.
+
 A margin missing in some members is fused from the others; a member with the margin but no
 interval (or no level) is skipped for that margin; the note says how many of each.  A margin no
 member gives an interval for is not fused (``None``): no number is made up.
@@ -40,44 +45,21 @@ import math
 import re
 from dataclasses import dataclass
 from statistics import NormalDist
-from typing import Callable, Iterable, Mapping, Sequence
+from typing import Iterable, Sequence
 
 from ..estimate.status import Status, join_entries
 from ..results.table import CSV_COLUMNS
 from .fusion_config import FusionConfig
+# the estimates read from rows (re-exported: this module's interface)
+from .fusion_rows import (MARGINS, ManoeuvreEstimate, _num, estimates_from_rows, qualifier_words,  # noqa: F401
+                          usable_status)
 
-#: the margins fused, each with ``_lo`` / ``_hi`` interval columns
-MARGINS = ("gm_db", "gm_lower_db", "pm_deg")
 #: the interval columns of an estimate and their level
 CI_COLUMNS = ["gm_db_lo", "gm_db_hi", "gm_lower_db_lo", "gm_lower_db_hi", "pm_deg_lo", "pm_deg_hi", "ci_level"]
 #: the columns of a fused row: campaign.csv's, then the interval columns margins.csv does not (yet) have
 FUSED_COLUMNS = ["flight"] + CSV_COLUMNS + [c for c in CI_COLUMNS if c not in CSV_COLUMNS]
 _VALUES = tuple(m + s for m in MARGINS for s in ("", "_lo", "_hi"))
-_BOOL = {"true": True, "false": False}
 _SLACK = 1e-9  # relative slack of a tolerance comparison (decimal round-off of the CSV's numbers)
-
-
-@dataclass(frozen=True)
-class ManoeuvreEstimate:
-    """One manoeuvre's estimate (one row of ``campaign.csv``): its flight condition, margins and intervals."""
-
-    flight: int  #: flight number
-    segment: str  #: segment name, ``F<flight>_seg<n>``
-    mach: float  #: mean Mach over the analysis window, –
-    alt_ft: float  #: mean pressure altitude over the analysis window, ft
-    gear_down: bool  #: undercarriage down (the configuration)
-    usable: bool = True  #: nothing worse than a qualifier applies (its status); unusable ones are not fused
-    gm_db: float | None = None  #: upper gain margin, dB (positive)
-    gm_db_lo: float | None = None  #: lower end of the interval of ``gm_db``, dB
-    gm_db_hi: float | None = None  #: upper end of the interval of ``gm_db``, dB
-    gm_lower_db: float | None = None  #: lower gain margin, dB (negative)
-    gm_lower_db_lo: float | None = None  #: lower end of the interval of ``gm_lower_db``, dB
-    gm_lower_db_hi: float | None = None  #: upper end of the interval of ``gm_lower_db``, dB
-    pm_deg: float | None = None  #: phase margin, deg
-    pm_deg_lo: float | None = None  #: lower end of the interval of ``pm_deg``, deg
-    pm_deg_hi: float | None = None  #: upper end of the interval of ``pm_deg``, deg
-    level: float | None = None  #: confidence level of the intervals (e.g. 0.95), –
-    qualifiers: tuple[str, ...] = ()  #: qualifier words of its status (``on bound``, ``extrapolated``)
 
 
 @dataclass(frozen=True)
@@ -105,78 +87,6 @@ class FusedPoint:
     method: str = "IV"  #: the method whose estimates were fused
     source: str = "flight"  #: ``flight`` or ``replay``
     issues: tuple = ()  #: the status as ``(Status, details)`` entries (:func:`fused_issues`)
-
-
-# --------------------------------------------------------------------------- reading rows
-
-def _num(s) -> float | None:
-    """A CSV number (``NaN`` or empty: None)."""
-    if s is None or isinstance(s, float):
-        return None if s is None or math.isnan(s) else s
-    s = str(s).strip()
-    if not s or s.lower() == "nan":
-        return None
-    x = float(s)
-    return None if math.isnan(x) else x
-
-
-def _words(status: str) -> list[str]:
-    """The words of a status text's entries, in order (each entry's text before ``:``)."""
-    return [e.split(":", 1)[0].strip() for e in (status or "").split(";")]
-
-
-def usable_status(status: str) -> bool:
-    """True when the status text starts with ``ok`` or a qualifier (``on bound``, ``extrapolated``).
-
-    Entries are listed most severe first (:func:`pipeline.estimate.status.status_text`), so the
-    first word decides: nothing worse than a qualifier applies.  An unknown word is not usable.
-    """
-    try:
-        first = Status(_words(status)[0])
-    except ValueError:
-        return False
-    return first is Status.OK or first.qualifier
-
-
-def qualifier_words(status: str) -> tuple[str, ...]:
-    """The qualifier words (``on bound``, ``extrapolated``) in a status text, each once, by severity."""
-    words = set(_words(status))
-    return tuple(s.value for s in Status if s.qualifier and s.value in words)
-
-
-def estimates_from_rows(rows: Iterable[Mapping[str, str]], *, config: FusionConfig,
-                        usable: Callable[[str], bool] = usable_status) -> list[ManoeuvreEstimate]:
-    """The estimates to fuse from ``campaign.csv``-style rows (strings; ``NaN`` or empty: missing).
-
-    Parameters
-    ----------
-    rows : iterable of mapping
-        Rows with the columns of ``campaign.csv`` (``flight`` first, then ``margins.csv``'s) and,
-        when present, the interval columns :data:`CI_COLUMNS`.
-    config : FusionConfig
-        Only rows of ``config.method`` on ``config.source`` are taken.
-    usable : callable, optional
-        ``usable(status) -> bool``: whether a row's margins may be used (default :func:`usable_status`).
-
-    Returns
-    -------
-    list of ManoeuvreEstimate
-        In the order of ``rows``.  Rows without a flight condition (Mach, altitude or gear
-        missing) cannot be placed and are left out.
-    """
-    out = []
-    for r in rows:
-        if r.get("method") != config.method or r.get("source") != config.source:
-            continue
-        mach, alt, gear = _num(r.get("mach")), _num(r.get("alt_ft")), _BOOL.get(r.get("gear_down"))
-        if mach is None or alt is None or gear is None:
-            continue
-        status = r.get("status") or ""
-        out.append(ManoeuvreEstimate(
-            flight=int(r["flight"]), segment=str(r["segment"]), mach=mach, alt_ft=alt, gear_down=gear,
-            usable=bool(usable(status)), level=_num(r.get("ci_level")), qualifiers=qualifier_words(status),
-            **{k: _num(r.get(k)) for k in _VALUES}))
-    return out
 
 
 # --------------------------------------------------------------------------- grouping
@@ -240,7 +150,8 @@ def sigma_of(lo: float | None, hi: float | None, level: float | None) -> float |
     return (hi - lo) / (2.0 * z_of(level))
 
 
-def inverse_variance(values: Sequence[float], sigmas: Sequence[float]) -> tuple[float, float, float]:
+def inverse_variance(values: Sequence[float], sigmas: Sequence[float],
+                     priors: Sequence[tuple[float, float]] | None = None) -> tuple[float, float, float]:
     """The inverse-variance weighted mean of ``values``, its standard deviation and the Birge ratio.
 
     Parameters
@@ -249,23 +160,36 @@ def inverse_variance(values: Sequence[float], sigmas: Sequence[float]) -> tuple[
         The estimates xᵢ (at least one).
     sigmas : sequence of float
         Their standard deviations σᵢ > 0.
+    priors : sequence of (float, float), optional
+        Each estimate's prior alone in this margin, ``(μ₀ᵢ, s₀ᵢ)``: the design table's margin and its
+        sd under the estimator's prior.  The estimates are then posteriors that each hold the same
+        prior, and it is counted once: each contributes its likelihood, precision ``1/σᵢ² − 1/s₀ᵢ²`` and
+        ``xᵢ/σᵢ² − μ₀ᵢ/s₀ᵢ²`` (nothing when that precision is not positive), and the prior (precision the
+        mean of ``1/s₀ᵢ²``, centre their precision-weighted mean) is added once.  One estimate is unchanged.
 
     Returns
     -------
     mean : float
-        Σ xᵢ/σᵢ² / Σ 1/σᵢ².
+        Σ xᵢ/σᵢ² / Σ 1/σᵢ² (with ``priors``: the likelihoods' and the prior's, as above).
     sigma : float
-        1/√Σ σᵢ⁻², multiplied by the Birge ratio when that exceeds 1.
+        1/√(the fused precision), multiplied by the Birge ratio when that exceeds 1.
     birge : float
         √(χ²/(n−1)) with χ² = Σ (xᵢ − mean)²/σᵢ²; 1.0 for a single value.
     """
     w = [1.0 / s ** 2 for s in sigmas]
-    sw = sum(w)
-    mean = sum(wi * x for wi, x in zip(w, values)) / sw
+    if priors is None:
+        prec, wx = sum(w), sum(wi * x for wi, x in zip(w, values))
+    else:
+        p0 = [1.0 / s0 ** 2 for _, s0 in priors]
+        data = [(wi - pi, wi * x - pi * m0) for wi, x, pi, (m0, _) in zip(w, values, p0, priors) if wi > pi]
+        p_mean = sum(p0) / len(p0)
+        centre = sum(pi * m0 for pi, (m0, _) in zip(p0, priors)) / sum(p0)
+        prec, wx = sum(d[0] for d in data) + p_mean, sum(d[1] for d in data) + p_mean * centre
+    mean = wx / prec
     birge = 1.0
     if len(values) > 1:
         birge = math.sqrt(sum(wi * (x - mean) ** 2 for wi, x in zip(w, values)) / (len(values) - 1))
-    return mean, max(1.0, birge) / math.sqrt(sw), birge
+    return mean, max(1.0, birge) / math.sqrt(prec), birge
 
 
 def _times(x: float) -> str:
@@ -277,8 +201,12 @@ def _fuse_margin(members: Sequence[ManoeuvreEstimate], name: str,
                  level: float | None) -> tuple[float | None, float | None, float | None, list[str]]:
     """``(value, lo, hi, note clauses)`` of one margin fused over ``members``."""
     have = [e for e in members if _num(getattr(e, name)) is not None]
-    pairs = [(getattr(e, name), s) for e in have
-             if (s := sigma_of(_num(getattr(e, name + "_lo")), _num(getattr(e, name + "_hi")), e.level)) is not None]
+    with_iv = [(e, s) for e in have
+               if (s := sigma_of(_num(getattr(e, name + "_lo")), _num(getattr(e, name + "_hi")), e.level)) is not None]
+    pairs = [(getattr(e, name), s) for e, s in with_iv]
+    # the members' shared prior, counted once when every member says what it is
+    priors = [(_num(getattr(e, "linear_" + name)), _num(getattr(e, name + "_prior_sd"))) for e, _ in with_iv]
+    counted_once = all(m0 is not None and s0 is not None and s0 > 0 for m0, s0 in priors)
     if not have:
         return None, None, None, []
     if not pairs or level is None:
@@ -289,7 +217,8 @@ def _fuse_margin(members: Sequence[ManoeuvreEstimate], name: str,
         why = ([f"{n_missing} without the margin"] if n_missing else []) + (
             [f"{n_bare} without an interval, skipped"] if n_bare else [])
         notes.append(f"{name}: fused from {len(pairs)} of {len(members)} manoeuvres ({', '.join(why)})")
-    mean, sigma, birge = inverse_variance([x for x, _ in pairs], [s for _, s in pairs])
+    mean, sigma, birge = inverse_variance([x for x, _ in pairs], [s for _, s in pairs],
+                                          priors if counted_once else None)
     if birge > 1.0:
         notes.append(f"{name}: the manoeuvres disagree more than their intervals allow: "
                      f"interval widened by {_times(birge)}")

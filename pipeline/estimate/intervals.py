@@ -56,6 +56,9 @@ class Interval:
     gm_lower_db: tuple[float, float]  #: (lo, hi) of the lower gain margin, dB
     pm_deg: tuple[float, float]  #: (lo, hi) of the phase margin, deg
     sd: tuple[float, float, float]  #: standard deviations of gm_db (dB), gm_lower_db (dB), pm_deg (deg)
+    #: each margin's standard deviation under the fit's prior alone (``g' P g``, P the prior's covariance: what
+    #: the design table says about the margin), same units; NaN without a prior.  Fusion counts it once
+    prior_sd: tuple[float, float, float] = (math.nan, math.nan, math.nan)
 
 
 def z_of(level: float) -> float:
@@ -153,34 +156,41 @@ def t_of(level: float, dof: float) -> float:
     return float(stdtrit(dof, 0.5 + 0.5 * level))
 
 
+def _sd(g: np.ndarray | None, cov: np.ndarray | None) -> float:
+    """``sqrt(g' cov g)``; NaN without either or when not a finite variance."""
+    if g is None or cov is None:
+        return math.nan
+    var = float(g @ cov @ g)
+    return math.sqrt(var) if var >= 0 and math.isfinite(var) else math.nan
+
+
 def interval(m: Margins, grads: dict[str, np.ndarray | None], cov: np.ndarray | None, *, level: float,
-             method: str, dof: float | None = None) -> Interval:
+             method: str, dof: float | None = None, prior_cov: np.ndarray | None = None) -> Interval:
     """The margins' intervals ``m +- z sd`` from their gradients and the parameter covariance.
 
     ``dof``: when the covariance rests on noise variances estimated with that many degrees of
-    freedom, the Student-t quantile replaces the normal one (None: normal)."""
+    freedom, the Student-t quantile replaces the normal one (None: normal).  ``prior_cov``: the
+    covariance of the fit's prior, whose margin standard deviations go to ``prior_sd``."""
     z = z_of(level) if dof is None else t_of(level, dof)
-    sds, ends = [], []
+    sds, ends, prior = [], [], []
     for name, _, _ in MARGINS:
         g, v = grads.get(name), getattr(m, name)
-        sd = math.nan
-        if g is not None and cov is not None and math.isfinite(v):
-            var = float(g @ cov @ g)
-            sd = math.sqrt(var) if var >= 0 and math.isfinite(var) else math.nan
+        sd = _sd(g, cov) if math.isfinite(v) else math.nan
         sds.append(sd)
         ends.append((v - z * sd, v + z * sd) if math.isfinite(sd) else (math.nan, math.nan))
-    return Interval(level, method, ends[0], ends[1], ends[2], tuple(sds))
+        prior.append(_sd(g, prior_cov) if math.isfinite(sd) else math.nan)
+    return Interval(level, method, ends[0], ends[1], ends[2], tuple(sds), tuple(prior))
 
 
 def model_interval(loop_of: Callable[[np.ndarray], BrokenLoop], x: np.ndarray, m: Margins, cov: np.ndarray | None,
                    *, width: np.ndarray, nyquist_hz: float, level: float, method: str,
-                   dof: float | None = None) -> Interval:
+                   dof: float | None = None, prior_cov: np.ndarray | None = None) -> Interval:
     """:func:`interval` of a fitted model, the gradients by :func:`margin_gradients` (steps 1e-5 of ``width``)."""
     if cov is None:
         return interval(m, {}, None, level=level, method=method)
     step = 1e-5 * np.where(width > 0, width, np.maximum(np.abs(x), 1.0))
     return interval(m, margin_gradients(loop_of, x, m, step=step, nyquist_hz=nyquist_hz), cov, level=level,
-                    method=method, dof=dof)
+                    method=method, dof=dof, prior_cov=prior_cov)
 
 
 def gauss_newton_cov(jac: np.ndarray, resid: np.ndarray, n_data: int) -> np.ndarray | None:

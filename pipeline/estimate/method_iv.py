@@ -251,6 +251,19 @@ def chi2_1_quantile(p: float) -> float:
     return float(ndtri(0.5 + 0.5 * p) ** 2)
 
 
+def _interval(loop_of: LoopFactory, sol, m: Margins, n_data: int, lo, hi, nyq: float, config: MethodConfig):
+    """The margins' intervals from the fit's posterior covariance, and each margin's sd under the prior alone."""
+    cov = gauss_newton_cov(sol.jac, sol.fun, n_data)
+    # the weights are noise variances estimated from 2 (2 smooth_bins) real residuals each: Student-t ends
+    dof = float(4 * config.iv.smooth_bins) if config.iv.iterations > 0 and config.iv.smooth_bins > 0 else None
+    # the prior's covariance (as _fit's prior rows): its margin sds let fusion count the table once
+    prior_cov = np.diag((config.iv.prior_scatter * 0.5 * (hi - lo)) ** 2) if config.iv.prior_scatter > 0 else None
+    return model_interval(loop_of, sol.x, m, cov, width=hi - lo, nyquist_hz=nyq, level=config.confidence,
+                          method="posterior covariance of the noise-weighted fit through the exact margins"
+                                 + (f", Student-t with {dof:g} degrees of freedom" if dof else ""), dof=dof,
+                          prior_cov=prior_cov)
+
+
 def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach: float, alt_ft: float,
               config: MethodConfig = MethodConfig(), f_dense_hz: np.ndarray | None = None):
     """Method IV on one source's spectra: the fitted loop's margins and their intervals.
@@ -291,13 +304,8 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
     loop_of = LoopFactory(aircraft, gear_down, mach=mach, alt_ft=alt_ft, nz_form=st.form)
     loop = loop_of(sol.x)
     m = loop_margins(loop, zone=config.zone, subject="the fitted model's")
-    cov = gauss_newton_cov(sol.jac, sol.fun, n_data)
-    # the weights are noise variances estimated from 2 (2 smooth_bins) real residuals each: Student-t ends
-    dof = float(4 * config.iv.smooth_bins) if config.iv.iterations > 0 and config.iv.smooth_bins > 0 else None
     with timed("intervals"):
-        iv = model_interval(loop_of, sol.x, m, cov, width=hi - lo, nyquist_hz=nyq, level=config.confidence,
-                            method="posterior covariance of the noise-weighted fit through the exact margins"
-                                   + (f", Student-t with {dof:g} degrees of freedom" if dof else ""), dof=dof)
+        iv = _interval(loop_of, sol, m, n_data, lo, hi, nyq, config)
     on_bound = tuple(n for n, v, a, b in zip(st.names, sol.x, lo, hi) if min(v - a, b - v) <= 1e-3 * (b - a))
     notes = ((Issue(Status.ON_BOUND, ", ".join(on_bound)),) if on_bound else ()) + tuple(
         i for i in [st.note, _whiteness_note(sp, model, sol.x, sol.fun, n_data, config.iv)] if i is not None)

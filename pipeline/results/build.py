@@ -35,7 +35,8 @@ def interval_record(iv: Interval | None) -> rm.MarginInterval | None:
         return None
     ends = {f"{k}_{e}": _num(v) for k, pair in (("gm_db", iv.gm_db), ("gm_lower_db", iv.gm_lower_db),
                                                 ("pm_deg", iv.pm_deg)) for e, v in zip(("lo", "hi"), pair)}
-    return rm.MarginInterval(level=iv.level, method=iv.method, **ends)
+    prior = {f"{k}_prior_sd": _num(v) for k, v in zip(("gm_db", "gm_lower_db", "pm_deg"), iv.prior_sd)}
+    return rm.MarginInterval(level=iv.level, method=iv.method, **ends, **prior)
 
 
 def robust_record(r: RobustMargins | None) -> rm.RobustSet | None:

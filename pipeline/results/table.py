@@ -24,10 +24,12 @@ CSV_COLUMNS = [
     "ci_level", "gm_db_lo", "gm_db_hi", "gm_lower_db_lo", "gm_lower_db_hi", "pm_deg_lo", "pm_deg_hi",
     "disk_alpha", "disk_gm_db", "disk_pm_deg", "delay_margin_ms",
     "linear_disk_gm_db", "linear_disk_pm_deg", "linear_delay_margin_ms",
+    "gm_db_prior_sd", "gm_lower_db_prior_sd", "pm_deg_prior_sd",
 ]
 
-#: the interval columns, in CSV order (empty / NaN for a method that gives no interval)
-INTERVAL_COLUMNS = ("gm_db_lo", "gm_db_hi", "gm_lower_db_lo", "gm_lower_db_hi", "pm_deg_lo", "pm_deg_hi")
+#: the columns of an estimate's interval record, in CSV order (empty / NaN for a method that gives no interval)
+INTERVAL_COLUMNS = ("gm_db_lo", "gm_db_hi", "gm_lower_db_lo", "gm_lower_db_hi", "pm_deg_lo", "pm_deg_hi",
+                    "gm_db_prior_sd", "gm_lower_db_prior_sd", "pm_deg_prior_sd")
 
 
 def _extras(e: Estimate, lin) -> dict:

@@ -132,6 +132,13 @@ class MarginInterval(Record):
     """Lower end of the phase margin's interval, deg."""
     pm_deg_hi: Num = None
     """Upper end of the phase margin's interval, deg."""
+    gm_db_prior_sd: Num = None
+    """Standard deviation of the upper gain margin under the estimator's prior alone (the design table and its
+    declared scatter), dB; None for an estimator without a prior.  Fusion counts the prior once with it."""
+    gm_lower_db_prior_sd: Num = None
+    """Standard deviation of the lower gain margin under the prior alone, dB."""
+    pm_deg_prior_sd: Num = None
+    """Standard deviation of the phase margin under the prior alone, deg."""
 
 
 class RobustSet(Record):

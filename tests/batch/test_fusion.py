@@ -139,3 +139,35 @@ def test_rows_in_and_out():  # (f) and the reading of campaign.csv rows
     buf = io.StringIO()
     csv.DictWriter(buf, fieldnames=FUSED_COLUMNS, lineterminator="\n").writerows([r])
     assert next(csv.DictReader(io.StringIO(buf.getvalue()), fieldnames=FUSED_COLUMNS)) == r
+
+
+def test_the_design_tables_prior_is_counted_once():  # (g)
+    # n posteriors, each the same prior N(m0, s0) times its own likelihood N(x_i, v): the fused estimate
+    # must be the posterior of all the likelihoods with the prior once, not n times
+    m0, s0, v = 40.0, 4.0, 1.0
+    xs = [43.0, 44.0, 42.5, 43.5]
+    post_var = 1.0 / (1.0 / v + 1.0 / s0 ** 2)
+    posts = [post_var * (x / v + m0 / s0 ** 2) for x in xs]
+    mean, sd, _ = inverse_variance(posts, [math.sqrt(post_var)] * len(xs), [(m0, s0)] * len(xs))
+    exact_var = 1.0 / (len(xs) / v + 1.0 / s0 ** 2)
+    assert mean == pytest.approx(exact_var * (sum(xs) / v + m0 / s0 ** 2), rel=1e-12)
+    assert sd == pytest.approx(math.sqrt(exact_var), rel=1e-12)  # the members agree: no Birge widening
+    naive, _, _ = inverse_variance(posts, [math.sqrt(post_var)] * len(xs))
+    assert abs(naive - m0) < abs(mean - m0)  # counted n times, the table pulls harder
+    # one member is its own posterior, prior or not
+    assert inverse_variance(posts[:1], [math.sqrt(post_var)], [(m0, s0)])[:2] == pytest.approx(
+        (posts[0], math.sqrt(post_var)))
+    # through the rows: the prior columns are read and used; a member without them falls back to the plain mean
+    rows = []
+    for i, p in enumerate(posts):
+        r = dict.fromkeys(CSV_COLUMNS, "")
+        r.update(flight=str(6 + i), segment=f"F{6 + i}_seg1", source="flight", method="IV", mach="0.5",
+                 alt_ft="10000", gear_down="false", status="ok", pm_deg=str(p), ci_level="0.95",
+                 pm_deg_lo=str(p - Z95 * math.sqrt(post_var)), pm_deg_hi=str(p + Z95 * math.sqrt(post_var)),
+                 linear_pm_deg=str(m0), pm_deg_prior_sd=str(s0))
+        rows.append(r)
+    (pt,) = fuse(estimates_from_rows(rows, config=CFG), config=CFG)
+    assert pt.pm_deg == pytest.approx(mean, rel=1e-9)
+    rows[0]["pm_deg_prior_sd"] = "NaN"
+    (pt,) = fuse(estimates_from_rows(rows, config=CFG), config=CFG)
+    assert pt.pm_deg == pytest.approx(naive, rel=1e-9)

@@ -31,20 +31,26 @@ def test_a_test_point_flown_twice_in_one_flight_is_fused_in_results_json(tmp_pat
     assert fused["segments"] == ["F3_seg1", "F3_seg2"]
     e = fused["estimate"]
     assert e["method"] == "IV-fused" and e["source"] == "flight" and e["usable"]
-    members = [x for s in res["segments"] for x in s["estimates"]
+    members = [(x, s["linear"]) for s in res["segments"] for x in s["estimates"]
                if s["segment"]["name"] in fused["segments"] and (x["source"], x["method"]) == ("flight", "IV")]
     assert len(members) == 2
     z = 1.959963984540054
     for k in ("gm_db", "pm_deg"):
-        iv = [(m["margins"][k], m["margins"]["interval"][k + "_lo"], m["margins"]["interval"][k + "_hi"]) for m in members]
+        iv = [(m["margins"][k], m["margins"]["interval"][k + "_lo"], m["margins"]["interval"][k + "_hi"]) for m, _ in members]
         w = [1.0 / ((hi - lo) / (2 * z)) ** 2 for _, lo, hi in iv]
-        mean = sum(wi * v for wi, (v, _, _) in zip(w, iv)) / sum(w)
-        assert e["margins"][k] == pytest.approx(mean, abs=1e-6)  # the inverse-variance mean of the members
+        # each member is a posterior holding the design table's prior: the prior counted once
+        p0 = [1.0 / m["margins"]["interval"][k + "_prior_sd"] ** 2 for m, _ in members]
+        m0 = [lin["margins"][k] for _, lin in members]
+        assert all(p < wi for p, wi in zip(p0, w))  # the data say more than the table alone
+        prec = sum(wi - p for wi, p in zip(w, p0)) + sum(p0) / 2
+        mean = (sum(wi * v - p * c for wi, (v, _, _), p, c in zip(w, iv, p0, m0))
+                + sum(p0) / 2 * sum(p * c for p, c in zip(p0, m0)) / sum(p0)) / prec
+        assert e["margins"][k] == pytest.approx(mean, abs=1e-6)
         half = 0.5 * (e["margins"]["interval"][k + "_hi"] - e["margins"]["interval"][k + "_lo"])
-        # narrower than either member's, as 1/sqrt(sum w) (or wider by the Birge ratio when they disagree)
-        assert half >= z / math.sqrt(sum(w)) - 1e-6
+        # narrower than either member's, as 1/sqrt(prec) (or wider by the Birge ratio when they disagree)
+        assert half >= z / math.sqrt(prec) - 1e-6
         if "widened" not in e["verdict_reason"]:
-            assert half == pytest.approx(z / math.sqrt(sum(w)), rel=1e-6)
+            assert half == pytest.approx(z / math.sqrt(prec), rel=1e-6)
             assert all(half < 0.5 * (hi - lo) for _, lo, hi in iv)
     assert e["verdict"] in ("cleared", "not cleared", "inconclusive") and e["verdict_reason"]
     # the report's summary shows it, members and interval (the HTML alone: no figures, no PDF)
