@@ -56,14 +56,16 @@ def test_the_live_page_gains_each_verdict_as_the_stream_advances(campaign_dir, t
         browser.open(page, offline=True)
         first = browser.wait_for(lambda b: _rows(b), timeout_s=60, what="the first test point's row")
         assert [s for s, _ in first] == ["F8_seg1"]
-        assert "Live: this page reloads every 2 s" in browser.text("#state")[0]
+        assert "Live: this page reloads every 2 s" in browser.wait_for(lambda b: " ".join(b.text("#state")),
+                                                                       what="the page's state line")
         with open(path, "ab") as fh:  # the recorder goes on: the second test point
             fh.write(raw[cuts[0]:cuts[1]])
         second = browser.wait_for(lambda b: len(_rows(b)) == 2 and _rows(b), timeout_s=60,
                                   what="the second test point's row, after the page's own refresh")
         with open(path, "ab") as fh:  # and to the end of the stream
             fh.write(raw[cuts[1]:])
-        browser.wait_for(lambda b: "The stream has ended" in browser.text("#state")[0], timeout_s=120,
+        # mid-reload the page may have no #state yet: an empty list, look again
+        browser.wait_for(lambda b: "The stream has ended" in " ".join(browser.text("#state")), timeout_s=120,
                          what="the end of the stream")
         th.join(timeout=120)
         final = _rows(browser)
