@@ -177,7 +177,7 @@ def inverse_variance(values: Sequence[float], sigmas: Sequence[float],
         √(χ²/(n−1)) with χ² = Σ (xᵢ − mean)²/σᵢ²; 1.0 for a single value.
     """
     w = [1.0 / s ** 2 for s in sigmas]
-    if priors is None:
+    if priors is None or len(values) == 1:
         prec, wx = sum(w), sum(wi * x for wi, x in zip(w, values))
     else:
         p0 = [1.0 / s0 ** 2 for _, s0 in priors]

@@ -154,9 +154,10 @@ def test_the_design_tables_prior_is_counted_once():  # (g)
     assert sd == pytest.approx(math.sqrt(exact_var), rel=1e-12)  # the members agree: no Birge widening
     naive, _, _ = inverse_variance(posts, [math.sqrt(post_var)] * len(xs))
     assert abs(naive - m0) < abs(mean - m0)  # counted n times, the table pulls harder
-    # one member is its own posterior, prior or not
+    # one member is its own posterior, prior or not (even one whose sd reads wider than the prior's)
     assert inverse_variance(posts[:1], [math.sqrt(post_var)], [(m0, s0)])[:2] == pytest.approx(
         (posts[0], math.sqrt(post_var)))
+    assert inverse_variance([41.0], [1.1 * s0], [(m0, s0)])[:2] == pytest.approx((41.0, 1.1 * s0))
     # through the rows: the prior columns are read and used; a member without them falls back to the plain mean
     rows = []
     for i, p in enumerate(posts):
