@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from .cases import cached_cases
+from .cases import cached_cases, case_spectra
 
 MARGINS = ("gm_db", "pm_deg")
 #: smoothing of the ensemble spectral density, bins each side
@@ -33,22 +33,18 @@ SMOOTH = 2
 
 
 def _seed_noise(case, settings):
-    """``(spectra, true parameters, the model, its noise (2, n_f))`` of one seed's flight data."""
+    """``(aircraft, spectra, true parameters, the model, its noise (2, n_f), window length s)`` of one seed's
+    flight data."""
     from pipeline.estimate.method_iv import _ClosedLoop
-    from pipeline.estimate.methods import SegmentSignals, segment_spectra
     from pipeline.io.aircraft_file import load_aircraft
     from pipeline.model.aircraft import PARAM_NAMES
 
-    m = settings.methods
     ac = load_aircraft(case.aircraft_name, case.aircraft_dir)
-    w = case.windows["flight"]
-    sig = SegmentSignals.from_window(fs=case.fs, p1=w["p1"], p2=w["p2"], q=w["q"], nz=w["nz"],
-                                     input_start_s=case.input_start_s, config=m.spectrum)
-    sp = segment_spectra(sig, m)
+    sp = case_spectra(case, "flight", settings.methods)
     xt = np.array([case.truth["true_params"][k] for k in PARAM_NAMES])
     model = _ClosedLoop(ac, sp, case.gear_down, case.mach, case.alt_ft)
     pq, pn = model(xt)
-    return ac, sp, xt, model, np.stack([sp.Q - pq, sp.NZ - pn]), len(w["p1"]) / case.fs
+    return ac, sp, xt, model, np.stack([sp.Q - pq, sp.NZ - pn]), len(case.windows["flight"]["p1"]) / case.fs
 
 
 def _density(f_src: np.ndarray, e: np.ndarray, t_s: float, f_dst: np.ndarray) -> np.ndarray:
@@ -62,7 +58,7 @@ def _density(f_src: np.ndarray, e: np.ndarray, t_s: float, f_dst: np.ndarray) ->
 
 
 def _gradient(fun, x: np.ndarray, rel: float = 1e-6) -> np.ndarray:
-    """Central differences of a scalar or array function of the parameters (rows: parameters)."""
+    """Central differences of an array function of the parameters (rows: parameters)."""
     h = rel * np.maximum(1.0, np.abs(x))
     return np.array([(np.asarray(fun(x + hi)) - np.asarray(fun(x - hi))) / (2 * hi[i])
                      for i, hi in enumerate(np.diag(h))])
@@ -70,6 +66,7 @@ def _gradient(fun, x: np.ndarray, rel: float = 1e-6) -> np.ndarray:
 
 def point_bound(world: str, segment: str, seeds: int, cache: str | None) -> dict:
     """The oracle bound of each margin at one test point (its flight data over ``seeds`` seeds)."""
+    from pipeline.estimate.intervals import margin_gradients
     from pipeline.estimate.margins import loop_margins
     from pipeline.model.loop import LoopFactory
     from pipeline.settings import Settings
@@ -89,10 +86,12 @@ def point_bound(world: str, segment: str, seeds: int, cache: str | None) -> dict
         lo, hi = ac.bounds.around(x0)
         sd = settings.methods.iv.prior_scatter * 0.5 * (hi - lo)
         Finv = np.linalg.inv(F + np.diag(1.0 / sd ** 2))
+        # the margins' total derivatives as the intervals take them (crossovers moving with the parameters)
         loops = LoopFactory(ac, case.gear_down, mach=case.mach, alt_ft=case.alt_ft)
-        g = _gradient(lambda x: [getattr(loop_margins(loops(x), zone=settings.methods.zone), k) for k in MARGINS], xt)
-        for i, k in enumerate(MARGINS):
-            var[k].append(float(g[:, i] @ Finv @ g[:, i]))
+        g = margin_gradients(loops, xt, loop_margins(loops(xt)), step=1e-5 * (hi - lo),
+                             nyquist_hz=0.5 * ac.sample_rate_hz)
+        for k in MARGINS:
+            var[k].append(float(g[k] @ Finv @ g[k]))
     return {"world": world, "segment": segment, "n": len(cases),
             **{f"bound_{k}": math.sqrt(float(np.mean(v))) for k, v in var.items()}}
 

@@ -111,6 +111,16 @@ def cached_cases(world: str, seed: int, cache: str | None) -> list[Case]:
     return cases
 
 
+def case_spectra(case: Case, source: str, methods):
+    """The segment spectra the estimators see for ``source`` of ``case`` (``methods``: the ``[methods]`` settings)."""
+    from pipeline.estimate.methods import SegmentSignals, segment_spectra
+
+    w = case.windows[source]
+    sig = SegmentSignals.from_window(fs=case.fs, p1=w["p1"], p2=w["p2"], q=w["q"], nz=w["nz"],
+                                     input_start_s=case.input_start_s, config=methods.spectrum)
+    return segment_spectra(sig, methods)
+
+
 def reference(case: Case, source: str) -> dict:
     """The margins an estimate of ``source`` is scored against.
 

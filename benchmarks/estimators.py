@@ -35,7 +35,7 @@ from pathlib import Path
 import numpy as np
 
 from .bound import bound_table
-from .cases import WORLDS, cached_cases, reference
+from .cases import WORLDS, cached_cases, case_spectra, reference
 
 MARGINS = (("gm_db", "dB"), ("gm_lower_db", "dB"), ("pm_deg", "deg"))
 SOURCES = ("flight", "replay")
@@ -44,7 +44,7 @@ SOURCES = ("flight", "replay")
 def _estimate(case, source: str, settings) -> dict:
     """Methods III and IV on one case's ``source``: margins, intervals, usability, linear-model margins."""
     from pipeline.estimate.method_iv import method_iv
-    from pipeline.estimate.methods import SegmentSignals, method_iii, segment_spectra
+    from pipeline.estimate.methods import method_iii
     from pipeline.estimate.qualify import extrapolation, identified_band
     from pipeline.estimate.status import Status
     from pipeline.io.aircraft_file import load_aircraft
@@ -52,10 +52,7 @@ def _estimate(case, source: str, settings) -> dict:
     s = settings
     ac = load_aircraft(case.aircraft_name, case.aircraft_dir)
     x0 = ac.model_at(case.mach, case.alt_ft, case.gear_down)
-    w = case.windows[source]
-    sig = SegmentSignals.from_window(fs=case.fs, p1=w["p1"], p2=w["p2"], q=w["q"], nz=w["nz"],
-                                     input_start_s=case.input_start_s, config=s.methods.spectrum)
-    sp = segment_spectra(sig, s.methods)
+    sp = case_spectra(case, source, s.methods)
     cond = dict(x0=x0, gear_down=case.gear_down, mach=case.mach, alt_ft=case.alt_ft, config=s.methods)
     ref = reference(case, source)
     row = {"world": case.world, "seed": case.seed, "segment": case.name, "source": source}
