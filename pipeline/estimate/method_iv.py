@@ -28,7 +28,9 @@ channels whose responses differ by two orders) alike.  Method IV instead:
    identify stays near the table, one they identify follows the data
    (maximum a posteriori).  The benchmark flies airframes 10-15 % off their table
    to check that this does not make the estimate lean on the table
-   (``benchmarks/estimators.py``);
+   (``benchmarks/estimators.py``).  Where it fits the general Nz form (:func:`_structure`) the prior
+   and bounds are those of the file's general-form table when it has one
+   (``[model.<cfg>.general]``, written by ``margins aircraft from-jsbsim``);
 4. **tests its own structure**: the final whitened residuals must be white across frequency;
    when they are not, the estimate carries the note ``unmodelled`` (``ok; unmodelled: …``):
    the model does not hold all of the data (:mod:`pipeline.estimate.structure`);
@@ -208,6 +210,21 @@ def _general_bounds(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndar
     return np.r_[lo[:5], lo[5] + lo[6], min(corners)], np.r_[hi[:5], hi[5] + hi[6], max(corners)]
 
 
+def _general_prior(aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The general form's prior centre and bounds: the file's ``[model.<cfg>.general]`` table where it has one.
+
+    That table is the general form fitted to the airframe (``margins aircraft from-jsbsim``); the paper's table
+    of an airframe with complex Nz zeros is a compromise in which all seven parameters moved (the F-16's
+    ``a`` and ``z_th2`` by 20-35 %), and bounds built from it can exclude the airframe.  Without one, the
+    paper's table in the general parameters and the box of its zeros (:func:`_general_bounds`)."""
+    gear_down, mach, alt_ft = cond
+    g = aircraft.general_model_at(mach, alt_ft, gear_down)
+    if g is None:
+        return (NzQuadratic.of(x0).as_vector(), *_general_bounds(lo, hi))
+    glo, ghi = aircraft.bounds.around_general(g)
+    return g.as_vector(), glo, ghi
+
+
 def _structure(sp, aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi, c: EstimatorConfig) -> _Structure:
     """Fit the paper's form; with ``nz_structure = "auto"`` test it against the general Nz numerator.
 
@@ -218,16 +235,29 @@ def _structure(sp, aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi, c: 
     residuals; the general form has no more parameters but reaches complex zero pairs, so under the
     paper's form LR is at most about chi-squared with 1 dof: the general form is kept when
     ``LR > chi2_1(1 - nz_alpha)`` and its zeros are complex, and then refitted with its own weights.
+
+    An aircraft file with a general-form table (``[model.<cfg>.general]``) says by its design data
+    what the paper's form cannot hold: there the general form, which holds the paper's real zeros
+    too with as many parameters, is fitted directly about that table (no test: in turbulence the
+    data alone cannot reject the paper's compromise, whose margins then move with the noise
+    weights: ``benchmarks/JSBSIM.md``).
     """
+    gx0, glo, ghi = _general_prior(aircraft, cond, x0, lo, hi)
+    if c.nz_structure == "auto" and aircraft.general_model_at(cond[2], cond[1], cond[0]) is not None:
+        gmodel = _ClosedLoop(aircraft, sp, *cond, nz_form="coefficients")
+        gsol, gresid, _, _ = _fit(sp, gmodel, gx0, glo, ghi, c)
+        q = NzQuadratic.from_vector(gsol.x)
+        z = q.nz_zeros[0]
+        note = Issue(Status.STRUCTURE, f"Nz zeros complex ({z.real:.3g} ± {abs(z.imag):.3g}j 1/s): the general Nz "
+                                       "numerator fitted about the aircraft file's general table") if q.complex_zeros else None
+        return _Structure("coefficients", gsol, gresid, gmodel, gx0, glo, ghi, NZQ_NAMES, note)
     xv = x0.as_vector()
     model = _ClosedLoop(aircraft, sp, *cond)
     sol, resid, n_data, W = _fit(sp, model, xv, lo, hi, c)
     paper = _Structure("zeros", sol, resid, model, xv, lo, hi, PARAM_NAMES, None)
-    glo, ghi = _general_bounds(lo, hi)
     s2_min = 0.0 if glo[5] <= 0.0 <= ghi[5] else min(glo[5] ** 2, ghi[5] ** 2)
     if c.nz_structure == "paper" or s2_min >= 4.0 * ghi[6]:  # or the bounds admit no complex pair
         return paper
-    gx0 = NzQuadratic.of(x0).as_vector()
     gmodel = _ClosedLoop(aircraft, sp, *cond, nz_form="coefficients")
     start = np.clip(NzQuadratic.of(ShortPeriod.from_vector(sol.x)).as_vector(), glo, ghi)
     fixed, _, _, _ = _fit(sp, gmodel, gx0, glo, ghi, c, weights=W, x_start=start)

@@ -18,11 +18,10 @@ import numpy as np
 from pydantic import Field, field_validator, model_validator
 
 from ..errors import AircraftConfigError
-from ..model.aircraft import (PARAM_NAMES, SCHEDULE_PATHS, Aircraft, Bounds, Controller, Envelope, GainSchedule,
-                              ModelTable, TransferFunction)
+from ..model.aircraft import (SCHEDULE_PATHS, Aircraft, Bounds, Controller, Envelope, GainSchedule,
+                              TransferFunction)
+from .model_tables import Coeffs, ModelTables, check_grid
 from .toml import Section, read_toml, validate_model
-
-Coeffs = tuple[float, ...]
 
 
 def _finite(v: tuple[float, ...]) -> tuple[float, ...]:
@@ -73,57 +72,6 @@ class FeedbackPaths(Section):
         return self
 
 
-def _check_grid(table, names) -> None:
-    """The grid rules of every Mach x altitude table: axes strictly increasing (>= 2 points), every
-    table ``names`` of shape (len(mach), len(alt_ft)) with finite entries."""
-    for name in ("mach", "alt_ft"):
-        ax = np.array(getattr(table, name))
-        if len(ax) < 2 or np.any(np.diff(ax) <= 0) or not np.all(np.isfinite(ax)):
-            raise ValueError(f"{name} must be strictly increasing with >= 2 points")
-    shape = (len(table.mach), len(table.alt_ft))
-    for n in names:
-        rows = getattr(table, n)
-        if rows is None:
-            continue
-        if len(rows) != shape[0] or any(len(r) != shape[1] for r in rows):
-            got = (len(rows), len(rows[0]) if rows else 0)
-            raise ValueError(f"{n} has shape {got}, expected (len(mach), len(alt_ft)) = {shape}")
-        if not np.all(np.isfinite(np.array(rows))):
-            raise ValueError(f"{n} has non-finite entries")
-
-
-class ShortPeriodTable(Section):
-    """The short-period look-up table of one configuration (rows: Mach, columns: altitude)."""
-
-    mach: Coeffs
-    """Mach breakpoints, strictly increasing (at least 2)."""
-    alt_ft: Coeffs
-    """Altitude breakpoints, ft, strictly increasing (at least 2)."""
-    K_q: tuple[Coeffs, ...]
-    """Pitch-rate gain, (deg/s)/deg."""
-    z_th2: tuple[Coeffs, ...]
-    """Pitch-rate numerator zero, 1/s."""
-    a: tuple[Coeffs, ...]
-    """2 zeta w_n, 1/s."""
-    b: tuple[Coeffs, ...]
-    """w_n², 1/s² (negative: unstable)."""
-    K_nz: tuple[Coeffs, ...]
-    """Normal-acceleration gain at the CG, g/deg."""
-    z_h2: tuple[Coeffs, ...]
-    """First Nz numerator zero, 1/s."""
-    z_h3: tuple[Coeffs, ...]
-    """Second Nz numerator zero, 1/s."""
-
-    @model_validator(mode="after")
-    def _shapes(self):
-        _check_grid(self, PARAM_NAMES)
-        return self
-
-    def table(self) -> ModelTable:
-        return ModelTable(np.array(self.mach), np.array(self.alt_ft),
-                          {n: np.array(getattr(self, n), dtype=float) for n in PARAM_NAMES})
-
-
 class ControllerTables(Section):
     """The controller per undercarriage configuration."""
 
@@ -131,15 +79,6 @@ class ControllerTables(Section):
     """Controller with the undercarriage up."""
     gear_down: FeedbackPaths
     """Controller with the undercarriage down."""
-
-
-class ModelTables(Section):
-    """The short-period tables per undercarriage configuration."""
-
-    gear_up: ShortPeriodTable
-    """Short-period table with the undercarriage up."""
-    gear_down: ShortPeriodTable
-    """Short-period table with the undercarriage down."""
 
 
 class GainScheduleTable(Section):
@@ -158,7 +97,7 @@ class GainScheduleTable(Section):
     def _shapes(self):
         if self.q is None and self.nz is None:
             raise ValueError("a schedule needs at least one of the gain tables q, nz")
-        _check_grid(self, SCHEDULE_PATHS)
+        check_grid(self, SCHEDULE_PATHS)
         for n in SCHEDULE_PATHS:
             rows = getattr(self, n)
             if rows is not None and not np.all(np.array(rows) > 0):
@@ -270,6 +209,10 @@ class JSBSimTable(Section):
     complex_nz_zeros_gear_up: list[list[bool]] | None = None
     """Per grid point: the model's Nz/elevon zeros are complex (the paper's form cannot hold them)."""
     complex_nz_zeros_gear_down: list[list[bool]] | None = None
+    """The same, undercarriage down."""
+    general_fit_residual_gear_up: list[list[float]] | None = None
+    """rms relative error of the general Nz form (``[model.gear_up.general]``) fitted over the same band."""
+    general_fit_residual_gear_down: list[list[float]] | None = None
     """The same, undercarriage down."""
 
 

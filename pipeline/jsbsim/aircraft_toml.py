@@ -18,7 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..io.atomic import atomic_write
-from ..model.aircraft import PARAM_NAMES
+from ..model.aircraft import NZQ_NAMES, PARAM_NAMES
 from .fit import fit_short_period
 from .grid import GRID
 from .model import DEFAULT_MODEL, JSBSimAirframe, JSBSimError, working_copy
@@ -79,6 +79,7 @@ def build_tables(model: str | Path = DEFAULT_MODEL, *, root: Path | None = None,
     out = {}
     for cfg, (machs, alts) in grid.items():
         values = {n: np.zeros((len(machs), len(alts))) for n in PARAM_NAMES}
+        general = {n: np.zeros((len(machs), len(alts))) for n in NZQ_NAMES}
         fits = []
         for i, m in enumerate(machs):
             for j, h in enumerate(alts):
@@ -86,13 +87,28 @@ def build_tables(model: str | Path = DEFAULT_MODEL, *, root: Path | None = None,
                 f = fit_short_period(lon)
                 for n, v in zip(PARAM_NAMES, f.sp.as_vector()):
                     values[n][i, j] = v
+                if f.general is None:  # no elevon feedthrough to Nz anywhere: no general tables
+                    general = None
+                elif general is not None:
+                    for n, v in zip(NZQ_NAMES, f.general.as_vector()):
+                        general[n][i, j] = v
                 fits.append((m, h, f))
                 say(f"{name} {cfg} Mach {m:.2f} {h:7.0f} ft: short-period poles "
                     + ", ".join(f"{p.real:+.3f}{p.imag:+.3f}j" for p in lon.short_period_poles())
-                    + f"; fit residual {100 * f.residual:.1f} %"
+                    + f"; fit residual {100 * f.residual:.1f} % (general Nz form {100 * f.general_residual:.1f} %)"
                     + ("; Nz zeros complex" if f.complex_nz_zeros else ""))
-        out[cfg] = {"mach": machs, "alt_ft": alts, "values": values, "fits": fits}
+        out[cfg] = {"mach": machs, "alt_ft": alts, "values": values, "general": general, "fits": fits}
     return out
+
+
+def _grid_lines(values: dict, names) -> list[str]:
+    """``name = [ rows ]`` of Mach x altitude tables, 6 decimals."""
+    L = []
+    for n in names:
+        L.append(f"{n} = [")
+        L += ["  " + _arr(np.round(row, 6)) + "," for row in values[n]]
+        L.append("]")
+    return L
 
 
 def aircraft_text(tables: dict, *, title: str, source: str, cg_shift_in: float, law: PitchLaw = LAW) -> str:
@@ -109,6 +125,9 @@ def aircraft_text(tables: dict, *, title: str, source: str, cg_shift_in: float, 
         res = np.array([f.residual for _, _, f in t["fits"]]).reshape(len(t["mach"]), len(t["alt_ft"]))
         cplx = np.array([f.complex_nz_zeros for _, _, f in t["fits"]]).reshape(res.shape)
         L.append(f"fit_residual_{cfg} = [" + ", ".join(_arr(np.round(r, 4)) for r in res) + "]")
+        if t.get("general") is not None:
+            g = np.array([f.general_residual for _, _, f in t["fits"]]).reshape(res.shape)
+            L.append(f"general_fit_residual_{cfg} = [" + ", ".join(_arr(np.round(r, 4)) for r in g) + "]")
         L.append(f"complex_nz_zeros_{cfg} = [" + ", ".join("[" + ", ".join("true" if c else "false" for c in r) + "]"
                                                           for r in cplx) + "]")
     L.append("")
@@ -117,11 +136,13 @@ def aircraft_text(tables: dict, *, title: str, source: str, cg_shift_in: float, 
         L += [f"[envelope.{cfg}]", "# the grid's box", f"mach = {_arr([min(t['mach']), max(t['mach'])])}",
               f"alt_ft = {_arr([min(t['alt_ft']), max(t['alt_ft'])])}", ""]
         L += [f"[model.{cfg}]", "# rows: mach, columns: alt_ft", f"mach = {_arr(t['mach'])}", f"alt_ft = {_arr(t['alt_ft'])}"]
-        for n in PARAM_NAMES:
-            L.append(f"{n} = [")
-            L += ["  " + _arr(np.round(row, 6)) + "," for row in t["values"][n]]
-            L.append("]")
+        L += _grid_lines(t["values"], PARAM_NAMES)
         L.append("")
+        if t.get("general") is not None:
+            L += [f"[model.{cfg}.general]", "# the general Nz form fitted to the same linearisation (Method IV's prior "
+                  "where it fits that form): Nz = K_nz (s^2 + nz_sum s + nz_prod) / (s^2 + a s + b)"]
+            L += _grid_lines(t["general"], NZQ_NAMES)
+            L.append("")
     L += ["[bounds]", "# the paper's rules: 0.8 x0 .. 1.2 x0, and b0/3 - 3 .. b0/3 + 17", "lower_factor = 0.8",
           "upper_factor = 1.2", "b_scale = 0.3333333333333333", "b_lower_offset = -3.0", "b_upper_offset = 17.0", ""]
     return "\n".join(L)

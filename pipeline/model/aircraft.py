@@ -196,10 +196,18 @@ class ModelTable:
     mach: np.ndarray
     alt_ft: np.ndarray
     values: dict[str, np.ndarray]  #: name -> array (len(mach), len(alt_ft))
+    #: the general form's tables on the same grid (:data:`NZQ_NAMES` -> array), or None: the file has none
+    general: dict[str, np.ndarray] | None = None
 
     def at(self, mach: float, alt_ft: float) -> ShortPeriod:
         """Bilinear interpolation at (``mach``, ``alt_ft``), clamped to the table edge."""
         return ShortPeriod(**grid_interpolate(self.mach, self.alt_ft, self.values, PARAM_NAMES, mach, alt_ft))
+
+    def general_at(self, mach: float, alt_ft: float) -> NzQuadratic | None:
+        """The general form's parameters at (``mach``, ``alt_ft``) as :meth:`at`; None without its tables."""
+        if self.general is None:
+            return None
+        return NzQuadratic(**grid_interpolate(self.mach, self.alt_ft, self.general, NZQ_NAMES, mach, alt_ft))
 
 
 def grid_interpolate(mach_grid: np.ndarray, alt_grid: np.ndarray, values: dict[str, np.ndarray], names,
@@ -314,6 +322,11 @@ class Bounds:
                 lo[i], hi[i] = min(p, m), max(p, m)
         return lo, hi
 
+    def around_general(self, x0: NzQuadratic) -> tuple[np.ndarray, np.ndarray]:
+        """The same rules about a general-form table value: ``b`` by the b rule, the other six by the factors."""
+        lo, hi = self.around(ShortPeriod.from_vector(x0.as_vector()))  # the rules go by position: b is 4th in both
+        return lo, hi
+
 
 @dataclass(frozen=True)
 class Aircraft:
@@ -362,3 +375,7 @@ class Aircraft:
     def model_at(self, mach: float, alt_ft: float, gear_down: bool) -> ShortPeriod:
         """Design-table short-period parameters at a flight condition."""
         return self.models[self.config(gear_down)].at(mach, alt_ft)
+
+    def general_model_at(self, mach: float, alt_ft: float, gear_down: bool) -> NzQuadratic | None:
+        """The design table of the general Nz form at a flight condition (None when the file has none)."""
+        return self.models[self.config(gear_down)].general_at(mach, alt_ft)

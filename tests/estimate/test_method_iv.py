@@ -109,6 +109,16 @@ def test_offset_airframe_is_far_and_inside_the_bounds():
 F16 = load_aircraft("f16", ROOT / "configs" / "aircraft")  # its tables from JSBSim: real-pair Nz zeros near 15/s
 
 
+def _without_general(ac):
+    """The aircraft without its general-form tables: IV's likelihood-ratio test chooses the Nz form."""
+    import dataclasses
+
+    return dataclasses.replace(ac, models={k: dataclasses.replace(t, general=None) for k, t in ac.models.items()})
+
+
+F16_PAPER = _without_general(F16)
+
+
 def _complex_zero_airframe(design):
     """The design airframe with its Nz zeros moved to a complex pair inside the bounds (sum 0.85x, product 1.3x:
     zeros about -12.5 +- 11.2j 1/s), the structure of JSBSim's F-16 that eq. 4's real zeros cannot hold."""
@@ -120,7 +130,7 @@ def _complex_zero_airframe(design):
 
 @pytest.mark.parametrize("noisy", [False, pytest.param(True, marks=pytest.mark.slow)])
 def test_method_iv_fits_complex_nz_zeros_where_the_data_need_them(noisy):
-    """An airframe with complex Nz zeros flown by the simulator (the F-16 file's law): IV's test rejects the
+    """An airframe with complex Nz zeros flown by the simulator (the F-16 file's law, its general tables left out): IV's test rejects the
     paper's real zeros, fits the general numerator (status ``structure``) and recovers the exact margins
     (noise-free within 0.05 dB / 0.1 deg; with sensor noise closer than the paper's form over 8 manoeuvres);
     the paper's form (``nz_structure = "paper"``) cannot.  (In turbulence the test has no power on these
@@ -129,21 +139,21 @@ def test_method_iv_fits_complex_nz_zeros_where_the_data_need_them(noisy):
     from pipeline.model.loop import LoopFactory
 
     mach, alt, gd = 0.55, 10000.0, False
-    design = F16.model_at(mach, alt, gd)
+    design = F16_PAPER.model_at(mach, alt, gd)
     flown = _complex_zero_airframe(design)
     assert flown.complex_zeros
-    truth = loop_margins(LoopFactory(F16, gd, mach=mach, alt_ft=alt)(flown))
+    truth = loop_margins(LoopFactory(F16_PAPER, gd, mach=mach, alt_ft=alt)(flown))
     paper_only = MethodConfig(iv=EstimatorConfig(nz_structure="paper"))
     rng = np.random.default_rng(5)
     err = {"auto": [], "paper": []}
     for _ in range(8 if noisy else 1):
-        man = pilot_3211(rng, fs=F16.sample_rate_hz, pulse_s=1.0, amplitude=1.0, lead_s=3.0, tail_s=14.0)
-        out = simulate_closed_loop(F16, flown, gear_down=gd, stick=man.stick, mach=mach, alt_ft=alt, rng=rng,
+        man = pilot_3211(rng, fs=F16_PAPER.sample_rate_hz, pulse_s=1.0, amplitude=1.0, lead_s=3.0, tail_s=14.0)
+        out = simulate_closed_loop(F16_PAPER, flown, gear_down=gd, stick=man.stick, mach=mach, alt_ft=alt, rng=rng,
                                    turbulence=False, noise=noisy)
-        spec = segment_spectra(SegmentSignals.from_window(fs=F16.sample_rate_hz, p1=out["p1_deg"], p2=out["p2_deg"],
+        spec = segment_spectra(SegmentSignals.from_window(fs=F16_PAPER.sample_rate_hz, p1=out["p1_deg"], p2=out["p2_deg"],
                                                           q=out["q_dps"], nz=out["nz_g"], input_start_s=man.start_s))
-        auto = method_iv(spec, F16, x0=design, gear_down=gd, mach=mach, alt_ft=alt)
-        paper = method_iv(spec, F16, x0=design, gear_down=gd, mach=mach, alt_ft=alt, config=paper_only)
+        auto = method_iv(spec, F16_PAPER, x0=design, gear_down=gd, mach=mach, alt_ft=alt)
+        paper = method_iv(spec, F16_PAPER, x0=design, gear_down=gd, mach=mach, alt_ft=alt, config=paper_only)
         assert auto.usable and "structure: Nz zeros complex" in auto.status, auto.status
         assert "structure" not in paper.status
         for k, r in (("auto", auto), ("paper", paper)):
@@ -154,3 +164,35 @@ def test_method_iv_fits_complex_nz_zeros_where_the_data_need_them(noisy):
         assert e["paper"][0] > 0.1 or e["paper"][1] > 0.3, e  # the test can fail: the paper's form is off here
     else:
         assert e["auto"][0] < e["paper"][0] and e["auto"][1] < e["paper"][1], e
+
+
+def test_method_iv_fits_the_general_form_about_the_files_general_table():
+    """JSBSim's F-16 flown 9 in aft of the file's CG (its (alpha, q) block, complex Nz zeros): noise-free, IV
+    fits the general form about the file's general-form table and recovers the exact margins (0.05 dB,
+    0.1 deg).  Without that table the paper's table, a compromise of all seven parameters for this
+    airframe, gives the prior and the bounds: the test can fail, and does there."""
+    import tempfile
+
+    from pipeline.jsbsim.fit import truncation_general
+    from pipeline.jsbsim.model import JSBSimAirframe, working_copy
+    from pipeline.model.aircraft import NzQuadratic
+    from pipeline.model.loop import LoopFactory
+
+    mach, alt, gd = 0.45, 6000.0, False
+    with tempfile.TemporaryDirectory() as d:
+        root, name, half = working_copy("f16", Path(d) / "jsb", cg_shift_in=9.0)
+        flown = NzQuadratic.from_vector(truncation_general(JSBSimAirframe(root, name, half).linearise(mach, alt, gd)))
+    assert flown.complex_zeros and flown.b < 0
+    truth = loop_margins(LoopFactory(F16, gd, mach=mach, alt_ft=alt, nz_form="coefficients")(flown.as_vector()))
+    man = pilot_3211(np.random.default_rng(3), fs=F16.sample_rate_hz, pulse_s=1.0, amplitude=1.0, lead_s=3.0,
+                     tail_s=14.0)
+    out = simulate_closed_loop(F16, flown, gear_down=gd, stick=man.stick, mach=mach, alt_ft=alt,
+                               rng=np.random.default_rng(4), turbulence=False, noise=False)
+    spec = segment_spectra(SegmentSignals.from_window(fs=F16.sample_rate_hz, p1=out["p1_deg"], p2=out["p2_deg"],
+                                                      q=out["q_dps"], nz=out["nz_g"], input_start_s=man.start_s))
+    design = F16.model_at(mach, alt, gd)
+    r = method_iv(spec, F16, x0=design, gear_down=gd, mach=mach, alt_ft=alt)
+    assert r.usable and "about the aircraft file's general table" in r.status, r.status
+    assert abs(r.margins.gm_db - truth.gm_db) < 0.05 and abs(r.margins.pm_deg - truth.pm_deg) < 0.1, (r.margins, truth)
+    old = method_iv(spec, F16_PAPER, x0=design, gear_down=gd, mach=mach, alt_ft=alt)
+    assert abs(old.margins.gm_db - truth.gm_db) > 0.1 or abs(old.margins.pm_deg - truth.pm_deg) > 0.3, (old.margins, truth)

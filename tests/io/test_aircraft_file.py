@@ -52,6 +52,25 @@ def test_bad_table_shape_is_named(tmp_path):
         load_aircraft(_write(tmp_path, src))
 
 
+def test_general_nz_tables_are_read_where_the_file_has_them(tmp_path):
+    """The F-16 file carries the general Nz form beside eqs. 2-4 (``[model.<cfg>.general]``); lca-like does not."""
+    from pipeline.model.aircraft import NzQuadratic
+
+    f16 = load_aircraft("f16", ADIR)
+    t = f16.models["gear_up"]
+    g = f16.general_model_at(t.mach[1], t.alt_ft[2], False)
+    assert isinstance(g, NzQuadratic) and g.complex_zeros  # JSBSim's F-16: complex Nz zeros
+    assert g.as_vector() == pytest.approx([t.general[n][1, 2] for n in g.as_dict()], rel=1e-12)
+    assert load_aircraft("lca-like", ADIR).general_model_at(0.5, 10000.0, False) is None
+    # a general table off the parent's grid is named
+    src = (ADIR / "f16.toml").read_text()
+    i = src.index("[model.gear_down.general]")
+    j = src.index("nz_prod = [", i)
+    src = src[:j] + "nz_prod = [[1.0]]" + src[src.index("\n]\n", j) + 2:]
+    with pytest.raises(AircraftConfigError, match=r"model\.gear_down.*general\.nz_prod has shape"):
+        load_aircraft(_write(tmp_path, src))
+
+
 def test_not_found():
     with pytest.raises(AircraftConfigError, match="not found"):
         load_aircraft("no-such-aircraft", ADIR)

@@ -2,7 +2,7 @@
 import numpy as np
 import pytest
 
-from pipeline.jsbsim.fit import fit_short_period
+from pipeline.jsbsim.fit import fit_short_period, truncation_general
 from pipeline.jsbsim.model import Longitudinal
 from pipeline.model.aircraft import ShortPeriod
 from pipeline.model.loop import airframe_ss
@@ -46,3 +46,12 @@ def test_complex_nz_zeros_are_said_and_leave_a_residual():
     assert f.complex_nz_zeros and abs(f.nz_zeros[0].imag) == pytest.approx(10.1, abs=0.1)
     assert f.residual > 0.01  # the paper's real zeros cannot hold it: the residual says by how much
     assert f.sp.z_h2 <= f.sp.z_h3
+    # the general Nz form holds it exactly, beside: the (alpha, q) block's own coefficients
+    assert f.general_residual < 1e-8 and f.general.complex_zeros
+    assert f.general.nz_sum == pytest.approx(14.0, rel=1e-6) and f.general.nz_prod == pytest.approx(150.0, rel=1e-6)
+    assert np.allclose(f.general.as_vector(), truncation_general(_with_nz(lon, C)), rtol=1e-6)
+    assert f.general.K_nz == pytest.approx(0.05, rel=1e-9)  # the elevon's feedthrough to Nz
+
+
+def _with_nz(lon: Longitudinal, C) -> Longitudinal:
+    return Longitudinal(lon.A, lon.B, C, lon.D, 0.5, 10000.0, False, 2.0, 0.0, 550.0)

@@ -119,6 +119,6 @@ def test_method_iv_says_when_its_model_does_not_hold_a_jsbsim_flight(flown, tmp_
                 for e in s.estimates if (e.source, e.method) == ("flight", "IV")]
         status[amp] = e.status
         err[amp] = abs(e.margins.gm_lower_db - t["true_margins"]["gm_lower_db"])
-    assert status[1.0].startswith("ok; unmodelled: residual not white in q"), status
+    assert status[1.0].startswith("ok; ") and "unmodelled: residual not white" in status[1.0], status
     assert "unmodelled" not in status[0.3], status
     assert err[0.3] < 1.0 < err[1.0], err
