@@ -126,7 +126,8 @@ class EstimatorConfig(Section):
     """Least-squares evaluation budget of each pass."""
     nz_structure: Literal["paper", "auto"] = "auto"
     """Nz numerator of the fit: "paper" (eq. 4's real zeros) or "auto" (the general quadratic, whose zeros may be
-    complex, where a likelihood-ratio test on the same noise weights rejects the paper's form at ``nz_alpha``)."""
+    complex: about the aircraft file's general-form table where it has one, else where a likelihood-ratio test on
+    the same noise weights rejects the paper's form at ``nz_alpha``)."""
     nz_alpha: float = Field(0.01, gt=0.0, lt=1.0)
     """Level of that test: the paper's form is kept unless the data reject it at this false-alarm probability."""
     whiteness_lags: int = Field(6, ge=1)
