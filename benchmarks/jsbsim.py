@@ -6,7 +6,9 @@ pilot's test block and its piloted 3-2-1-1, one seed each; ``margins run`` (the 
 user runs it, with the packaged settings) estimates the margins from the log, using the aircraft
 file built by ``margins aircraft from-jsbsim`` at the **stock** CG: its design tables are not the
 airframe flown, so an estimator that leans on them cannot pass.  The truth is the exact
-sampled-data loop of JSBSim's linearisation at the point and the CG flown.
+sampled-data loop of JSBSim's linearisation at the CG flown and at the mean condition of the segment's
+analysis window (the condition the pipeline reports it at; a table beside gives IV's errors against the
+linearisation at the test point's trim).
 
 Per condition x turbulence (on: the simulator's light Dryden turbulence; off: still air, sensor
 noise only): bias, rms and max of the flight-data error of III, IV and the linear model (the
@@ -70,7 +72,9 @@ def _case(args) -> list[dict]:
                    "found": bool(segs)}
             for k, _ in MARGINS:
                 row[f"true_{k}"] = _num(t["true_margins"].get(k))
+                row[f"trim_{k}"] = _num(t["true_margins_trim"].get(k))
                 row[f"linear_{k}"] = _num(t["linear_margins"].get(k))
+            row["window_mach"] = t["window_mach"]
             if segs:
                 for e in segs[0].estimates:
                     if e.source == "flight" and e.method in METHODS:
@@ -90,17 +94,19 @@ def _num(v) -> float:
     return math.nan if v is None else float(v)
 
 
-def _stats(rows, who: str, k: str) -> dict:
+def _stats(rows, who: str, k: str, truth: str = "true") -> dict:
+    """Error statistics of ``who``'s margin ``k`` against ``truth`` ("true": at the window's mean condition,
+    "trim": at the test point's trim)."""
     use = [r for r in rows if r["found"] and math.isfinite(r.get(f"{who}_{k}", math.nan))
-           and math.isfinite(r[f"true_{k}"])]
+           and math.isfinite(r[f"{truth}_{k}"])]
     if not use:
         return {"n": 0}
-    e = np.array([r[f"{who}_{k}"] - r[f"true_{k}"] for r in use])
+    e = np.array([r[f"{who}_{k}"] - r[f"{truth}_{k}"] for r in use])
     out = {"n": len(use), "bias": float(e.mean()), "rms": float(np.sqrt(np.mean(e ** 2))), "max": float(np.abs(e).max())}
     if who in METHODS:
         lo = np.array([r.get(f"{who}_{k}_lo", math.nan) for r in use])
         hi = np.array([r.get(f"{who}_{k}_hi", math.nan) for r in use])
-        t = np.array([r[f"true_{k}"] for r in use])
+        t = np.array([r[f"{truth}_{k}"] for r in use])
         have = np.isfinite(lo) & np.isfinite(hi)
         out["cov"] = float(np.mean((lo[have] <= t[have]) & (t[have] <= hi[have]))) if have.any() else math.nan
     return out
@@ -121,6 +127,24 @@ def _note_split(nominal: list[dict]) -> list[str]:
         L.append(f"| {'unmodelled' if flag else 'white'} | {len(sel)} | "
                  + " | ".join(f"{_fmt(st[k].get('rms'))} / {_fmt(st[k].get('max'))}" for k, _ in MARGINS)
                  + " | " + " / ".join(_fmt(st[k].get("cov")) for k, _ in MARGINS) + " |")
+    return L
+
+
+def _trim_table(nominal: list[dict]) -> list[str]:
+    """IV's errors against the truth at the trim point instead of the window's mean condition."""
+    L = ["The truth above is the airframe at the mean Mach and altitude of the analysis window (the condition the "
+         "pipeline reports the segment at); the 3-2-1-1 slows the airframe. IV's errors against the truth at the "
+         "test point's trim instead (the same flights):", "",
+         "| condition | turbulence | mean window Mach | GM bias / rms (trim) | PM bias / rms (trim) | "
+         "GM bias / rms (window) | PM bias / rms (window) |", "|---|---|---|---|---|---|---|"]
+    for m, h in CONDITIONS:
+        for turb in (True, False):
+            sel = [r for r in nominal if (r["mach"], r["alt_ft"], r["turbulence"]) == (m, h, turb)]
+            st = {(k, t): _stats(sel, "IV", k, t) for k in ("gm_db", "pm_deg") for t in ("trim", "true")}
+            wm = np.mean([r["window_mach"] for r in sel]) if sel else math.nan
+            L.append(f"| M {m:g}, {h:g} ft | {'on' if turb else 'off'} | {_fmt(float(wm), 3)} | " + " | ".join(
+                f"{_fmt(st[k, t].get('bias'))} / {_fmt(st[k, t].get('rms'))}"
+                for t in ("trim", "true") for k in ("gm_db", "pm_deg")) + " |")
     return L
 
 
@@ -165,9 +189,10 @@ def run_jsbsim(results_dir: Path, *, seeds: int = 10, workers: int = 2) -> str:
     L = ["# JSBSim: Methods III and IV against JSBSim's truth", "",
          f"F-16 of the jsbsim package, CG 9 in aft, flown with configs/aircraft/f16.toml's law; the estimator's "
          f"tables built at the stock CG. {len(CONDITIONS)} conditions x {seeds} seeds x turbulence on / off "
-         f"(one test point each); flight data; errors = estimate - truth (exact loop of JSBSim's linearisation).", ""]
+         f"(one test point each); flight data; errors = estimate - truth (exact loop of JSBSim's linearisation at the mean condition of the analysis window).", ""]
     table, checks = _condition_table(nominal)
     L += table
+    L += ["", *_trim_table(nominal)]
     small, small_checks = _condition_table([r for r in rows if r["amplitude"] == SMALL])
     L += ["", f"The same seeds flown at {SMALL:g} of the stick amplitude (Nz within about 0.6 g of 1 g instead of -1 to "
           "+2.7 g): inside the airframe's linear range, where the truth (a linearisation) is the airframe flown. "

@@ -21,9 +21,14 @@ law run here, frame by frame at the FCS rate:
 
 Every test block starts from a trim at its test point (the built-in simulator flies a transition
 instead: here the stick's transition corrections are flown at the point).  The truth of each
-point is the exact sampled-data loop of JSBSim's linearisation there (at the CG flown), with the
-file's law: its margins (``true_margins``), beside the margins of the file's table
-(``linear_margins``) and the paper's parameters fitted to the linearisation (``true_params``).
+point is the exact sampled-data loop of JSBSim's linearisation (at the CG flown), with the
+file's law, at the mean Mach and altitude of the log over the block's analysis window: the
+condition the pipeline reports the segment at and evaluates the design table at.  A 3-2-1-1 of
+-1 to +2.7 g slows the airframe (Mach 0.45 to about 0.438 on the mean), which alone moves the
+gain margin by about +0.4 dB.  Its margins (``true_margins``) sit beside the margins of the file's
+table there (``linear_margins``), both also at the trim point (``true_margins_trim``,
+``linear_margins_trim``), and the paper's parameters fitted to the trim point's linearisation
+(``true_params``).
 """
 from __future__ import annotations
 
@@ -119,16 +124,34 @@ def fly_block(af: JSBSimAirframe, aircraft: Aircraft, seg: dict, stick: np.ndarr
     return cols, lon
 
 
-def _truth_segment(aircraft: Aircraft, name: str, seg: dict, blk, lon: Longitudinal) -> dict:
+def _window_condition(block: dict, fs: float, k0: int, truth: dict) -> tuple[float, float]:
+    """Mean Mach and altitude of the block's log over the truth's analysis window (the condition the pipeline
+    reports the segment at: docs/aircraft.md)."""
+    t = (k0 + np.arange(len(block["mach"]))) / fs
+    w = (t >= truth["window_start_s"]) & (t <= truth["window_end_s"])
+    return float(np.mean(block["mach"][w])), float(np.mean(block["alt_ft"][w]))
+
+
+def _truth_segment(aircraft: Aircraft, name: str, seg: dict, blk, lon: Longitudinal, af: JSBSimAirframe,
+                   cond: tuple[float, float]) -> dict:
+    """The block's truth: the airframe linearised at the analysis window's mean condition ``cond`` (a large
+    manoeuvre slows the airframe: the condition the estimate is reported at is not the trim point), and at
+    the trim point ``lon`` (``*_trim``)."""
     gd = bool(seg["gear_down"])
     mach, alt = float(seg["mach"]), float(seg["alt_ft"])
-    design = aircraft.model_at(mach, alt, gd)
     fit = fit_short_period(lon)
+    trim = {"true_margins_trim": _margins_dict(loop_margins(true_loop(aircraft, lon))),
+            "linear_margins_trim": _margins_dict(loop_margins(broken_loop(aircraft, aircraft.model_at(mach, alt, gd),
+                                                                          gd, mach=mach, alt_ft=alt)))}
+    wm, wh = cond
+    at = af.linearise(wm, wh, gd)
+    design = aircraft.model_at(wm, wh, gd)
     return {
         **block_truth(name, seg, blk), "true_params": fit.sp.as_dict(), "design_params": design.as_dict(),
-        "true_margins": _margins_dict(loop_margins(true_loop(aircraft, lon))),
-        "linear_margins": _margins_dict(loop_margins(broken_loop(aircraft, design, gd, mach=mach, alt_ft=alt))),
-        "fit_residual": fit.residual, "complex_nz_zeros": fit.complex_nz_zeros,
+        "window_mach": wm, "window_alt_ft": wh,
+        "true_margins": _margins_dict(loop_margins(true_loop(aircraft, at))),
+        "linear_margins": _margins_dict(loop_margins(broken_loop(aircraft, design, gd, mach=wm, alt_ft=wh))),
+        **trim, "fit_residual": fit.residual, "complex_nz_zeros": fit.complex_nz_zeros,
         "trim_alpha_deg": lon.alpha_deg, "trim_elevon_deg": lon.elevon_deg,
     }
 
@@ -150,7 +173,9 @@ def fly_flight(aircraft: Aircraft, flight_no: int, segments: list[dict], *, airf
         c, lon = fly_block(airframe, aircraft, s, blk.stick, config=config, rng=rng)
         for key, a in c.items():
             cols[key].append(a)
-        truth_segs.append(_truth_segment(aircraft, f"F{int(flight_no)}_seg{i + 1}", s, blk, lon))
+        t = block_truth("", s, blk)
+        truth_segs.append(_truth_segment(aircraft, f"F{int(flight_no)}_seg{i + 1}", s, blk, lon, airframe,
+                                         _window_condition(c, fs, k0, t)))
         k0 += len(blk.stick)
     data = {"time_s": np.arange(k0, dtype=np.float64) / fs}
     for name, key in _LOG_COLUMNS:

@@ -81,6 +81,8 @@ def test_simulate_engine_jsbsim_writes_logs_the_pipeline_reads(tmp_path):
     assert [r["segment"] for r in iv] == ["F3_seg1"]
     assert abs(float(iv[0]["start_s"]) - t["start_s"]) < 0.5
     assert abs(float(iv[0]["pm_deg"]) - t["true_margins"]["pm_deg"]) < 5.0  # a margin, of the right size
+    # the truth is at the condition the pipeline reports the segment at: the window's mean Mach and altitude
+    assert abs(float(iv[0]["mach"]) - t["window_mach"]) < 2e-3 and abs(float(iv[0]["alt_ft"]) - t["window_alt_ft"]) < 20
     again = subprocess.run(exe + ["simulate", "--engine", "jsbsim", "--campaign", str(camp), "--out",
                                   str(tmp_path / "d2"), "--aircraft-dir", str(ADIR), "--seed", "4"], capture_output=True)
     assert again.returncode == 0
@@ -122,3 +124,25 @@ def test_method_iv_says_when_its_model_does_not_hold_a_jsbsim_flight(flown, tmp_
     assert status[1.0].startswith("ok; ") and "unmodelled: residual not white" in status[1.0], status
     assert "unmodelled" not in status[0.3], status
     assert err[0.3] < 1.0 < err[1.0], err
+
+
+@pytest.mark.slow  # a JSBSim flight and two linearisations
+def test_the_truth_is_the_airframe_at_the_windows_mean_condition(flown):
+    """The full 3-2-1-1 slows the airframe: the truth is JSBSim's linearisation at the mean Mach and altitude of
+    the log over the analysis window (independently recomputed here), the trim point's kept beside it."""
+    from pipeline.jsbsim.fly import fly_flight
+
+    af, ac = flown
+    seg = {"name": "F1_seg1", "flight": 1, "duration_s": 20.0, "gear_down": False, "mach": 0.45, "alt_ft": 6000.0}
+    df, truth = fly_flight(ac, 1, [seg], airframe=af, config=SimConfig(turbulence_sigma_mps=0.0), seed=0)
+    (t,) = truth["segments"]
+    w = (df["time_s"] >= t["window_start_s"]) & (df["time_s"] <= t["window_end_s"])
+    m, h = float(df["mach"][w].mean()), float(df["alt_ft"][w].mean())
+    assert t["window_mach"] == pytest.approx(m, abs=1e-9) and t["window_alt_ft"] == pytest.approx(h, abs=1e-6)
+    assert m < 0.445  # the manoeuvre's drag: slower than the trim point on the mean
+    at_mean = loop_margins(true_loop(ac, af.linearise(m, h, False)))
+    at_trim = loop_margins(true_loop(ac, af.linearise(0.45, 6000.0, False)))
+    assert t["true_margins"]["gm_db"] == pytest.approx(at_mean.gm_db, abs=1e-9)
+    # (0.01 dB: the flight has burnt fuel since its trim, and JSBSim trims the lighter airframe here)
+    assert t["true_margins_trim"]["gm_db"] == pytest.approx(at_trim.gm_db, abs=0.01)
+    assert at_mean.gm_db - at_trim.gm_db > 0.2  # lower dynamic pressure, less elevon power: more gain margin
