@@ -70,8 +70,9 @@ def _relative_fit(model, lon: Longitudinal, x0: np.ndarray, band_rad_s: tuple[fl
     return sol.x, float(np.sqrt(np.mean(resid(sol.x) ** 2) * 2))  # per complex value: re^2 + im^2
 
 
-def truncation(lon: Longitudinal) -> tuple[np.ndarray, tuple[complex, complex]]:
-    """Start values from the (alpha, q) block, and the Nz numerator's zeros of that block."""
+def _block(lon: Longitudinal) -> tuple[float, float, float, float, tuple[float, float, float]]:
+    """The (alpha, q) block's transfer functions: ``(K_q, z_th2, a, b, (n2, n1, n0))`` with
+    ``q/d = K_q (s + z_th2) / den`` and ``Nz/d = (n2 s^2 + n1 s + n0) / den``, ``den = s^2 + a s + b``."""
     i = [1, 3]
     A, B = lon.A[np.ix_(i, i)], lon.B[i, 0]
     Cn, Dn = lon.C[1, i], lon.D[1, 0]
@@ -79,12 +80,15 @@ def truncation(lon: Longitudinal) -> tuple[np.ndarray, tuple[complex, complex]]:
     # q/d = (Md s + (Ma Zd - Za Md)) / den; Nz/d = Dn + Cn adj(sI - A) B / den
     Za, Zq, Ma, Mq = A[0, 0], A[0, 1], A[1, 0], A[1, 1]
     Zd, Md = B
-    K_q = Md
-    z_th2 = (Ma * Zd - Za * Md) / Md
     # adj(sI - A) = [[s - Mq, Zq], [Ma, s - Za]]
-    n2 = Dn
     n1 = Dn * a + Cn[0] * Zd + Cn[1] * Md
     n0 = Dn * b + Cn[0] * (-Mq * Zd + Zq * Md) + Cn[1] * (Ma * Zd - Za * Md)
+    return Md, (Ma * Zd - Za * Md) / Md, a, b, (Dn, n1, n0)
+
+
+def truncation(lon: Longitudinal) -> tuple[np.ndarray, tuple[complex, complex]]:
+    """Start values from the (alpha, q) block, and the Nz numerator's zeros of that block."""
+    K_q, z_th2, a, b, (n2, n1, n0) = _block(lon)
     zeros = np.roots([n2, n1, n0]) if abs(n2) > 1e-12 else np.array([np.nan, np.nan])
     r = -zeros  # (s + z) form: z = -root
     if np.all(np.isreal(r)):
@@ -97,16 +101,8 @@ def truncation(lon: Longitudinal) -> tuple[np.ndarray, tuple[complex, complex]]:
 
 def truncation_general(lon: Longitudinal) -> np.ndarray:
     """The (alpha, q) block exactly, in :class:`~pipeline.model.aircraft.NzQuadratic`'s parameters."""
-    x, _ = truncation(lon)
-    i = [1, 3]
-    A, B = lon.A[np.ix_(i, i)], lon.B[i, 0]
-    Cn, Dn = lon.C[1, i], lon.D[1, 0]
-    a, b = -np.trace(A), np.linalg.det(A)
-    Za, Zq, Ma, Mq = A[0, 0], A[0, 1], A[1, 0], A[1, 1]
-    Zd, Md = B
-    n1 = Dn * a + Cn[0] * Zd + Cn[1] * Md
-    n0 = Dn * b + Cn[0] * (-Mq * Zd + Zq * Md) + Cn[1] * (Ma * Zd - Za * Md)
-    return np.array([x[0], x[1], a, b, Dn, n1 / Dn, n0 / Dn], dtype=float)
+    K_q, z_th2, a, b, (n2, n1, n0) = _block(lon)
+    return np.array([K_q, z_th2, a, b, n2, n1 / n2, n0 / n2], dtype=float)
 
 
 def fit_general(lon: Longitudinal, *, band_rad_s: tuple[float, float] = FIT_BAND_RAD_S,
