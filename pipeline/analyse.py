@@ -107,8 +107,9 @@ def _estimate_source(source: str, w: dict, sp, aircraft: Aircraft, seg: Segment,
                      timer: Timer, table_issues: list[Issue]):
     """Methods I-III on one source's spectra ``sp``; ``(SourceData, estimates, Method III's dense grid)``."""
     t0 = time.perf_counter()
+    # the replay flies the paper's table (the design model): Method IV's general table is not its airframe
     results = run_methods(sp, aircraft, x0=lin_sp, gear_down=seg.gear_down, mach=seg.mach, alt_ft=seg.alt_ft,
-                          config=settings.methods)
+                          config=settings.methods, general_table=source != "replay")
     timer.add("methods", t0)
     fit = results[2].fit
     ests = []

@@ -210,7 +210,8 @@ def _general_bounds(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndar
     return np.r_[lo[:5], lo[5] + lo[6], min(corners)], np.r_[hi[:5], hi[5] + hi[6], max(corners)]
 
 
-def _general_prior(aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _general_prior(aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi,
+                   general_table: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The general form's prior centre and bounds: the file's ``[model.<cfg>.general]`` table where it has one.
 
     That table is the general form fitted to the airframe (``margins aircraft from-jsbsim``); the paper's table
@@ -218,14 +219,15 @@ def _general_prior(aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi) -> 
     ``a`` and ``z_th2`` by 20-35 %), and bounds built from it can exclude the airframe.  Without one, the
     paper's table in the general parameters and the box of its zeros (:func:`_general_bounds`)."""
     gear_down, mach, alt_ft = cond
-    g = aircraft.general_model_at(mach, alt_ft, gear_down)
+    g = aircraft.general_model_at(mach, alt_ft, gear_down) if general_table else None
     if g is None:
         return (NzQuadratic.of(x0).as_vector(), *_general_bounds(lo, hi))
     glo, ghi = aircraft.bounds.around_general(g)
     return g.as_vector(), glo, ghi
 
 
-def _structure(sp, aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi, c: EstimatorConfig) -> _Structure:
+def _structure(sp, aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi, c: EstimatorConfig,
+               general_table: bool = True) -> _Structure:
     """Fit the paper's form; with ``nz_structure = "auto"`` test it against the general Nz numerator.
 
     The test is a likelihood ratio on the **same** noise weights (the paper fit's final whitener,
@@ -242,8 +244,8 @@ def _structure(sp, aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi, c: 
     data alone cannot reject the paper's compromise, whose margins then move with the noise
     weights: ``benchmarks/JSBSIM.md``).
     """
-    gx0, glo, ghi = _general_prior(aircraft, cond, x0, lo, hi)
-    if c.nz_structure == "auto" and aircraft.general_model_at(cond[2], cond[1], cond[0]) is not None:
+    gx0, glo, ghi = _general_prior(aircraft, cond, x0, lo, hi, general_table)
+    if c.nz_structure == "auto" and general_table and aircraft.general_model_at(cond[2], cond[1], cond[0]) is not None:
         gmodel = _ClosedLoop(aircraft, sp, *cond, nz_form="coefficients")
         gsol, gresid, _, _ = _fit(sp, gmodel, gx0, glo, ghi, c)
         q = NzQuadratic.from_vector(gsol.x)
@@ -295,7 +297,7 @@ def _interval(loop_of: LoopFactory, sol, m: Margins, n_data: int, lo, hi, nyq: f
 
 
 def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach: float, alt_ft: float,
-              config: MethodConfig = MethodConfig(), f_dense_hz: np.ndarray | None = None):
+              config: MethodConfig = MethodConfig(), f_dense_hz: np.ndarray | None = None, general_table: bool = True):
     """Method IV on one source's spectra: the fitted loop's margins and their intervals.
 
     Parameters
@@ -307,6 +309,9 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
         centre of the bounds and the starting point.
     gear_down, mach, alt_ft
         The segment's configuration and condition (the control law flown).
+    general_table
+        Fit the general Nz form about the aircraft file's general table where it has one (False: the
+        data were flown by the paper's table, as the replay is).
 
     Returns
     -------
@@ -326,7 +331,7 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
         return MethodResult(NAME, nan_m, f_dense_hz, nan_beta, (Issue(Status.TOO_SHORT, why),))
     lo, hi = aircraft.bounds.around(x0)
     try:
-        st = _structure(sp, aircraft, (gear_down, mach, alt_ft), x0, lo, hi, config.iv)
+        st = _structure(sp, aircraft, (gear_down, mach, alt_ft), x0, lo, hi, config.iv, general_table)
     except (ValueError, np.linalg.LinAlgError) as exc:  # e.g. X without a physical (alpha, q) realisation
         return MethodResult(NAME, nan_m, f_dense_hz, nan_beta,
                             (Issue(Status.INTERNAL_ERROR, f"Method IV fit failed: {exc}"),))

@@ -267,8 +267,11 @@ def method_iii(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: b
 
 
 def run_methods(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach: float, alt_ft: float,
-                config: MethodConfig = MethodConfig()) -> list[MethodResult]:
-    """Methods I-IV (:data:`METHODS`) on one segment's spectra (:func:`segment_spectra`) at the segment's condition."""
+                config: MethodConfig = MethodConfig(), general_table: bool = True) -> list[MethodResult]:
+    """Methods I-IV (:data:`METHODS`) on one segment's spectra (:func:`segment_spectra`) at the segment's condition.
+
+    ``general_table``: Method IV may fit about the aircraft file's general Nz table (False for data flown by the
+    paper's table itself, as the replay is: its structure is the paper's)."""
     from .method_iv import method_iv
 
     cond = dict(x0=x0, gear_down=gear_down, mach=mach, alt_ft=alt_ft, config=config)
@@ -279,5 +282,5 @@ def run_methods(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: 
     with timed("III"):
         out.append(method_iii(sp, aircraft, **cond))
     with timed("IV"):
-        out.append(method_iv(sp, aircraft, **cond))
+        out.append(method_iv(sp, aircraft, **cond, general_table=general_table))
     return out

@@ -81,6 +81,11 @@ def test_simulate_engine_jsbsim_writes_logs_the_pipeline_reads(tmp_path):
     assert [r["segment"] for r in iv] == ["F3_seg1"]
     assert abs(float(iv[0]["start_s"]) - t["start_s"]) < 0.5
     assert abs(float(iv[0]["pm_deg"]) - t["true_margins"]["pm_deg"]) < 5.0  # a margin, of the right size
+    assert "about the aircraft file's general table" in iv[0]["status"]
+    # the replay flies the paper's table: IV fits it as such (not about the general table) and recovers its margins
+    (rp,) = [r for r in rows if (r["source"], r["method"]) == ("replay", "IV")]
+    assert "general table" not in rp["status"], rp["status"]
+    assert abs(float(rp["gm_db"]) - float(rp["linear_gm_db"])) < 0.1 and abs(float(rp["pm_deg"]) - float(rp["linear_pm_deg"])) < 0.5
     # the truth is at the condition the pipeline reports the segment at: the window's mean Mach and altitude
     assert abs(float(iv[0]["mach"]) - t["window_mach"]) < 2e-3 and abs(float(iv[0]["alt_ft"]) - t["window_alt_ft"]) < 20
     again = subprocess.run(exe + ["simulate", "--engine", "jsbsim", "--campaign", str(camp), "--out",
