@@ -211,8 +211,9 @@ def _general_bounds(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 
 def _general_prior(aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi,
-                   general_table: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The general form's prior centre and bounds: the file's ``[model.<cfg>.general]`` table where it has one.
+                   general_table: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """The general form's prior centre and bounds, and whether they are the file's ``[model.<cfg>.general]``
+    table (where it has one and ``general_table``).
 
     That table is the general form fitted to the airframe (``margins aircraft from-jsbsim``); the paper's table
     of an airframe with complex Nz zeros is a compromise in which all seven parameters moved (the F-16's
@@ -221,9 +222,8 @@ def _general_prior(aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi,
     gear_down, mach, alt_ft = cond
     g = aircraft.general_model_at(mach, alt_ft, gear_down) if general_table else None
     if g is None:
-        return (NzQuadratic.of(x0).as_vector(), *_general_bounds(lo, hi))
-    glo, ghi = aircraft.bounds.around_general(g)
-    return g.as_vector(), glo, ghi
+        return (NzQuadratic.of(x0).as_vector(), *_general_bounds(lo, hi), False)
+    return (g.as_vector(), *aircraft.bounds.around_general(g), True)
 
 
 def _structure(sp, aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi, c: EstimatorConfig,
@@ -244,8 +244,8 @@ def _structure(sp, aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi, c: 
     data alone cannot reject the paper's compromise, whose margins then move with the noise
     weights: ``benchmarks/JSBSIM.md``).
     """
-    gx0, glo, ghi = _general_prior(aircraft, cond, x0, lo, hi, general_table)
-    if c.nz_structure == "auto" and general_table and aircraft.general_model_at(cond[2], cond[1], cond[0]) is not None:
+    gx0, glo, ghi, from_table = _general_prior(aircraft, cond, x0, lo, hi, general_table)
+    if c.nz_structure == "auto" and from_table:
         gmodel = _ClosedLoop(aircraft, sp, *cond, nz_form="coefficients")
         gsol, gresid, _, _ = _fit(sp, gmodel, gx0, glo, ghi, c)
         q = NzQuadratic.from_vector(gsol.x)

@@ -18,16 +18,21 @@ def check_grid(table, names) -> None:
         ax = np.array(getattr(table, name))
         if len(ax) < 2 or np.any(np.diff(ax) <= 0) or not np.all(np.isfinite(ax)):
             raise ValueError(f"{name} must be strictly increasing with >= 2 points")
-    shape = (len(table.mach), len(table.alt_ft))
+    check_shapes(table, names, (len(table.mach), len(table.alt_ft)))
+
+
+def check_shapes(tables, names, shape: tuple[int, int], prefix: str = "") -> None:
+    """Every table ``names`` of ``tables`` (None: absent) of ``shape`` with finite entries; errors name
+    ``prefix + name``."""
     for n in names:
-        rows = getattr(table, n)
+        rows = getattr(tables, n)
         if rows is None:
             continue
         if len(rows) != shape[0] or any(len(r) != shape[1] for r in rows):
             got = (len(rows), len(rows[0]) if rows else 0)
-            raise ValueError(f"{n} has shape {got}, expected (len(mach), len(alt_ft)) = {shape}")
+            raise ValueError(f"{prefix}{n} has shape {got}, expected (len(mach), len(alt_ft)) = {shape}")
         if not np.all(np.isfinite(np.array(rows))):
-            raise ValueError(f"{n} has non-finite entries")
+            raise ValueError(f"{prefix}{n} has non-finite entries")
 
 
 class GeneralNzTable(Section):
@@ -81,15 +86,8 @@ class ShortPeriodTable(Section):
     @model_validator(mode="after")
     def _shapes(self):
         check_grid(self, PARAM_NAMES)
-        if self.general is not None:
-            shape = (len(self.mach), len(self.alt_ft))
-            for n in NZQ_NAMES:
-                rows = getattr(self.general, n)
-                if len(rows) != shape[0] or any(len(r) != shape[1] for r in rows):
-                    raise ValueError(f"general.{n} has shape ({len(rows)}, {len(rows[0]) if rows else 0}), "
-                                     f"expected (len(mach), len(alt_ft)) = {shape}")
-                if not np.all(np.isfinite(np.array(rows))):
-                    raise ValueError(f"general.{n} has non-finite entries")
+        if self.general is not None:  # on the parent's grid
+            check_shapes(self.general, NZQ_NAMES, (len(self.mach), len(self.alt_ft)), "general.")
         return self
 
     def table(self) -> ModelTable:
@@ -108,4 +106,4 @@ class ModelTables(Section):
     """Short-period table with the undercarriage down."""
 
 
-__all__ = ["Coeffs", "GeneralNzTable", "ModelTables", "ShortPeriodTable", "check_grid"]
+__all__ = ["Coeffs", "GeneralNzTable", "ModelTables", "ShortPeriodTable", "check_grid", "check_shapes"]

@@ -324,8 +324,7 @@ class Bounds:
 
     def around_general(self, x0: NzQuadratic) -> tuple[np.ndarray, np.ndarray]:
         """The same rules about a general-form table value: ``b`` by the b rule, the other six by the factors."""
-        lo, hi = self.around(ShortPeriod.from_vector(x0.as_vector()))  # the rules go by position: b is 4th in both
-        return lo, hi
+        return self.around(ShortPeriod.from_vector(x0.as_vector()))  # the rules go by position: b is 4th in both
 
 
 @dataclass(frozen=True)
