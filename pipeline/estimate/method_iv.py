@@ -249,9 +249,7 @@ def _structure(sp, aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi, c: 
         gmodel = _ClosedLoop(aircraft, sp, *cond, nz_form="coefficients")
         gsol, gresid, _, _ = _fit(sp, gmodel, gx0, glo, ghi, c)
         q = NzQuadratic.from_vector(gsol.x)
-        z = q.nz_zeros[0]
-        note = Issue(Status.STRUCTURE, f"Nz zeros complex ({z.real:.3g} ± {abs(z.imag):.3g}j 1/s): the general Nz "
-                                       "numerator fitted about the aircraft file's general table") if q.complex_zeros else None
+        note = _complex_note(q, "about the aircraft file's general table") if q.complex_zeros else None
         return _Structure("coefficients", gsol, gresid, gmodel, gx0, glo, ghi, NZQ_NAMES, note)
     xv = x0.as_vector()
     model = _ClosedLoop(aircraft, sp, *cond)
@@ -270,10 +268,15 @@ def _structure(sp, aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi, c: 
     q = NzQuadratic.from_vector(gsol.x)
     if not q.complex_zeros:  # the reweighted fit went back to real zeros: the paper's form holds them
         return paper
-    z = q.nz_zeros[0]
-    note = Issue(Status.STRUCTURE, f"Nz zeros complex ({z.real:.3g} ± {abs(z.imag):.3g}j 1/s): the general Nz "
-                                   f"numerator fitted (likelihood ratio {lr:.1f} against the paper's real zeros)")
+    note = _complex_note(q, f"(likelihood ratio {lr:.1f} against the paper's real zeros)")
     return _Structure("coefficients", gsol, gresid, gmodel, gx0, glo, ghi, NZQ_NAMES, note)
+
+
+def _complex_note(q: NzQuadratic, how: str) -> Issue:
+    """The ``structure`` note of a general-form fit with complex Nz zeros: the zeros, and ``how`` it was chosen."""
+    z = q.nz_zeros[0]
+    return Issue(Status.STRUCTURE, f"Nz zeros complex ({z.real:.3g} ± {abs(z.imag):.3g}j 1/s): the general Nz "
+                                   f"numerator fitted {how}")
 
 
 def chi2_1_quantile(p: float) -> float:

@@ -132,26 +132,30 @@ def _window_condition(block: dict, fs: float, k0: int, truth: dict) -> tuple[flo
     return float(np.mean(block["mach"][w])), float(np.mean(block["alt_ft"][w]))
 
 
+def _linear_margins(aircraft: Aircraft, mach: float, alt_ft: float, gd: bool) -> dict:
+    """The margins of the file's design table at a condition (the linear model's)."""
+    design = aircraft.model_at(mach, alt_ft, gd)
+    return _margins_dict(loop_margins(broken_loop(aircraft, design, gd, mach=mach, alt_ft=alt_ft)))
+
+
 def _truth_segment(aircraft: Aircraft, name: str, seg: dict, blk, lon: Longitudinal, af: JSBSimAirframe,
-                   cond: tuple[float, float]) -> dict:
-    """The block's truth: the airframe linearised at the analysis window's mean condition ``cond`` (a large
-    manoeuvre slows the airframe: the condition the estimate is reported at is not the trim point), and at
-    the trim point ``lon`` (``*_trim``)."""
+                   cols: dict, k0: int) -> dict:
+    """The block's truth: the airframe linearised at the analysis window's mean condition (a large manoeuvre
+    slows the airframe: the condition the estimate is reported at is not the trim point), and at the trim
+    point ``lon`` (``*_trim``).  ``cols``: the block's log columns, from frame ``k0`` of the flight."""
     gd = bool(seg["gear_down"])
     mach, alt = float(seg["mach"]), float(seg["alt_ft"])
+    base = block_truth(name, seg, blk)
+    wm, wh = _window_condition(cols, aircraft.sample_rate_hz, k0, base)
     fit = fit_short_period(lon)
-    trim = {"true_margins_trim": _margins_dict(loop_margins(true_loop(aircraft, lon))),
-            "linear_margins_trim": _margins_dict(loop_margins(broken_loop(aircraft, aircraft.model_at(mach, alt, gd),
-                                                                          gd, mach=mach, alt_ft=alt)))}
-    wm, wh = cond
-    at = af.linearise(wm, wh, gd)
-    design = aircraft.model_at(wm, wh, gd)
     return {
-        **block_truth(name, seg, blk), "true_params": fit.sp.as_dict(), "design_params": design.as_dict(),
+        **base, "true_params": fit.sp.as_dict(), "design_params": aircraft.model_at(wm, wh, gd).as_dict(),
         "window_mach": wm, "window_alt_ft": wh,
-        "true_margins": _margins_dict(loop_margins(true_loop(aircraft, at))),
-        "linear_margins": _margins_dict(loop_margins(broken_loop(aircraft, design, gd, mach=wm, alt_ft=wh))),
-        **trim, "fit_residual": fit.residual, "complex_nz_zeros": fit.complex_nz_zeros,
+        "true_margins": _margins_dict(loop_margins(true_loop(aircraft, af.linearise(wm, wh, gd)))),
+        "linear_margins": _linear_margins(aircraft, wm, wh, gd),
+        "true_margins_trim": _margins_dict(loop_margins(true_loop(aircraft, lon))),
+        "linear_margins_trim": _linear_margins(aircraft, mach, alt, gd),
+        "fit_residual": fit.residual, "complex_nz_zeros": fit.complex_nz_zeros,
         "trim_alpha_deg": lon.alpha_deg, "trim_elevon_deg": lon.elevon_deg,
     }
 
@@ -173,9 +177,7 @@ def fly_flight(aircraft: Aircraft, flight_no: int, segments: list[dict], *, airf
         c, lon = fly_block(airframe, aircraft, s, blk.stick, config=config, rng=rng)
         for key, a in c.items():
             cols[key].append(a)
-        t = block_truth("", s, blk)
-        truth_segs.append(_truth_segment(aircraft, f"F{int(flight_no)}_seg{i + 1}", s, blk, lon, airframe,
-                                         _window_condition(c, fs, k0, t)))
+        truth_segs.append(_truth_segment(aircraft, f"F{int(flight_no)}_seg{i + 1}", s, blk, lon, airframe, c, k0))
         k0 += len(blk.stick)
     data = {"time_s": np.arange(k0, dtype=np.float64) / fs}
     for name, key in _LOG_COLUMNS:
