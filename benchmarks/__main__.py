@@ -1,6 +1,6 @@
 """``make bench``: accuracy (Monte Carlo against the simulator's truth), speed, and the campaign.
 
-Usage: ``python -m benchmarks [accuracy|estimators|speed|live|campaign|jsbsim] [--seeds N] [--workers N]
+Usage: ``python -m benchmarks [accuracy|estimators|speed|live|campaign|jsbsim|design] [--seeds N] [--workers N]
 [--flights N] [--long-segments N] [--trials N] [--cache DIR] [--config FILE]``; without a name (or ``--only NAME``) every benchmark runs.
 Prints the tables and writes them to ``benchmarks/results/``.  The campaign
 benchmark's flight count may also be set with ``BENCH_CAMPAIGN_FLIGHTS``.
@@ -14,13 +14,14 @@ from pathlib import Path
 
 from .accuracy import run_accuracy
 from .campaign import run_campaign_bench
+from .design import run_design
 from .estimators import run_estimators
 from .jsbsim import run_jsbsim
 from .live import run_live
 from .speed import run_speed
 
 RESULTS = Path(__file__).resolve().parent / "results"
-BENCHMARKS = ("accuracy", "estimators", "speed", "live", "campaign", "jsbsim")
+BENCHMARKS = ("accuracy", "estimators", "speed", "live", "campaign", "jsbsim", "design")
 
 
 def main(argv=None) -> int:
@@ -53,6 +54,8 @@ def main(argv=None) -> int:
         print(run_live(RESULTS))
     if only in (None, "jsbsim"):
         print(run_jsbsim(RESULTS, seeds=a.seeds, workers=a.workers))
+    if only in (None, "design"):
+        print(run_design(RESULTS))
     if only in (None, "campaign"):
         print(run_campaign_bench(RESULTS, flights=a.flights, long_segments=a.long_segments))
     return 0

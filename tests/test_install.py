@@ -43,15 +43,16 @@ def test_wheel_runs_simulate_and_run_in_an_empty_directory(tmp_path):
     margins = str(v / "bin" / "margins")
     _run([margins, "simulate", "--out", "d"], cwd=empty, env=env)
     assert (empty / "d" / "flight_008.parquet").is_file()
-    r = _run([margins, "run", "--flight", "8", "--data", "d"], cwd=empty, env=env)
+    # flight 10 (one test point): the whole report, PDF included, at a fifth of flight 8's cost
+    r = _run([margins, "run", "--flight", "10", "--data", "d"], cwd=empty, env=env)
     # it says which settings, aircraft and override files it used: the packaged ones, no overrides
     assert f"settings: {site}" in r.stderr and "segment overrides: none" in r.stderr
     assert "aircraft file: " + str(site) in r.stderr
-    out = empty / "reports" / "flight_008"
+    out = empty / "reports" / "flight_010"
     for f in ("margins.csv", "results.json", "report.html", "report.pdf"):
         assert (out / f).is_file() and (out / f).stat().st_size > 0, f
     assert (out / "report.pdf").read_bytes().startswith(b"%PDF")
-    assert len(list((out / "figures").glob("*.png"))) == 1 + 5 * 6  # envelope + six per segment
+    assert len(list((out / "figures").glob("*.png"))) == 1 + 1 * 6  # envelope + six per segment
     html = (out / "report.html").read_text()
-    assert "F8_seg4" in html and "Nichols" in html
+    assert "F10_seg1" in html and "Nichols" in html
     assert sorted(p.name for p in empty.iterdir()) == ["d", "reports"]  # nothing else written or needed

@@ -21,12 +21,8 @@ CONTRACT = ["segment", "start_s", "end_s", "mach", "alt_ft", "gear_down", "sourc
 
 
 @pytest.fixture(scope="module")
-def runs(campaign_dir, tmp_path_factory):
-    out = tmp_path_factory.mktemp("reports")
-    res = {}
-    for n in (6, 7, 8, 10):
-        res[n] = run_flight(n, data_dir=campaign_dir, out_dir=out, aircraft_dir=ADIR, report=False)
-    return out, res
+def runs(campaign_runs):
+    return campaign_runs
 
 
 def _rows(out, n):

@@ -58,7 +58,7 @@ def test_missing_explicit_file(tmp_path):
         load_settings(tmp_path / "nope.toml")
 
 
-def test_quality_statements_and_method_iii_use_the_same_cut_offs(campaign_dir, tmp_path):
+def test_quality_statements_and_method_iii_use_the_same_cut_offs(campaign_dir, run8, tmp_path):
     """Changed cut-offs change the quality section's bins and Method III's bins alike (they used to
     disagree: the quality grading had cut-offs of its own)."""
     from pipeline.run import run_flight
@@ -66,9 +66,10 @@ def test_quality_statements_and_method_iii_use_the_same_cut_offs(campaign_dir, t
     p = tmp_path / "m.toml"
     p.write_text("[methods]\nq_cutoff_db = -20.0\nnz_cutoff_db = -12.0\n[run]\nreplay = false\n")
     counts = {}
-    for name, settings in (("default", Settings()), ("changed", load_settings(p))):
-        o = run_flight(8, data_dir=campaign_dir, out_dir=tmp_path / name, aircraft_dir=ROOT / "configs" / "aircraft",
-                       settings=settings, report=False)
+    for name, settings in (("default", None), ("changed", load_settings(p))):
+        o = run8 if settings is None else run_flight(8, data_dir=campaign_dir, out_dir=tmp_path / name,
+                                                     aircraft_dir=ROOT / "configs" / "aircraft", settings=settings,
+                                                     report=False)
         for s in o.results.segments:
             fit = s.estimate("flight", "III").fit
             spectra = s.source_data("flight").spectra

@@ -122,8 +122,11 @@ def run_dask(kws: list[dict], workers: int, scheduler: str | None,
     if scheduler:
         client = Client(scheduler)
     else:
+        # no dashboard; the scheduler's HTTP server (health routes) still starts, and would take port 8787,
+        # or warn and move on when another cluster has it: on a port of its own, on loopback
         cluster = LocalCluster(n_workers=max(1, workers), threads_per_worker=1, processes=True,
-                               dashboard_address=None, silence_logs=logging.ERROR)
+                               dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+                               silence_logs=logging.ERROR)
         client = Client(cluster)
     t0 = time.perf_counter()
     try:

@@ -3,8 +3,9 @@
 Each record batch of the stream (:mod:`pipeline.live.stream`) is checked against the contract,
 appended to ``OUT/flight_<NNN>.parquet`` and to a ring buffer of the last ``keep_s`` seconds.
 Every ``detect_every_s`` of stream time the buffer is searched for 3-2-1-1s
-(:func:`pipeline.estimate.segments.find_segments`, as a batch run does); a segment whose analysis
-window has ended (its settling time has passed) is analysed at once
+(:func:`pipeline.estimate.segments.find_segments`, as a batch run does); a segment found is kept
+pending, and the batch that ends its analysis window (its settling time has passed) searches again
+and analyses it at once
 (:func:`pipeline.analyse.analyse_segment`: Methods I-IV, flight data and replay) and one line is
 printed: the segment, its flight condition, the headline method's margins with their status, the
 verdict in capitals and why.  At the end of the stream the same per-flight function as
@@ -98,7 +99,11 @@ class Watcher:
     """Feed it the stream's batches; it prints a line per test point as soon as its settling has passed."""
 
     def __init__(self, *, out: Path, settings: Settings, aircraft_dir: Path | None = None, keep_s: float = 150.0,
-                 detect_every_s: float = 0.5, say=print, name: str = "stream", page: bool = True):
+                 detect_every_s: float = 2.0, say=print, name: str = "stream", page: bool = True):
+        # detect_every_s only has to find each 3-2-1-1 before its window ends (post_s, 9 s of settling, after
+        # the input): the verdict waits for the batch that ends the window, not for the next search.  Each
+        # search costs ~40 ms over the 150 s buffer: 2 s keeps a watch replaying a recording at full speed
+        # four times cheaper than 0.5 s did, with the same verdicts at the same stream instants.
         self.out, self.settings, self.aircraft_dir = Path(out), settings, aircraft_dir
         self.keep_s, self.detect_every_s, self.say, self.name = keep_s, detect_every_s, say, name
         self.result = WatchResult()

@@ -13,13 +13,34 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 
 
-def _cmd(data, out, *extra):
-    # with the reports: each flight takes seconds, so the second campaign surely starts while the first runs
-    return [sys.executable, "-m", "pipeline", "campaign", "--data", str(data), "--out", str(out),
-            "--aircraft-dir", str(ROOT / "configs" / "aircraft"), *extra]
+#: ``python -c GATED campaign …``: the campaign of ``margins``, each flight held at its start until the test
+#: creates ``$GATE/go_<n>`` (after writing ``$GATE/started_<n>``): the kill lands where the test wants it,
+#: whatever the machine's speed, and the first campaign cannot end before the second is refused.
+GATED = """
+import os, sys, time
+from pathlib import Path
+import pipeline.run as run
+real, gate = run.process_flight, Path(os.environ["GATE"])
+def gated(**kw):
+    n = int(kw["flight_no"])
+    (gate / f"started_{n}").touch()
+    while not (gate / f"go_{n}").exists():
+        time.sleep(0.05)
+    return real(**kw)
+run.process_flight = gated
+from pipeline.cli import main
+sys.exit(main(sys.argv[1:]))
+"""
 
 
-def _wait(pred, timeout_s=120.0):
+def _cmd(data, out, *extra, gated=False):
+    head = [sys.executable, "-c", GATED] if gated else [sys.executable, "-m", "pipeline"]
+    return [*head, "campaign", "--data", str(data), "--out", str(out), "--aircraft-dir",
+            str(ROOT / "configs" / "aircraft"), *extra]
+
+
+def _wait(pred, timeout_s=600.0):
+    """Until ``pred()`` holds: an event, with a ceiling far above what any machine needs."""
     t0 = time.monotonic()
     while not pred():
         if time.monotonic() - t0 > timeout_s:
@@ -34,26 +55,30 @@ def _records(out: Path) -> list[dict]:
 
 @pytest.mark.slow
 def test_sigkill_part_way_then_rerun_finishes_only_what_is_missing(campaign_dir, tmp_path):
-    data, out = tmp_path / "data", tmp_path / "out"
+    data, out, gate = tmp_path / "data", tmp_path / "out", tmp_path / "gate"
     data.mkdir()
-    flights = (6, 7, 8, 10)
+    gate.mkdir()
+    flights = (6, 10)
     for n in flights:
         shutil.copy(campaign_dir / f"flight_{n:03d}.parquet", data)
-    proc = subprocess.Popen(_cmd(data, out, "--workers", "1"), cwd=tmp_path, start_new_session=True,
-                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    env = {**os.environ, "GATE": str(gate)}
+    proc = subprocess.Popen(_cmd(data, out, "--workers", "1", gated=True), cwd=tmp_path, start_new_session=True,
+                            env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
-        _wait(lambda: (out / ".campaign.lock").exists())
-        # a second campaign on the same OUT while the first runs is refused, and does no work
+        _wait(lambda: (gate / "started_6").exists() or proc.poll() is not None)
+        assert proc.poll() is None and (out / ".campaign.lock").exists()
+        # a second campaign on the same OUT while the first runs (held at its first flight) is refused, does no work
         second = subprocess.run(_cmd(data, out, "--workers", "1"), cwd=tmp_path, capture_output=True, text=True)
-        assert proc.poll() is None and len(_records(out)) < len(flights), "the first campaign ended too soon"
         assert second.returncode == 1 and "another campaign" in second.stderr
-        _wait(lambda: len(_records(out)) >= 1 or proc.poll() is not None)
+        assert proc.poll() is None and _records(out) == []
+        (gate / "go_6").touch()  # flight 6 runs, with its report; the kill comes while flight 10 is under way
+        _wait(lambda: (gate / "started_10").exists() or proc.poll() is not None)
         assert proc.poll() is None, "the campaign ended before it could be killed"
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
     done = {r["flight"] for r in _records(out)}
-    assert done and done != set(flights)
+    assert done == {6}
     # every visible flight directory is one complete run: its CSV and results whole, its stamp written
     for d in out.glob("flight_*"):
         assert (d / "margins.csv").is_file() and json.loads((d / "results.json").read_text())["flight"] in flights

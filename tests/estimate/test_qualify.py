@@ -52,10 +52,10 @@ def test_table_edge_and_too_short():
         _seg(win_start_s=9.0, win_end_s=17.0), segments=cfg, spectrum=sc)
 
 
-def test_extrapolated_margins_of_the_default_campaign_are_usable_and_flagged(campaign_dir, tmp_path):
-    o = run_flight(8, data_dir=campaign_dir, out_dir=tmp_path, aircraft_dir=ADIR, report=False)
+def test_extrapolated_margins_of_the_default_campaign_are_usable_and_flagged(run8):
+    o = run8
     rows = {(r["segment"], r["source"], r["method"]): r
-            for r in csv.DictReader(open(tmp_path / "flight_008" / "margins.csv"))}
+            for r in csv.DictReader(open(o.out_dir / "margins.csv"))}
     r = rows["F8_seg2", "flight", "III"]
     # the lower phase crossover of F8_seg2 lies below the lowest bin the fit used (0.1 Hz)
     assert r["gm_lower_flag"].startswith("extrapolated: gm_lower_db at 0.0") and "outside 0.10" in r["gm_lower_flag"]

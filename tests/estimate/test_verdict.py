@@ -3,7 +3,6 @@ import csv
 from pathlib import Path
 
 from pipeline.estimate.verdict import HEADLINE_METHOD, RequirementConfig, verdict
-from pipeline.run import run_flight
 
 ROOT = Path(__file__).resolve().parents[2]
 REQ = RequirementConfig()
@@ -36,10 +35,9 @@ def test_each_requirement_in_words():
                    requirement=strict)[0] == "not cleared"
 
 
-def test_the_test_point_verdict_is_the_headline_method_on_flight_data(campaign_dir, tmp_path):
-    o = run_flight(8, data_dir=campaign_dir, out_dir=tmp_path, aircraft_dir=ROOT / "configs" / "aircraft",
-                   report=False)
-    rows = list(csv.DictReader(open(tmp_path / "flight_008" / "margins.csv")))
+def test_the_test_point_verdict_is_the_headline_method_on_flight_data(run8):
+    o = run8
+    rows = list(csv.DictReader(open(o.out_dir / "margins.csv")))
     for s in o.results.segments:
         head = s.estimate("flight", HEADLINE_METHOD)
         assert (s.verdict, s.verdict_reason) == (head.verdict, head.verdict_reason)

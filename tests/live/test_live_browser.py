@@ -9,7 +9,6 @@ import pytest
 
 from pipeline.live.stream import FollowFile
 from pipeline.live.watch import watch
-from pipeline.run import run_flight
 from pipeline.settings import Settings
 from streams import flight_log, stream_bytes
 
@@ -25,11 +24,13 @@ def _rows(b):
     return [(i.removeprefix("seg-"), v) for i, v in ids]
 
 
-@pytest.mark.slow  # flight 8 (500 s, five test points) through the watcher and a browser, ~40 s
-def test_the_live_page_gains_each_verdict_as_the_stream_advances(campaign_dir, tmp_path, browser):
+# flight 8 (500 s, five test points) through the watcher and a browser, ~20 s on a quiet machine.  Every wait
+# is for an event, with a ceiling of at least 10x what it needs on a loaded machine (the stream's end, the
+# watcher's last three test points and its batch run, took up to ~50 s under load: 600 s)
+@pytest.mark.slow
+def test_the_live_page_gains_each_verdict_as_the_stream_advances(campaign_dir, run8, tmp_path, browser):
     df, md = flight_log(campaign_dir, 8)
-    batch = run_flight(8, data_dir=campaign_dir, out_dir=tmp_path / "batch", aircraft_dir=ADIR, report=False)
-    segs = batch.segments
+    segs = run8.segments
     raw = stream_bytes(df, md)
     # the recorder pauses 3 s after the first test point's analysis window, then after the second's
     cuts = []
@@ -42,37 +43,42 @@ def test_the_live_page_gains_each_verdict_as_the_stream_advances(campaign_dir, t
     path = tmp_path / "tele.arrows"
     path.write_bytes(raw[:cuts[0]])
     out = tmp_path / "live"
-    result = {}
+    result, written = {}, [cuts[0]]
+
+    def record(upto: int) -> None:
+        """The recorder appends the stream's bytes up to ``upto``."""
+        with open(path, "ab") as fh:
+            fh.write(raw[written[0]:upto])
+        written[0] = max(written[0], upto)
 
     def run():
-        result["r"] = watch(io.BufferedReader(FollowFile(path, idle_timeout_s=60.0)), name=str(path), out=out,
+        result["r"] = watch(io.BufferedReader(FollowFile(path, idle_timeout_s=600.0)), name=str(path), out=out,
                             settings=Settings(), aircraft_dir=ADIR, report=False, say=lambda s: None)
 
     th = threading.Thread(target=run, daemon=True)
     th.start()
     try:
         page = out / "live.html"
-        browser.wait_for(lambda b: page.is_file(), timeout_s=60, what="live.html")
+        browser.wait_for(lambda b: page.is_file(), timeout_s=300, what="live.html")
         browser.open(page, offline=True)
-        first = browser.wait_for(lambda b: _rows(b), timeout_s=60, what="the first test point's row")
+        first = browser.wait_for(lambda b: _rows(b), timeout_s=300, what="the first test point's row")
         assert [s for s, _ in first] == ["F8_seg1"]
         assert "Live: this page reloads every 2 s" in browser.wait_for(lambda b: " ".join(b.text("#state")),
-                                                                       what="the page's state line")
-        with open(path, "ab") as fh:  # the recorder goes on: the second test point
-            fh.write(raw[cuts[0]:cuts[1]])
-        second = browser.wait_for(lambda b: len(_rows(b)) == 2 and _rows(b), timeout_s=60,
+                                                                       timeout_s=300, what="the page's state line")
+        record(cuts[1])  # the recorder goes on: the second test point
+        second = browser.wait_for(lambda b: len(_rows(b)) == 2 and _rows(b), timeout_s=300,
                                   what="the second test point's row, after the page's own refresh")
-        with open(path, "ab") as fh:  # and to the end of the stream
-            fh.write(raw[cuts[1]:])
+        record(len(raw))  # and to the end of the stream
         # mid-reload the page may have no #state yet: an empty list, look again
-        browser.wait_for(lambda b: "The stream has ended" in " ".join(browser.text("#state")), timeout_s=120,
+        browser.wait_for(lambda b: "The stream has ended" in " ".join(browser.text("#state")), timeout_s=600,
                          what="the end of the stream")
-        th.join(timeout=120)
+        th.join(timeout=600)
         final = _rows(browser)
         assert browser.images_loaded() == [True]  # the latest Nichols chart, embedded
         errors = browser.console_errors()
     finally:
-        th.join(timeout=120)
+        record(len(raw))  # a failed wait: the stream still ends, so the watcher ends now, not at its idle timeout
+        th.join(timeout=600)
     r = result["r"]
     assert r.error is None
     live = [(v.segment, v.verdict.upper()) for v in r.verdicts]

@@ -15,7 +15,6 @@ from pipeline.estimate.verdict import HEADLINE_METHOD
 from pipeline.live.stream import FollowFile, write_stream
 from pipeline.live.watch import watch
 from pipeline.results import fmt
-from pipeline.run import run_flight
 from pipeline.settings import Settings
 from streams import flight_log, stream_bytes
 
@@ -35,10 +34,9 @@ def _rows(path):
 
 
 @pytest.fixture(scope="module")
-def batch8(campaign_dir, tmp_path_factory):
-    out = tmp_path_factory.mktemp("batch8")
-    run_flight(8, data_dir=campaign_dir, out_dir=out, aircraft_dir=ADIR, report=False)
-    return _rows(out / "flight_008" / "margins.csv")
+def batch8(run8):
+    """margins.csv of flight 8's batch run."""
+    return _rows(run8.out_dir / "margins.csv")
 
 
 @pytest.mark.slow  # a 500 s flight through the watcher, ~25 s

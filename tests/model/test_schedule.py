@@ -113,21 +113,10 @@ def test_the_simulator_flies_the_scheduled_law_at_the_condition(tmp_path):
 # ------------------------------------------------------------------ the packaged design
 
 
-def _meets(m) -> bool:
-    return (m.closed_loop_stable is True and m.gm_db >= REQ["gm_db"] and m.gm_lower_db <= REQ["gm_lower_db"]
-            and m.pm_deg >= REQ["pm_deg"])
-
-
 def _envelope_check(n_mach: int, n_alt: int):
-    bad, n = [], 0
-    for gd in (False, True):
-        env = AC.envelope(gd)
-        for m, h in env.grid(n_mach, n_alt):
-            lm = loop_margins(broken_loop(AC, AC.model_at(m, h, gd), gd, mach=m, alt_ft=h), zone=None, n_grid=800)
-            n += 1
-            if not _meets(lm):
-                bad.append((gd, m, h, lm.gm_db, lm.gm_lower_db, lm.pm_deg, lm.closed_loop_stable))
-    return n, bad
+    from benchmarks.design import envelope_check  # the check of `make bench`'s design benchmark (46 x 41)
+
+    return envelope_check(AC, n_mach, n_alt, REQ)
 
 
 def test_packaged_design_meets_the_requirement_over_its_envelope():
@@ -135,10 +124,10 @@ def test_packaged_design_meets_the_requirement_over_its_envelope():
     assert n > 60 and not bad, bad
 
 
-@pytest.mark.slow
-def test_packaged_design_meets_the_requirement_on_a_fine_envelope_grid():
-    n, bad = _envelope_check(46, 41)
-    assert n > 2000 and not bad, bad
+@pytest.mark.slow  # the 46 x 41 grid (~3800 points, ~25 s) is `python -m benchmarks design`
+def test_packaged_design_meets_the_requirement_on_a_finer_envelope_grid():
+    n, bad = _envelope_check(17, 15)
+    assert n > 400 and not bad, bad
 
 
 def test_declared_envelope_holds_the_test_points_with_room_around_them():

@@ -1,7 +1,9 @@
 """Segments of flight 8 changed into the cases the report must survive (no Method III, bad data,
-no replay), built with the results model's own records."""
+no replay, a requirement one segment misses), built with the results model's own records."""
 from pipeline.estimate.status import Issue, Status, status_text
-from pipeline.results.build import failed_estimate
+from pipeline.estimate.verdict import HEADLINE_METHOD
+from pipeline.results import fmt
+from pipeline.results.build import failed_estimate, with_verdicts
 from pipeline.results.model import FreqResponse, MarginSet, SegmentResult
 
 #: the reason of a Method III that could not run (a realistic status detail)
@@ -42,3 +44,27 @@ def without_replay(seg: SegmentResult) -> SegmentResult:
 
 def with_segments(results, segments):
     return results.model_copy(update={"segments": list(segments)})
+
+
+def tightened(results):
+    """``results`` under a requirement that the segment of the smallest phase margin misses by 0.01° beyond the
+    upper end of its confidence interval (so: not cleared, not inconclusive): its verdict re-made
+    (pipeline.results.build.with_verdicts), the settings recording the requirement."""
+    heads = {s.segment.name: s.estimate("flight", HEADLINE_METHOD).margins for s in results.segments}
+    worst = min(heads, key=lambda k: heads[k].pm_deg)
+    m = heads[worst]
+    req = results.settings.requirement.model_copy(update={"pm_deg_min": round(m.interval.pm_deg_hi + 0.01, 2)})
+    settings = results.settings.model_copy(update={"requirement": req})
+    res = results.model_copy(update={"settings": settings,
+                                     "segments": [with_verdicts(s, req) for s in results.segments]})
+    why = (f"phase margin {fmt.number(m.pm_deg, 'pm_deg')}°, "
+           f"the requirement is ≥ {fmt.number(req.pm_deg_min, 'pm_deg')}°")
+    return res, worst, why
+
+
+def small(results, n: int = 2, **report):
+    """The first ``n`` segments of ``results``, the ``[report]`` settings changed by ``report`` (e.g. low-resolution
+    figures, ``figure_dpi=50``, for the reproducibility renders)."""
+    s = results.settings
+    res = with_segments(results, results.segments[:n])
+    return res.model_copy(update={"settings": s.model_copy(update={"report": s.report.model_copy(update=report)})})

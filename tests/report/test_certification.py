@@ -22,7 +22,7 @@ from pipeline.results import fmt
 from pipeline.results.build import with_verdicts
 from pipeline.results.model import FreqResponse
 from pipeline.trace import input_hash
-from report_cases import with_segments
+from report_cases import small, tightened, with_segments
 from page_text import visible_parts
 
 
@@ -32,22 +32,6 @@ def _norm(s: str) -> str:
 
 def _text(h: str) -> str:
     return _norm(" ".join(visible_parts(h)))
-
-
-def _tightened(results):
-    """``results`` under a requirement that the segment of the smallest phase margin misses by 0.01° beyond the
-    upper end of its confidence interval (so: not cleared, not inconclusive): its verdict re-made
-    (pipeline.results.build.with_verdicts), the settings recording the requirement."""
-    heads = {s.segment.name: s.estimate("flight", HEADLINE_METHOD).margins for s in results.segments}
-    worst = min(heads, key=lambda k: heads[k].pm_deg)
-    m = heads[worst]
-    req = results.settings.requirement.model_copy(update={"pm_deg_min": round(m.interval.pm_deg_hi + 0.01, 2)})
-    settings = results.settings.model_copy(update={"requirement": req})
-    res = results.model_copy(update={"settings": settings,
-                                     "segments": [with_verdicts(s, req) for s in results.segments]})
-    why = (f"phase margin {fmt.number(m.pm_deg, 'pm_deg')}°, "
-           f"the requirement is ≥ {fmt.number(req.pm_deg_min, 'pm_deg')}°")
-    return res, worst, why
 
 
 def test_a_requirement_inside_the_interval_is_inconclusive_in_words(results8, aircraft8):
@@ -68,13 +52,6 @@ def test_a_requirement_inside_the_interval_is_inconclusive_in_words(results8, ai
     assert s.verdict_reason in page1
 
 
-def _small(results, **report):
-    """Two segments of ``results`` with low-resolution figures (the reproducibility renders)."""
-    s = results.settings
-    res = with_segments(results, results.segments[:2])
-    return res.model_copy(update={"settings": s.model_copy(update={"report": s.report.model_copy(update=report)})})
-
-
 def _need_weasyprint():
     ok, why = report_pdf.weasyprint_available()
     if not ok:
@@ -84,7 +61,7 @@ def _need_weasyprint():
 # --------------------------------------------------------------------------- page 1, in the HTML (fast)
 
 def test_page1_html_names_the_segment_not_cleared_and_why(results8, aircraft8):
-    res, worst, why = _tightened(results8)
+    res, worst, why = tightened(results8)
     seg = next(s for s in res.segments if s.segment.name == worst)
     assert seg.verdict == "not cleared" and why in verdict_reasons(seg, res.settings.requirement)
     text = _text(render_html(res, aircraft=aircraft8, figures={}))
@@ -187,7 +164,7 @@ def test_frequency_marks_along_the_nichols_curves(results8):
 
 
 def test_figures_identical_on_two_renders(results8, tmp_path):
-    res = _small(results8, figure_dpi=50)
+    res = small(results8, figure_dpi=50)
     a, b = figures.render_all(res, tmp_path / "a"), figures.render_all(res, tmp_path / "b")
     for name in a:
         assert a[name][0].read_bytes() == b[name][0].read_bytes(), name
@@ -197,16 +174,14 @@ def test_figures_identical_on_two_renders(results8, tmp_path):
 # --------------------------------------------------------------------------- the PDF (slow)
 
 @pytest.fixture(scope="module")
-def tightened_pdf(results8, aircraft8, tmp_path_factory):
-    """The report of flight 8 under the tightened requirement, written with its PDF."""
+def tightened_pdf(request):
+    """The report of flight 8 under the tightened requirement, written with its PDF (``pdf8``)."""
     _need_weasyprint()
     from pypdf import PdfReader
 
-    res, worst, why = _tightened(results8)
-    out = tmp_path_factory.mktemp("cert8")
-    write_report(res, out, aircraft=aircraft8)
-    reader = PdfReader(str(out / "report.pdf"))
-    return {"res": res, "worst": worst, "why": why, "reader": reader, "out": out,
+    pdf8 = request.getfixturevalue("pdf8")
+    reader = PdfReader(str(pdf8["dir"] / "report.pdf"))
+    return {"res": pdf8["res"], "worst": pdf8["worst"], "why": pdf8["why"], "reader": reader, "out": pdf8["dir"],
             "pages": [_norm(p.extract_text() or "") for p in reader.pages]}
 
 
@@ -280,7 +255,7 @@ def test_two_renders_give_identical_bytes(results8, aircraft8, tmp_path, monkeyp
     _need_weasyprint()
     from pypdf import PdfReader
 
-    res = _small(results8, figure_dpi=50)
+    res = small(results8, 1, figure_dpi=50)  # one document (the joined parts: the next test)
     monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
     a, b = _render_twice(res, aircraft8, tmp_path, "plain")
     assert sorted(a) == sorted(b) and "report.pdf" in a and "report.html" in a
@@ -296,17 +271,12 @@ def test_two_renders_give_identical_bytes(results8, aircraft8, tmp_path, monkeyp
 
 
 @pytest.mark.slow
-def test_joined_parts_identical_on_two_renders(results8, aircraft8, tmp_path):
+def test_joined_parts_identical_on_two_renders(request):
     _need_weasyprint()
     from pypdf import PdfReader
 
-    res = _small(results8, figure_dpi=50)
-    figs = figures.render_all(res, tmp_path / "figures")
-    html = render_html(res, aircraft=aircraft8, figures={k: str(p.relative_to(tmp_path)) for k, (p, _) in
-                                                         figs.items()})
-    a, b = tmp_path / "a.pdf", tmp_path / "b.pdf"
-    report_pdf.write_pdf(html, a, base_url=str(tmp_path), per_part=1)
-    report_pdf.write_pdf(html, b, base_url=str(tmp_path), per_part=1)
+    two = request.getfixturevalue("pdf2")
+    res, a, b = two["res"], two["dir"] / "joined_a.pdf", two["dir"] / "joined_b.pdf"
     assert a.read_bytes() == b.read_bytes()
     pages = [_norm(p.extract_text() or "") for p in PdfReader(str(a)).pages]
     # the contents on page 1 give the page of every segment, though it lies in another part

@@ -21,6 +21,7 @@ from pipeline.results.table import CSV_COLUMNS, rows
 from pipeline.settings import Settings
 from report_cases import REASON, with_segments, without_method_iii
 from page_text import visible_parts
+from pdf_pages import image_ids
 
 NUMBER_COLUMNS = ("gm_db", "pm_deg", "linear_gm_db", "linear_pm_deg")
 METHOD_COLUMNS = ("gm_db", "wpc_hz", "gm_lower_db", "pm_deg", "wgc_hz")
@@ -59,17 +60,13 @@ def html_run(results8, aircraft8, run8, tmp_path_factory):
 
 
 @pytest.fixture(scope="module")
-def pdf_run(results8, aircraft8, tmp_path_factory):
-    """The report of flight 8 with its PDF, and the PDF's text page by page."""
+def pdf_run(pdf8):
+    """The report of flight 8 with its PDF (``pdf8``), and the PDF's text page by page."""
     from pypdf import PdfReader
 
-    out = tmp_path_factory.mktemp("report8pdf")
-    timings = {}
-    paths = write_report(results8, out, aircraft=aircraft8, timings=timings)
-    reader = PdfReader(str(out / "report.pdf"))
+    reader = PdfReader(str(pdf8["dir"] / "report.pdf"))
     pages = [_norm(p.extract_text() or "") for p in reader.pages]
-    n_images = len({img.name for p in reader.pages for img in p.images})  # pages may share one resource dict
-    return {"dir": out, "paths": paths, "timings": timings, "pages": pages, "n_images": n_images}
+    return {**pdf8, "pages": pages, "n_images": len(image_ids(reader))}
 
 
 def test_files_written_without_pdf(html_run, results8):
