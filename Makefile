@@ -11,7 +11,7 @@ SEED   ?= 0
 # current directory on its own (without these it uses its packaged copies, and no overrides).
 CONFIGS := --config configs/methods.toml --aircraft-dir configs/aircraft --overrides-dir configs/segments
 
-.PHONY: setup data reports campaign campaign-dask test test-fast bench clean check-pango
+.PHONY: setup data reports campaign campaign-dask test test-fast test-under-load bench clean check-pango
 
 setup: $(STAMP)
 
@@ -66,10 +66,14 @@ campaign-dask: $(LOGS) check-pango
 	echo "dask scheduler $$addr, 2 workers (logs in $$logs)"; sleep 2; \
 	$(VENV)/bin/margins campaign --data $(DATA) --out $(OUT) $(CONFIGS) --executor dask --scheduler $$addr
 
-# everything, slow tests included (wheel install, PDFs): what CI runs; on both cores like test-fast
-# (serially it took 8-10 min on this 2-core machine, at the limit; -n 2: about 6 min)
+# everything, slow tests included (wheel install, PDFs): what CI runs; on both cores like test-fast, the 15
+# slowest tests listed so that growth shows early (the times measured are in the README)
 test: $(STAMP)
-	$(PY) -m pytest -q -n 2 --dist loadfile
+	$(PY) -m pytest -q -n 2 --dist loadfile --durations=15
+
+# `make test` three times while two busy processes load both cores (scripts/test-under-load; RUNS=, QUIET=1)
+test-under-load: $(STAMP)
+	scripts/test-under-load
 
 # the development loop: the tests not marked slow, on both cores (pytest-xdist; a module's tests
 # stay together in one worker, so module fixtures are built once)

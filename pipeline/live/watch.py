@@ -80,12 +80,11 @@ def console_line(seg_name: str, mach: float, alt_ft: float, gear_down: bool, res
             f"{result.verdict.upper()} — {result.verdict_reason}")
 
 
-def _contract_problem(df: pd.DataFrame, last_t: float | None, fs: float) -> str | None:
-    """Why a batch breaks the contract (None: it does not)."""
-    missing = [c for c in CHANNELS if c not in df.columns]
+def _contract_problem(names: list[str], t: np.ndarray, last_t: float | None, fs: float) -> str | None:
+    """Why a batch with the columns ``names`` and the times ``t`` (s) breaks the contract (None: it does not)."""
+    missing = [c for c in CHANNELS if c not in names]
     if missing:
         return f"channel(s) {', '.join(missing)} missing"
-    t = df["time_s"].to_numpy(dtype=float)
     if not np.all(np.isfinite(t)):
         return "time_s not finite"
     if np.any(np.diff(t) <= 0) or (last_t is not None and t[0] <= last_t):
@@ -133,29 +132,34 @@ class Watcher:
         self._page()
 
     def feed(self, batch: pa.RecordBatch, *, arrived: float | None = None) -> None:
-        """One batch: checked, recorded, buffered; segments whose settling has passed are analysed."""
-        df = batch.to_pandas()
-        t = df["time_s"].to_numpy(dtype=float) if "time_s" in df.columns and len(df) else np.array([np.nan])
-        why = _contract_problem(df, self._last_t, self.fs) if len(df) else None
+        """One batch: checked, recorded, buffered; segments whose settling has passed are analysed.
+
+        The batch's columns are read as Arrow arrays and numpy arrays, not through a DataFrame: a stream sends
+        four batches a second, and two pandas conversions per batch cost more than the rest of the watch
+        between two searches."""
+        names, n = batch.schema.names, batch.num_rows
+        col = {c: batch.column(names.index(c)) for c in CHANNELS if c in names}
+        t = col["time_s"].to_numpy(zero_copy_only=False).astype(float) if "time_s" in col and n else np.array([np.nan])
+        why = _contract_problem(names, t, self._last_t, self.fs) if n else None
         if why:
             msg = (f"{self.name}: batch from t={np.nanmin(t):.3f} s to t={np.nanmax(t):.3f} s breaks the contract "
                    f"({why}): skipped") if np.isfinite(t).any() else f"{self.name}: batch breaks the contract ({why}): skipped"
             self.result.refused.append(msg)
             self.say(msg)
             return
-        if not len(df):
+        if not n:
             return
-        df = df[list(CHANNELS)]
-        self._unwritten.append(pa.Table.from_pandas(df, schema=self._schema, preserve_index=False))
+        self._unwritten.append(pa.Table.from_arrays([col[c] for c in CHANNELS], schema=self._schema))
         if float(t[-1]) - float(self._unwritten[0]["time_s"][0].as_py()) >= self.row_group_s:
             self._flush()
         self._last_t = float(t[-1])
         keep = t > self._last_t - self.keep_s  # the ring buffer: bounded memory over a long flight
+        new = {c: col[c].to_numpy(zero_copy_only=False) for c in CHANNELS}
         if self._buf:
             old = self._buf["time_s"] > self._last_t - self.keep_s
-            self._buf = {c: np.concatenate([self._buf[c][old], df[c].to_numpy()[keep]]) for c in CHANNELS}
+            self._buf = {c: np.concatenate([self._buf[c][old], new[c][keep]]) for c in CHANNELS}
         else:
-            self._buf = {c: df[c].to_numpy()[keep] for c in CHANNELS}
+            self._buf = {c: new[c][keep] for c in CHANNELS}
         # periodically, and at once when a segment already seen reaches the end of its window
         due = any(end <= self._last_t for _, end in self._pending.values())
         if due or self._last_detect is None or self._last_t - self._last_detect >= self.detect_every_s:

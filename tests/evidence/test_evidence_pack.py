@@ -116,28 +116,29 @@ def _cli_pack(campaign_dir, out, key, capsys):
     return sha, Path(path)
 
 
+@pytest.fixture
+def cli_packs(campaign_dir, tmp_path, keys, capsys, monkeypatch):
+    """Two full packs of flight 10 from the command line with the repository's configs (as `make evidence`), the
+    report with its PDF, signed, back to back, run from an unrelated current directory (nothing depends on it):
+    ``[(printed sha256, path relative to it), …]``."""
+    monkeypatch.chdir(tmp_path)
+    return [_cli_pack(campaign_dir, f"ev{k}", keys[0], capsys) for k in range(2)]
+
+
 @pytest.mark.slow
-def test_full_pack_from_the_command_line_prints_its_sha256_and_verifies(campaign_dir, tmp_path, keys, capsys,
-                                                                         monkeypatch):
-    # the command line with the repository's configs (as `make evidence`), the report with its PDF, signed;
-    # run from an unrelated current directory: nothing depends on it
+def test_full_packs_from_the_command_line_print_their_sha256_verify_and_are_byte_identical(cli_packs, keys, capsys):
     import hashlib
 
-    monkeypatch.chdir(tmp_path)
-    sha, p = _cli_pack(campaign_dir, "ev", keys[0], capsys)
-    assert sha == hashlib.sha256(p.read_bytes()).hexdigest() and p.parent == Path("ev")
+    (sha, p), (sha1, p1) = cli_packs
+    assert sha == hashlib.sha256(p.read_bytes()).hexdigest() and p.parent == Path("ev0")
     names = _names(p)
     assert {"results/report.html", "results/report.pdf", SIGNATURE} <= set(names)
     assert any(n.startswith("results/figures/") and n.endswith(".png") for n in names)
     assert main(["verify", str(p), "--pubkey", str(keys[1])]) == 0
     out = capsys.readouterr().out
     assert "VERIFIED." in out and "signature: valid" in out and "bit for bit" in out
-
-
-@pytest.mark.slow
-def test_full_packs_with_the_pdf_are_byte_identical(campaign_dir, tmp_path, keys, capsys, monkeypatch):
-    monkeypatch.chdir(tmp_path)
-    (sha0, p0), (sha1, p1) = (_cli_pack(campaign_dir, f"ev{k}", keys[0], capsys) for k in range(2))
+    # the second, with the PDF: the same bytes
+    p0, sha0 = p, sha
     assert p0.name == p1.name
     with zipfile.ZipFile(p0) as a, zipfile.ZipFile(p1) as b:
         differ = [n for n in a.namelist() if n != MANIFEST and a.read(n) != b.read(n)]
