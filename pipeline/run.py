@@ -66,8 +66,16 @@ class FlightOutcome:
         return list(self.results.warnings)
 
     @property
+    def n_method_errors(self) -> int:
+        """Segments that ran but one of whose methods ended in an internal error (its rows say ``internal
+        error: …``): counted as failed, so that the log row and the exit code say it."""
+        return sum(1 for s in self.segments if not s.failed and any(
+            i.code is Status.INTERNAL_ERROR for e in s.result.estimates for i in (e.issues or ())))
+
+    @property
     def n_failed(self) -> int:
-        return sum(1 for s in self.segments if s.failed)
+        """Segments that failed, or ran with a method's internal error (:attr:`n_method_errors`)."""
+        return sum(1 for s in self.segments if s.failed) + self.n_method_errors
 
     def log_row(self) -> str:
         n = len(self.segments)
@@ -76,7 +84,8 @@ class FlightOutcome:
         note = (" (no 3-2-1-1 found: add segments by hand in an override file flight_"
                 f"{self.flight:03d}.toml, see configs/segments/README.md)") if n == 0 else ""
         warn = f", {len(self.warnings)} log warnings" if self.warnings else ""
-        return (f"flight {self.flight:3d}: {n} segments, {rows} margin rows, {self.n_failed} failed{warn}, "
+        errs = f" ({self.n_method_errors} with a method's internal error)" if self.n_method_errors else ""
+        return (f"flight {self.flight:3d}: {n} segments, {rows} margin rows, {self.n_failed} failed{errs}{warn}, "
                 f"{t:.1f} s -> {self.out_dir}{note}")
 
 

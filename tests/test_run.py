@@ -289,3 +289,24 @@ def test_version_help_and_no_abbreviations(capsys):
                 nxt = out.splitlines()[out.splitlines().index(line) + 1]
                 assert nxt.startswith(" " * 10), line
     assert main(["run", "--fli", "8"]) == 2  # abbreviations are refused
+
+
+def test_a_methods_internal_error_counts_as_failed(campaign_dir, tmp_path, monkeypatch):
+    """A segment that ran but whose Method IV fit failed (an internal error in its rows) is counted in the log row
+    and the exit code: it used to read "0 failed", exit 0."""
+    from pipeline.estimate import method_iv
+    from pipeline.run import process_flight
+
+    def broken(*a, **kw):
+        raise ValueError("no physical (alpha, q) realisation")
+
+    monkeypatch.setattr(method_iv, "_structure", broken)
+    o = run_flight(10, data_dir=campaign_dir, out_dir=tmp_path, aircraft_dir=ADIR, report=False)
+    (seg,) = o.segments
+    assert not seg.failed and o.n_method_errors == 1 and o.n_failed == 1
+    assert "1 failed (1 with a method's internal error)" in o.log_row()
+    rows = list(csv.DictReader(open(tmp_path / "flight_010" / "margins.csv")))
+    assert {r["status"] for r in rows if r["method"] == "IV"} == {"internal error: Method IV fit failed: no physical "
+                                                                   "(alpha, q) realisation"}
+    rec = process_flight(flight_no=10, data_dir=campaign_dir, out_dir=tmp_path / "p", aircraft_dir=ADIR, report=False)
+    assert rec.exit_code == 1 and rec.status == "partial"

@@ -44,6 +44,13 @@ def test_settings_override_the_defaults(tmp_path):
     ("[segments]\nmin_pulse_s = 3.0\n", r"min_pulse_s .* must not exceed max_pulse_s"),
     ("[report]\nfigure_dpi = 1.5\n", r"'report\.figure_dpi'"),
     ("[quality\n", r"not valid TOML"),
+    # a NaN requirement used to clear every test point ("≥ nan dB"); nan / inf reach no key, signs are checked
+    ("[requirement]\npm_deg_min = nan\n", r"'requirement\.pm_deg_min': input should be a finite number"),
+    ("[requirement]\ngm_db_min = inf\n", r"'requirement\.gm_db_min': input should be a finite number"),
+    ("[requirement]\ngm_lower_db_max = 6.0\n", r"'requirement\.gm_lower_db_max': .*less than or equal to 0"),
+    ("[requirement]\ngm_db_min = -6.0\n", r"'requirement\.gm_db_min': .*greater than or equal to 0"),
+    ("[data]\nq_max_dps = nan\n", r"'data\.q_max_dps': input should be a finite number"),
+    ("[data]\nsign_min_corr = 2.0\n", r"'data\.sign_min_corr'"),
 ])
 def test_bad_settings_name_file_and_key(tmp_path, text, match):
     p = tmp_path / "m.toml"

@@ -15,7 +15,7 @@ def fused_verdict(p: FusedPoint, requirement) -> tuple[str, str]:
     iv = {k: (getattr(p, k + "_lo"), getattr(p, k + "_hi")) for k in MARGINS}
     iv["level"] = p.level or 0.95
     return verdict(usable=True, status=p.status, gm_db=p.gm_db, gm_lower_db=p.gm_lower_db, pm_deg=p.pm_deg,
-                   zone_passed=None, interval=iv, requirement=requirement)
+                   zone_passed=None, interval=iv, issues=p.issues, requirement=requirement)
 
 
 def fused_rows(points: Iterable[FusedPoint], *, requirement=None) -> list[dict[str, str]]:

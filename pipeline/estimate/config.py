@@ -112,7 +112,7 @@ class EstimatorConfig(Section):
     a weak prior from the design table (:mod:`pipeline.estimate.method_iv`).
     """
 
-    iterations: int = Field(3, ge=0)
+    iterations: int = Field(3, ge=0, le=50)
     """Reweighting passes: fit, estimate each bin's noise from the residuals, refit (0: one unweighted-by-noise fit)."""
     smooth_bins: int = Field(4, ge=0)
     """Half-width, in bins, of the running mean that turns squared residuals into a noise spectrum."""
@@ -254,12 +254,12 @@ class SegmentConfig(Section):
 class RequirementConfig(Section):
     """The stability requirement (the ``[requirement]`` settings table; MIL-F-9490D style defaults)."""
 
-    gm_db_min: float = 6.0
-    """Smallest upper gain margin that clears a test point, dB."""
-    gm_lower_db_max: float = -6.0
-    """Largest (least negative) lower gain margin that clears a test point, dB."""
-    pm_deg_min: float = 45.0
-    """Smallest phase margin that clears a test point, deg."""
+    gm_db_min: float = Field(6.0, ge=0.0)
+    """Smallest upper gain margin that clears a test point, dB (≥ 0: a gain margin is how far the gain may rise)."""
+    gm_lower_db_max: float = Field(-6.0, le=0.0)
+    """Largest (least negative) lower gain margin that clears a test point, dB (≤ 0: how far the gain may fall)."""
+    pm_deg_min: float = Field(45.0, ge=0.0, lt=180.0)
+    """Smallest phase margin that clears a test point, deg (0 to 180)."""
 
 
 __all__ = ["SpectrumConfig", "ExclusionZone", "EstimatorConfig", "MethodConfig", "QualityConfig", "SegmentConfig", "RequirementConfig"]

@@ -18,6 +18,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -87,4 +88,56 @@ def too_short(seg: Segment, *, segments: SegmentConfig, spectrum: SpectrumConfig
     return None
 
 
-__all__ = ["identified_band", "extrapolation", "table_edge", "too_short"]
+
+
+def _spectrum(t, v, f_max_hz: float):
+    """``(f, V)``: the FFT of the de-meaned ``v`` over the bins in (0, ``f_max_hz``]; None when it cannot be had."""
+    t, v = np.asarray(t, dtype=float), np.asarray(v, dtype=float)
+    if t.size < 8 or not np.all(np.isfinite(v)):
+        return None
+    f = np.fft.rfftfreq(v.size, float(np.median(np.diff(t))))
+    band = (f > 0.0) & (f <= f_max_hz)
+    return (f[band], np.fft.rfft(v - v.mean())[band]) if band.any() else None
+
+
+def _corr(y: np.ndarray, m: np.ndarray) -> float:
+    """The correlation of two spectra (a measured channel's and the model's prediction of it): -1 to 1."""
+    d = float(np.sqrt(np.sum(np.abs(y) ** 2) * np.sum(np.abs(m) ** 2)))
+    return float(np.real(np.sum(y * np.conj(m))) / d) if d > 0.0 else math.nan
+
+
+@dataclass(frozen=True)
+class ModelResponse:
+    """The window's signals against the design model at the segment's condition: the data checks' physical
+    references (:func:`pipeline.io.plausibility.check_window`), the aircraft's own rather than one aircraft's."""
+
+    q_ratio: float  #: the q/P2 rms ratio the model gives for the window's P2, (deg/s)/deg
+    q_corr: float  #: correlation of the measured q with the model's q from the measured P2 (-1 to 1)
+    nz_corr: float  #: correlation of the measured Nz with the model's Nz from the measured P2 (-1 to 1)
+    p1_corr: float  #: correlation of the measured P1 with the stick filter's P1 from the measured stick (-1 to 1)
+
+
+def model_response(w: dict, loop, stick_filter, *, dt: float, f_max_hz: float = 5.0) -> ModelResponse:
+    """:class:`ModelResponse` of the analysis window ``w`` (:func:`pipeline.analyse.window`'s arrays) against the
+    design model ``loop`` (a :class:`pipeline.model.loop.BrokenLoop`) and the aircraft's ``stick_filter``
+    (frame time ``dt``), over the FFT bins up to ``f_max_hz``.  The q ratio is ``sqrt(sum |H_q|^2 |P2|^2 / sum
+    |P2|^2)``; a correlation is ``Re sum Y conj(M) / sqrt(sum |Y|^2 sum |M|^2)`` for the measured spectrum
+    ``Y`` and the model's ``M``: about +1 for a healthy channel, about -1 for one logged with its sign reversed."""
+    nan = ModelResponse(math.nan, math.nan, math.nan, math.nan)
+    got = _spectrum(w["time_s"], w["p2"], f_max_hz)
+    if got is None:
+        return nan
+    f, P2 = got
+    p = np.abs(P2) ** 2
+    h_q, h_nz = loop.plant_freqresp(f)
+    q_ratio = float(np.sqrt(np.sum(np.abs(h_q) ** 2 * p) / p.sum())) if p.sum() > 0.0 else math.nan
+    corr = {}
+    for key, h in (("q", h_q), ("nz", h_nz)):
+        y = _spectrum(w["time_s"], w[key], f_max_hz)
+        corr[key] = _corr(y[1], h * P2) if y is not None else math.nan
+    s, p1 = _spectrum(w["time_s"], w["stick"], f_max_hz), _spectrum(w["time_s"], w["p1"], f_max_hz)
+    p1_corr = _corr(p1[1], stick_filter.freqresp(f, dt) * s[1]) if s is not None and p1 is not None else math.nan
+    return ModelResponse(q_ratio, corr["q"], corr["nz"], p1_corr)
+
+
+__all__ = ["identified_band", "extrapolation", "table_edge", "too_short", "ModelResponse", "model_response"]

@@ -11,19 +11,52 @@ requirement makes the row ``inconclusive`` (unless another margin misses outrigh
 the requirement ≥ 45.00°``.  A test point's verdict is that of its headline method on
 flight data (Method IV, the product's estimator; Method III beside it).
 
+A qualifier never hides inside ``cleared`` (DESIGN §5, issue 23).  A fit with a parameter pinned on a
+bound (``on bound``), or whose model the data reject (the notes ``unmodelled``, ``structure``), has margins
+whose interval holds the noise only, not the model's error: such a row is at best ``inconclusive``, the
+reason naming the qualifier (``on bound: K_q: a fit pinned on a bound is never a clearance``).  A crossover
+outside the identified band (``extrapolated``) is named in the reason of a ``cleared`` row (``read with:
+extrapolated: …``): it is the fitted model's own curve, and the lower phase crossover of an unstable
+airframe lies just below the band at most test points.
+
 The ``[requirement]`` settings table, :class:`RequirementConfig`, is defined in :mod:`pipeline.estimate.config`
 (importable without numpy or scipy, for :mod:`pipeline.settings`) and re-exported here.
 """
 from __future__ import annotations
 
+from collections.abc import Iterable
 from typing import Literal
 
 from .config import RequirementConfig
+from .status import Status
 
 #: the method whose flight-data verdict is the test point's
 HEADLINE_METHOD = "IV"
 
 Verdict = Literal["cleared", "not cleared", "inconclusive"]
+
+#: the qualifiers that bar a clearance (their row is at best ``inconclusive``), and why, in words
+BARRING = {Status.ON_BOUND: "a fit pinned on a bound is never a clearance",
+           Status.UNMODELLED: "the data reject the model, whose error the interval does not hold",
+           Status.STRUCTURE: "the data reject the model's structure, whose error the interval does not hold"}
+#: the qualifiers named in a ``cleared`` reason
+NAMED = (Status.EXTRAPOLATED,)
+
+
+def qualifier_clauses(issues: Iterable) -> tuple[list[str], list[str]]:
+    """``(barring, named)``: the clauses of the qualifiers among ``issues`` that bar a clearance, and those a
+    ``cleared`` reason names.  ``issues``: :class:`~pipeline.estimate.status.Issue` objects or ``(Status,
+    details)`` pairs (a fused point's)."""
+    barring, named = [], []
+    for i in issues:
+        code, detail = (i.code, i.detail) if hasattr(i, "code") else (Status(i[0]), i[1])
+        text = f"{code.value}: {detail}" if detail else code.value
+        if code in BARRING:
+            barring.append(f"{text}: {BARRING[code]}")
+        elif code in NAMED:
+            named.append(text)
+    return barring, named
+
 
 #: (margin, words, unit, requirement field, True when the requirement is a minimum)
 _RULES = (("gm_db", "upper gain margin", " dB", "gm_db_min", True),
@@ -69,13 +102,18 @@ def _reasons(gm_db, gm_lower_db, pm_deg, zone_passed, zone_metric, zone_f_hz, r:
 
 
 def verdict(*, usable: bool, status: str, gm_db, gm_lower_db, pm_deg, zone_passed: bool | None,
-            zone_metric=None, zone_f_hz=None, interval: dict | None = None,
-            requirement: RequirementConfig) -> tuple[Verdict, str]:
+            zone_metric=None, zone_f_hz=None, interval: dict | None = None, issues: Iterable = (),
+            model_gm_lower_db=None, requirement: RequirementConfig) -> tuple[Verdict, str]:
     """``(verdict, reason in words)`` of one set of margins against the requirement.
 
     The one wording of every verdict, used alike by margins.csv, the overview, page 1 of the flight
     report and the console: one clause per requirement missed, e.g. ``lower gain margin -3.40 dB,
     the requirement is ≤ -6.00 dB``, clauses joined by ``; `` (numbers with the CSV's decimals).
+    ``issues`` are the estimate's status entries (:func:`qualifier_clauses`): a barring qualifier makes a
+    row that would clear ``inconclusive``; a missed requirement is ``not cleared`` whatever the qualifiers.
+    ``model_gm_lower_db`` is the design model's lower gain margin at the condition (None: it has none, or no
+    model): an estimate without a lower gain margin where the model has one (an unstable airframe) is ``not
+    cleared`` (a pitch-rate sensor mounted backwards gave exactly that, and cleared).
     """
     r = requirement
     if not usable:
@@ -88,16 +126,21 @@ def verdict(*, usable: bool, status: str, gm_db, gm_lower_db, pm_deg, zone_passe
     judged = {k: (passing[k] if any(c.startswith(w + " ") for c in unsure) else vals[k])
               for k, w, *_ in _RULES}
     why = _reasons(judged["gm_db"], judged["gm_lower_db"], judged["pm_deg"], zone_passed, zone_metric, zone_f_hz, r)
+    if gm_lower_db is None and model_gm_lower_db is not None:
+        why.append(f"no lower gain margin, though the design model has one ({model_gm_lower_db:.2f} dB): the estimate "
+                   "does not hold the airframe's instability")
     if why:
         return "not cleared", "; ".join(why)
-    if unsure:
-        return "inconclusive", "; ".join(unsure)
+    barring, named = qualifier_clauses(issues)
+    if unsure or barring:
+        return "inconclusive", "; ".join(unsure + barring)
     lower = (f"lower gain margin {gm_lower_db:.2f} dB ≤ {r.gm_lower_db_max:.2f} dB" if gm_lower_db is not None
              else "no lower gain margin")
     # zone_passed None: no curve was checked here (a fused point: its members' rows say); never claim it
     zone = "outside the exclusion zone" if zone_passed else "the exclusion zone not checked here"
+    read = f"; read with: {'; '.join(named)}" if named else ""
     return "cleared", (f"upper gain margin {gm_db:.2f} dB ≥ {r.gm_db_min:.2f} dB, {lower}, "
-                       f"phase margin {pm_deg:.2f}° ≥ {r.pm_deg_min:.2f}°, {zone}")
+                       f"phase margin {pm_deg:.2f}° ≥ {r.pm_deg_min:.2f}°, {zone}{read}")
 
 
-__all__ = ["RequirementConfig", "verdict", "HEADLINE_METHOD", "Verdict"]
+__all__ = ["RequirementConfig", "verdict", "qualifier_clauses", "BARRING", "NAMED", "HEADLINE_METHOD", "Verdict"]

@@ -157,10 +157,11 @@ class Envelopes(Section):
 class FcsTable(Section):
     """The flight-control computer."""
 
-    sample_rate_hz: float = Field(gt=0)
-    """FCS rate, Hz."""
-    delay_s: float = Field(ge=0)
-    """Computation delay between P2 and the actuator, s (0.008 on the paper's aircraft)."""
+    sample_rate_hz: float = Field(gt=0, le=10000.0)
+    """FCS rate, Hz (at most 10 kHz)."""
+    delay_s: float = Field(ge=0, lt=1.0)
+    """Computation delay between P2 and the actuator, s (0.008 on the paper's aircraft; under 1 s: a delay of
+    seconds is no flight-control computer's, and the exact loop would need one state per frame of it)."""
 
 
 class SensorTable(Section):
@@ -183,6 +184,19 @@ class BoundsTable(Section):
     """Paper: b0/3 − 3."""
     b_upper_offset: float = Bounds.b_upper_offset
     """Paper: b0/3 + 17."""
+
+    @model_validator(mode="after")
+    def _a_box(self):
+        # an inverted or empty box used to make every Method III/IV fit an internal error, counted nowhere
+        if not 0.0 < self.lower_factor < self.upper_factor:
+            raise ValueError(f"lower_factor ({self.lower_factor:g}) must be > 0 and below upper_factor "
+                             f"({self.upper_factor:g}): the bounds are lower_factor·x0 … upper_factor·x0")
+        if not self.b_scale > 0.0:
+            raise ValueError(f"b_scale ({self.b_scale:g}) must be > 0")
+        if not self.b_lower_offset < self.b_upper_offset:
+            raise ValueError(f"b_lower_offset ({self.b_lower_offset:g}) must be below b_upper_offset "
+                             f"({self.b_upper_offset:g})")
+        return self
 
 
 class AircraftInfo(Section):

@@ -176,17 +176,45 @@ def _rms(v) -> float:
     return r if math.isfinite(r) else math.nan
 
 
-def _q_units(t, p2, q, config: PlausibilityConfig, path) -> list[str]:
-    """A reason if q's response is far too small for P2's activity (q in rad/s, or dead)."""
+def _q_units(t, p2, q, config: PlausibilityConfig, path, q_model_ratio: float | None) -> list[str]:
+    """A reason if q's response is far too small for P2's activity (q in rad/s, or dead): below the absolute floor
+    ``q_p2_min_ratio``, or below ``q_model_min_frac`` of the design model's ratio ``q_model_ratio``."""
     rp2, rq = _rms(p2), _rms(q)
     if not (math.isfinite(rp2) and rp2 > 0.0 and math.isfinite(rq)):
         return []
     ratio = rq / rp2
-    if ratio >= config.q_p2_min_ratio:
+    floors = [(config.q_p2_min_ratio, f"{config.q_p2_min_ratio:g}")]
+    if q_model_ratio is not None and math.isfinite(q_model_ratio) and q_model_ratio > 0.0:
+        floors.append((config.q_model_min_frac * q_model_ratio,
+                       f"{config.q_model_min_frac * q_model_ratio:.3g} ({config.q_model_min_frac:g} of the design "
+                       f"model's {q_model_ratio:.3g} (deg/s)/deg for this P2)"))
+    floor, words = max(floors)
+    if ratio >= floor:
         return []
     return [f"{_where(path)}channel 'q_dps': rms {rq:.4g} deg/s against rms {rp2:.4g} deg of P2 from t={t[0]:.3f} s "
-            f"to t={t[-1]:.3f} s, a ratio of {ratio:.3g} (deg/s)/deg, below {config.q_p2_min_ratio:g}: pitch rate "
+            f"to t={t[-1]:.3f} s, a ratio of {ratio:.3g} (deg/s)/deg, below {words}: pitch rate "
             f"logged in rad/s instead of deg/s ({57.29578 * ratio:.3g} if it were), or a dead sensor"]
+
+
+#: (channel, the model's correlation field, what it was predicted from, the channels a reversal may be in)
+_SIGNS = (("q_dps", "q_corr", "P2", "q_dps or p2_deg"), ("nz_g", "nz_corr", "P2", "nz_g or p2_deg"),
+          ("p1_deg", "p1_corr", "the stick through the aircraft's stick filter", "p1_deg or stick_pitch"))
+
+
+def _signs(t, model, config: PlausibilityConfig, path, frozen: set) -> list[str]:
+    """A reason per channel whose response is opposite in sign to the design model's (a sensor or a channel
+    logged with its sign reversed: a reversed q used to clear a test point)."""
+    if model is None:
+        return []
+    out = []
+    for ch, key, source, which in _SIGNS:
+        c = getattr(model, key)
+        if ch in frozen or not math.isfinite(c) or c >= config.sign_min_corr:
+            continue
+        out.append(f"{_where(path)}channel '{ch}': from t={t[0]:.3f} s to t={t[-1]:.3f} s its response is opposite "
+                   f"in sign to the design model's from {source} (correlation {c:.2f}, below "
+                   f"{config.sign_min_corr:g}): {which} logged with a reversed sign")
+    return out
 
 
 def _nz_trim(t, nz, config: PlausibilityConfig, path) -> list[str]:
@@ -204,7 +232,8 @@ def _nz_trim(t, nz, config: PlausibilityConfig, path) -> list[str]:
             "or the wrong channel?)"]
 
 
-def check_window(*, t, p1, p2, q, nz, stick, config: PlausibilityConfig, path: str | Path | None) -> list[str]:
+def check_window(*, t, p1, p2, q, nz, stick, config: PlausibilityConfig, path: str | Path | None,
+                 model=None) -> list[str]:
     """Why one analysis window cannot be analysed: frozen sensor, q in rad/s, Nz trim far from 1 g.
 
     Parameters
@@ -218,6 +247,11 @@ def check_window(*, t, p1, p2, q, nz, stick, config: PlausibilityConfig, path: s
     path : str or path-like or None
         The log, named at the start of each reason (``"<path>: channel 'q_dps': …"``, as
         :meth:`pipeline.io.flightlog.Flight.span_is_clean` does); ``None``: no file named.
+    model : pipeline.estimate.qualify.ModelResponse, optional
+        The window against the aircraft's design model (:func:`pipeline.estimate.qualify.model_response`):
+        q below ``q_model_min_frac`` of the model's q/P2 ratio is refused, and a channel whose correlation
+        with the model's prediction is below ``sign_min_corr`` (q and Nz from P2, P1 from the stick) is
+        logged with a reversed sign.  None: only the absolute floor ``q_p2_min_ratio`` applies, no sign check.
 
     Returns
     -------
@@ -231,7 +265,8 @@ def check_window(*, t, p1, p2, q, nz, stick, config: PlausibilityConfig, path: s
     frozen = _frozen(t, chans, stick, config, path)
     out = [why for _, why in frozen]
     if "q_dps" not in {name for name, _ in frozen}:  # a frozen q is said once
-        out += _q_units(t, p2, q, config, path)
+        out += _q_units(t, p2, q, config, path, None if model is None else model.q_ratio)
+    out += _signs(t, model, config, path, frozen={name for name, _ in frozen})
     out += _nz_trim(t, nz, config, path)
     return out
 

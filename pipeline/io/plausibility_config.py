@@ -59,10 +59,21 @@ class PlausibilityConfig(Section):
     """The stick is off trim where it is off its window median (the trim) by more than this fraction of its
     largest excursion; the pilot's input lasts from the first to the last such sample.  Outside the input a
     constant channel is not a fault."""
-    q_p2_min_ratio: float = Field(1.0, ge=0.0)
-    """Pitch-rate units: the rms of q over the rms of P2 in the window, (deg/s)/deg, must be at least this; the short
-    period's pitch-rate gain is 10-20 (deg/s)/deg, and the flown ratio 4-7 in the default campaign, so q logged in
-    rad/s (57.3 times smaller: 0.07-0.13) or a dead q falls below 1."""
+    q_p2_min_ratio: float = Field(0.0, ge=0.0)
+    """Pitch-rate units, an absolute floor: the rms of q over the rms of P2 in the window, (deg/s)/deg, must be at
+    least this; 0 (the default): none, the floor is the aircraft's own (``q_model_min_frac``).  A fixed floor refuses
+    the healthy flights of an airframe whose pitch-rate gain is small (0.6-0.9 (deg/s)/deg was seen on a JSBSim
+    airframe with a law of its own; 4-7 in the default campaign)."""
+    q_model_min_frac: float = Field(0.2, gt=0.0, le=1.0)
+    """Pitch-rate units, from the aircraft file: the window's q/P2 rms ratio must be at least this fraction of the
+    design model's, the table's P2 -> q response at the segment's condition applied to the window's own P2
+    spectrum.  q logged in rad/s is 1/57.3 = 0.017 of it and a dead q about 0; an airframe whose pitch-rate gain
+    is off its table by a factor of up to 5 still passes."""
+    sign_min_corr: float = Field(0.0, ge=-1.0, le=1.0)
+    """Signs: the correlation of q and of Nz with the design model's response to the window's P2, and of P1 with
+    the stick through the aircraft's stick filter, must be at least this (-1 to 1): the response has the model's
+    sign.  Measured: 1.00 for every channel of the default campaign; the JSBSim F-16 flown 9 in aft of the CG its
+    table was made at: q 0.57-0.61, Nz 0.39-0.40, P1 1.00; the same channels reversed: the negatives."""
     nz_trim_min_g: float = 0.5
     """Nz trim: the window mean of nz_g (total, 1 g trim included) must be at least this, g; a level test point is
     flown at 1 g, so a mean far from it is Nz logged without its trim, in m/s², or the wrong channel."""

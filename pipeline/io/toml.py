@@ -29,10 +29,12 @@ from ..errors import ConfigError
 
 
 class Section(BaseModel):
-    """Base of every configuration table: typed, strict, frozen, unknown keys refused."""
+    """Base of every configuration table: typed, strict, frozen, unknown keys refused, and no ``nan`` or ``inf``
+    (TOML has both; a NaN requirement used to clear every test point, a NaN limit to fail later as an internal
+    error: each is refused at load, the file and key named)."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, strict=True, use_attribute_docstrings=True,
-                              validate_default=True)
+                              validate_default=True, allow_inf_nan=False)
 
 
 def read_toml(path: Path, error: type[ConfigError], what: str) -> dict:

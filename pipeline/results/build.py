@@ -161,6 +161,7 @@ __all__ = ["margin_set", "issues", "estimate", "failed_estimate", "spectra", "si
 def with_verdicts(res: rm.SegmentResult, requirement: RequirementConfig) -> rm.SegmentResult:
     """The segment with the verdict of every estimate and the test point's (its headline method, flight data)."""
     ests = []
+    lin = res.linear.margins.gm_lower_db if res.linear is not None else None
     for e in res.estimates:
         m = e.margins
         iv = m.interval
@@ -170,7 +171,8 @@ def with_verdicts(res: rm.SegmentResult, requirement: RequirementConfig) -> rm.S
         v, why = verdict(usable=e.usable, status=e.status, gm_db=m.gm_db, gm_lower_db=m.gm_lower_db,
                          pm_deg=m.pm_deg, interval=ends, zone_passed=None if m.zone is None else m.zone.passed,
                          zone_metric=None if m.zone is None else m.zone.min_metric,
-                         zone_f_hz=None if m.zone is None else m.zone.f_hz, requirement=requirement)
+                         zone_f_hz=None if m.zone is None else m.zone.f_hz, issues=e.issues or (),
+                         model_gm_lower_db=lin, requirement=requirement)
         ests.append(e.model_copy(update={"verdict": v, "verdict_reason": why}))
     head = next((e for e in ests if e.source == "flight" and e.method == HEADLINE_METHOD), None)
     v, why = ((head.verdict, head.verdict_reason) if head is not None

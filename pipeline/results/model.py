@@ -101,7 +101,8 @@ class Estimate(Record):
     """Method III's or IV's fit (None for the other methods or when it did not run)."""
     verdict: Literal["cleared", "not cleared", "inconclusive"] = "not cleared"
     """Against the requirement (``[requirement]`` and the exclusion zone): ``cleared``, ``not cleared``, or
-    ``inconclusive`` when a margin's confidence interval straddles its requirement."""
+    ``inconclusive`` when a margin's confidence interval straddles its requirement or a qualifier bars a
+    clearance (``on bound``, ``unmodelled``, ``structure``: :mod:`pipeline.estimate.verdict`)."""
     verdict_reason: str = ""
     """Why, in words (e.g. ``lower gain margin -3.40 dB, the requirement is ≤ -6.00 dB``)."""
 

@@ -31,15 +31,19 @@ def test_a_fit_with_it_is_the_fit_scipy_makes():
     assert np.allclose(a.x, b.x, rtol=1e-9, atol=1e-12) and a.nfev == b.nfev
 
 
-def test_timed_parts_are_exclusive():
-    import time
+def test_timed_parts_are_exclusive(monkeypatch):
+    # a clock the test advances: the exclusive times are exact, whatever the machine's load (no sleeps)
+    from pipeline.estimate import timing
 
+    now = [100.0]
+    monkeypatch.setattr(timing.time, "perf_counter", lambda: now[0])
     with collect() as t:
         with timed("outer"):
-            time.sleep(0.02)
+            now[0] += 0.02
             with timed("inner"):
-                time.sleep(0.03)
+                now[0] += 0.03
+            now[0] += 0.005
     assert set(t) == {"outer", "inner"}
-    assert 0.015 < t["outer"] < 0.028 and t["inner"] >= 0.03
+    assert t["outer"] == pytest.approx(0.025) and t["inner"] == pytest.approx(0.03)
     with timed("nothing collects this"):
         pass

@@ -1,7 +1,11 @@
-"""Verdicts against the requirement: cleared only with usable margins meeting every limit, outside the zone."""
+"""Verdicts against the requirement: cleared only with usable margins meeting every limit, outside the zone,
+and no qualifier that bars a clearance (on bound, unmodelled, structure)."""
 import csv
 from pathlib import Path
 
+import pytest
+
+from pipeline.estimate.status import Issue, Status
 from pipeline.estimate.verdict import HEADLINE_METHOD, RequirementConfig, verdict
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -67,3 +71,56 @@ def test_an_interval_straddling_a_requirement_is_inconclusive():
     # the lower gain margin: a maximum (≤ -6 dB); its interval straddling -6 dB
     assert _v(gm_lower_db=-6.5, interval=dict(clear, gm_lower_db=(-7.5, -5.5)))[1].startswith(
         "lower gain margin -6.50 dB (95 % interval -7.50 to -5.50 dB) straddles the requirement ≤ -6.00 dB")
+
+
+ON_BOUND = Issue(Status.ON_BOUND, "K_q")
+UNMODELLED = Issue(Status.UNMODELLED, "residual not white (Ljung-Box p = 0.001)")
+STRUCTURE = Issue(Status.STRUCTURE, "the general Nz form fits better")
+EXTRAPOLATED = Issue(Status.EXTRAPOLATED, "gm_lower_db at 0.079 Hz outside 0.10–3.80 Hz")
+IV = {"gm_db": (8.5, 9.5), "gm_lower_db": (-9.5, -8.5), "pm_deg": (58.0, 62.0), "level": 0.95}
+
+
+@pytest.mark.parametrize("issues, margins, expect, words", [
+    # (status entries, changed margins, verdict, words its reason must hold)
+    ((), {}, "cleared", ["phase margin 60.00° ≥ 45.00°"]),
+    ((ON_BOUND,), {}, "inconclusive", ["on bound: K_q: a fit pinned on a bound is never a clearance"]),
+    ((UNMODELLED,), {}, "inconclusive", ["unmodelled: residual not white", "the interval does not hold"]),
+    ((STRUCTURE,), {}, "inconclusive", ["structure: the general Nz form fits better"]),
+    ((ON_BOUND, UNMODELLED), {}, "inconclusive", ["on bound: K_q", "unmodelled: residual"]),
+    ((EXTRAPOLATED,), {}, "cleared", ["read with: extrapolated: gm_lower_db at 0.079 Hz"]),
+    ((EXTRAPOLATED, ON_BOUND), {}, "inconclusive", ["on bound: K_q"]),
+    # a requirement missed outright is not cleared whatever else is said
+    ((ON_BOUND,), {"pm_deg": 40.0, "interval": None}, "not cleared", ["phase margin 40.00°, the requirement"]),
+    # an interval across the requirement and a pinned parameter: both said
+    ((ON_BOUND,), {"pm_deg": 46.0, "interval": {**IV, "pm_deg": (44.0, 48.0)}}, "inconclusive",
+     ["straddles the requirement ≥ 45.00°", "on bound: K_q"]),
+])
+def test_a_qualifier_never_hides_inside_cleared(issues, margins, expect, words):
+    kw = {"interval": IV, **margins}
+    v, why = _v(issues=issues, **kw)
+    assert v == expect, why
+    for w in words:
+        assert w in why, (w, why)
+    # the same entries as a fused point carries them, (Status, details) pairs
+    assert _v(issues=[(i.code, i.detail) for i in issues], **kw) == (v, why)
+
+
+def test_a_pinned_fit_of_flight_data_makes_the_test_point_inconclusive(run8):
+    """The test point's verdict follows its headline estimate, a barring qualifier included."""
+    from pipeline.results.build import with_verdicts
+
+    seg = run8.results.segments[0]
+    pinned = [e.model_copy(update={"issues": [*e.issues, ON_BOUND], "status": e.status + "; on bound: K_q"})
+              if (e.source, e.method) == ("flight", HEADLINE_METHOD) else e for e in seg.estimates]
+    s = with_verdicts(seg.model_copy(update={"estimates": pinned}), REQ)
+    assert seg.verdict == "cleared" and s.verdict == "inconclusive" and "on bound: K_q" in s.verdict_reason
+
+
+def test_no_lower_gain_margin_on_an_airframe_whose_model_has_one_is_not_cleared():
+    """A pitch-rate gyro mounted backwards gave GM 12.80 dB, no GM-, PM 69.6°: cleared, on an airframe the table
+    says is unstable.  Where the design model has a lower gain margin, an estimate without one is not cleared."""
+    v, why = _v(gm_lower_db=None, model_gm_lower_db=-9.26)
+    assert v == "not cleared" and why == ("no lower gain margin, though the design model has one (-9.26 dB): the "
+                                          "estimate does not hold the airframe's instability")
+    assert _v(gm_lower_db=None, model_gm_lower_db=None)[0] == "cleared"  # a stable airframe has none to lose
+    assert _v(gm_lower_db=-9.0, model_gm_lower_db=-9.26)[0] == "cleared"

@@ -86,6 +86,13 @@ def test_packaged_aircraft_is_the_default_directory():
     ("nz_offset_m = 3.485", "nz_offset_m = true", r"'sensor\.nz_offset_m': .*number.*True"),
     ("delay_s = 0.008", "delay_s = -0.008", r"'fcs\.delay_s': .*greater than or equal to 0"),
     ("[stick_filter]\n", "[stick_filter]\nmode = 2\n", r"unknown key 'stick_filter\.mode'"),
+    # values that used to load and fail later (an internal error, a 4-minute hang), or never be noticed
+    ("nz_offset_m = 3.485", "nz_offset_m = nan", r"'sensor\.nz_offset_m': input should be a finite number"),
+    ("delay_s = 0.008", "delay_s = 1e6", r"'fcs\.delay_s': .*less than 1"),
+    ("lower_factor = 0.8\nupper_factor = 1.2", "lower_factor = 1.2\nupper_factor = 0.8",
+     r"lower_factor \(1\.2\) must be > 0 and below"),
+    ("lower_factor = 0.8\nupper_factor = 1.2", "lower_factor = 1.0\nupper_factor = 1.0", r"lower_factor \(1\) must be > 0 and below"),
+    ("b_lower_offset = -3.0", "b_lower_offset = 17.0", r"b_lower_offset \(17\) must be below"),
 ])
 def test_wrong_values_and_keys_are_named_with_a_hint(tmp_path, old, new, match):
     src = (ADIR / "lca-like.toml").read_text()

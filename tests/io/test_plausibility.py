@@ -98,8 +98,13 @@ def _window(n=1200, seed=1):
     return dict(t=t, p1=p1, p2=p2, q=q, nz=nz, stick=stick)
 
 
-def cw(w, path="data/flight_008.parquet", **cfg):
-    return check_window(**w, config=PlausibilityConfig(**cfg), path=path)
+def cw(w, path="data/flight_008.parquet", q_model_ratio=5.0, **cfg):
+    """The window checks; the "design model" of the synthetic window is its own law, q = 5 P2 (its signs
+    are checked on the campaign's logs, against the aircraft file's model: test_window_checks_on_a_campaign_log)."""
+    from pipeline.estimate.qualify import ModelResponse
+
+    model = None if q_model_ratio is None else ModelResponse(q_model_ratio, 1.0, 1.0, 1.0)
+    return check_window(**w, config=PlausibilityConfig(**cfg), path=path, model=model)
 
 
 def test_clean_window_is_fine():
@@ -160,6 +165,21 @@ def test_q_in_rad_per_s():
     assert f"from t=40.000 s to t={w['t'][-1]:.3f} s" in why and "rad/s instead of deg/s" in why
 
 
+def test_the_pitch_rate_floor_is_the_aircrafts_own():
+    """An airframe of small pitch-rate gain (q = 0.15 P2, (deg/s)/deg; an absolute floor of 1 refused such flights)
+    passes when its own model says so, and its q in rad/s is still refused, named against the model."""
+    w = _window()
+    w["q"] = 0.15 * w["p2"] + 0.002 * np.random.default_rng(3).standard_normal(w["p2"].size)
+    assert cw(w, q_model_ratio=0.15) == []
+    assert cw(w, q_model_ratio=0.15 / 4.0) == []  # the table 4x off the airframe: still no refusal
+    w["q"] = np.deg2rad(w["q"])
+    (why,) = cw(w, q_model_ratio=0.15)
+    assert "below 0.03 (0.2 of the design model's 0.15 (deg/s)/deg for this P2)" in why and "rad/s" in why
+    # the absolute floor still applies where a user sets one; without a model, it is the only one
+    assert cw(_window(), q_model_ratio=None, q_p2_min_ratio=10.0) != []
+    assert cw(_window(), q_model_ratio=None) == []
+
+
 def test_frozen_q_said_once():
     w = _window()
     w["q"] = np.full_like(w["q"], 0.3)
@@ -185,9 +205,19 @@ def _flight(p: Path):
 
 
 def _check(f, seg):
+    """The window checks as the run makes them: the pitch-rate floor and the signs from the aircraft file's model."""
+    from pipeline.estimate.qualify import model_response
+    from pipeline.model.loop import broken_loop
+
+    from pipeline.io.aircraft_file import load_aircraft
+
     w = window(f, seg)
+    ac = load_aircraft(f.aircraft, ADIR)
+    loop = broken_loop(ac, ac.model_at(seg.mach, seg.alt_ft, seg.gear_down), seg.gear_down, mach=seg.mach,
+                       alt_ft=seg.alt_ft)
     return check_window(t=w["time_s"], p1=w["p1"], p2=w["p2"], q=w["q"], nz=w["nz"], stick=w["stick"],
-                        config=CFG, path=f.path)
+                        config=CFG, path=f.path,
+                        model=model_response(w, loop, ac.stick_filter, dt=1.0 / ac.sample_rate_hz))
 
 
 def test_default_campaign_no_false_alarm(campaign_dir):
@@ -257,6 +287,10 @@ def _freeze(d, channel, t0, t1):
     (lambda d, t0: _freeze(d, "p1_deg", t0, t0 + 2.0), "channel 'p1_deg': frozen at"),
     (lambda d, t0: d.__setitem__("q_dps", np.deg2rad(d["q_dps"])), "rad/s instead of deg/s"),
     (lambda d, t0: d.__setitem__("nz_g", d["nz_g"] - 1.0), "channel 'nz_g': mean"),
+    # a channel logged with its sign reversed (a rate gyro mounted backwards used to clear a test point)
+    (lambda d, t0: d.__setitem__("q_dps", -d["q_dps"]), "channel 'q_dps': from t="),
+    (lambda d, t0: d.__setitem__("nz_g", 2.0 - d["nz_g"]), "channel 'nz_g': from t="),
+    (lambda d, t0: d.__setitem__("p1_deg", -d["p1_deg"]), "channel 'p1_deg': from t="),
 ])
 def test_window_checks_on_a_campaign_log(flight8, tmp_path, change, words):
     df, truth, write = flight8

@@ -117,7 +117,8 @@ def test_a_file_that_a_recorder_appends_to_is_followed(campaign_dir, tmp_path):
     th = threading.Thread(target=record)
     th.start()
     try:
-        r = watch(io.BufferedReader(FollowFile(path, idle_timeout_s=20.0)), name=str(path), out=tmp_path / "o",
+        # the stream's end-of-stream marker ends the watch; the idle timeout is only the ceiling of a failure
+        r = watch(io.BufferedReader(FollowFile(path, idle_timeout_s=300.0)), name=str(path), out=tmp_path / "o",
                   settings=Settings(), aircraft_dir=ADIR, report=False, say=lambda s: None)
     finally:
         th.join()
@@ -132,7 +133,7 @@ def test_cli_simulate_live_into_watch(tmp_path):
                                 str(tmp_path / "s.arrows"), "--aircraft-dir", str(ADIR)], capture_output=True)
     assert sim.returncode == 0, sim.stderr
     w = subprocess.run(exe + ["watch", "--stream", str(tmp_path / "s.arrows"), "--out", str(tmp_path / "o"),
-                              "--aircraft-dir", str(ADIR), "--no-report", "--idle-timeout", "2"],
+                              "--aircraft-dir", str(ADIR), "--no-report", "--idle-timeout", "60"],
                        capture_output=True, text=True)
     assert w.returncode == 0, w.stderr
     first = w.stdout.splitlines()[0]

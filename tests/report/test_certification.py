@@ -85,7 +85,7 @@ def test_reasons_in_words_for_each_requirement(results8):
                    f"{fmt.number(req.gm_lower_db_max, 'gm_lower_db')} dB",
                    f"phase margin {fmt.number(m.pm_deg, 'pm_deg')}°, the requirement is ≥ "
                    f"{fmt.number(req.pm_deg_min, 'pm_deg')}°"]
-    lax = RequirementConfig(gm_db_min=-100.0, gm_lower_db_max=100.0, pm_deg_min=-100.0)
+    lax = RequirementConfig(gm_db_min=0.0, gm_lower_db_max=0.0, pm_deg_min=0.0)  # the widest the settings allow
     cleared = with_verdicts(seg, lax)
     assert m.zone.passed and cleared.verdict == "cleared" and verdict_reasons(cleared, lax) == []
     # page 1 says it in the very words of margins.csv's verdict_reason
