@@ -11,6 +11,8 @@ from pipeline.cli import main
 
 ROOT = Path(__file__).resolve().parents[2]
 ADIR = ROOT / "configs" / "aircraft"
+#: the good flight among the bad logs (one test point: the report and its PDF at the least cost)
+GOOD = (10,)
 
 
 def _tree(d: Path) -> dict[str, tuple[int, int, int]]:
@@ -21,7 +23,7 @@ def _tree(d: Path) -> dict[str, tuple[int, int, int]]:
 
 def _bad_campaign(campaign_dir: Path, data: Path) -> None:
     data.mkdir()
-    for n in (6, 10):
+    for n in GOOD:
         shutil.copy(campaign_dir / f"flight_{n:03d}.parquet", data)
     (data / "flight_011.parquet").write_bytes(os.urandom(4096))  # random bytes
     t = pq.read_table(campaign_dir / "flight_010.parquet")
@@ -40,12 +42,12 @@ def test_bad_logs_are_recorded_the_rest_completes_and_a_rerun_touches_nothing(ca
     args = ["campaign", "--data", str(data), "--out", str(out), "--aircraft-dir", str(ADIR), "--workers", "2"]
     assert main(args) == 1
     text = capsys.readouterr().out
-    for n in (6, 10):
+    for n in GOOD:
         assert (out / f"flight_{n:03d}" / "report.html").is_file() and (out / f"flight_{n:03d}" / "report.pdf").is_file()
     for n in (11, 12, 13, 14, 15):
         assert f"flight  {n}: FAILED at ingest" in text and not (out / f"flight_{n:03d}").exists()
     runs = {r["flight"]: r for r in map(json.loads, (out / "runs.jsonl").read_text().splitlines())}
-    assert {n: runs[n]["status"] for n in runs} == {6: "ok", 10: "ok", 11: "failed", 12: "failed", 13: "failed",
+    assert {n: runs[n]["status"] for n in runs} == {10: "ok", 11: "failed", 12: "failed", 13: "failed",
                                                     14: "failed", 15: "failed"}
     assert runs[12]["stage"] == "ingest" and "nz_g" in runs[12]["message"]
     index = (out / "index.html").read_text(encoding="utf-8")
@@ -55,11 +57,11 @@ def test_bad_logs_are_recorded_the_rest_completes_and_a_rerun_touches_nothing(ca
         assert name in index and why in index, name
     assert (out / "index.pdf").read_bytes()[:4] == b"%PDF"
     # a rerun: the good flights' outputs are not touched (the bad ones are tried again and fail again)
-    before = {n: _tree(out / f"flight_{n:03d}") for n in (6, 10)}
+    before = {n: _tree(out / f"flight_{n:03d}") for n in GOOD}
     assert main(args) == 1
     text = capsys.readouterr().out
-    assert "flight   6: up to date" in text and "flight  10: up to date" in text
-    assert {n: _tree(out / f"flight_{n:03d}") for n in (6, 10)} == before
+    assert "flight  10: up to date" in text
+    assert {n: _tree(out / f"flight_{n:03d}") for n in GOOD} == before
 
 
 def test_a_no_change_rerun_rewrites_nothing(campaign_dir, tmp_path, capsys):

@@ -1,13 +1,13 @@
 """A campaign killed part-way (SIGKILL) loses nothing, a rerun does only what is missing; one campaign at a time."""
 import json
 import os
-import shutil
 import signal
 import subprocess
 import sys
 import time
 from pathlib import Path
 
+import pyarrow.parquet as pq
 import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -58,27 +58,29 @@ def test_sigkill_part_way_then_rerun_finishes_only_what_is_missing(campaign_dir,
     data, out, gate = tmp_path / "data", tmp_path / "out", tmp_path / "gate"
     data.mkdir()
     gate.mkdir()
-    flights = (6, 10)
+    flights = (10, 11)  # flight 10 (one test point) and the same log as flight 11: two flights at the least cost
+    t = pq.read_table(campaign_dir / "flight_010.parquet")
     for n in flights:
-        shutil.copy(campaign_dir / f"flight_{n:03d}.parquet", data)
+        pq.write_table(t.replace_schema_metadata({**t.schema.metadata, b"flight": str(n).encode()}),
+                       data / f"flight_{n:03d}.parquet")
     env = {**os.environ, "GATE": str(gate)}
     proc = subprocess.Popen(_cmd(data, out, "--workers", "1", gated=True), cwd=tmp_path, start_new_session=True,
                             env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
     try:
-        _wait(lambda: (gate / "started_6").exists() or proc.poll() is not None)
+        _wait(lambda: (gate / "started_10").exists() or proc.poll() is not None)
         assert proc.poll() is None and (out / ".campaign.lock").exists()
         # a second campaign on the same OUT while the first runs (held at its first flight) is refused, does no work
         second = subprocess.run(_cmd(data, out, "--workers", "1"), cwd=tmp_path, capture_output=True, text=True)
         assert second.returncode == 1 and "another campaign" in second.stderr
         assert proc.poll() is None and _records(out) == []
-        (gate / "go_6").touch()  # flight 6 runs, with its report; the kill comes while flight 10 is under way
-        _wait(lambda: (gate / "started_10").exists() or proc.poll() is not None)
+        (gate / "go_10").touch()  # flight 10 runs, with its report; the kill comes while flight 11 is under way
+        _wait(lambda: (gate / "started_11").exists() or proc.poll() is not None)
         assert proc.poll() is None, "the campaign ended before it could be killed"
     finally:
         os.killpg(proc.pid, signal.SIGKILL)
         proc.wait()
     done = {r["flight"] for r in _records(out)}
-    assert done == {6}
+    assert done == {10}
     # every visible flight directory is one complete run: its CSV and results whole, its stamp written
     for d in out.glob("flight_*"):
         assert (d / "margins.csv").is_file() and json.loads((d / "results.json").read_text())["flight"] in flights

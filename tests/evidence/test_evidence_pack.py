@@ -60,10 +60,10 @@ def test_pack_layout_and_manifest(pack, tmp_path):
         assert "/tmp" not in t and str(ROOT) not in t, n
 
 
-def test_two_packs_of_the_same_inputs_are_byte_identical(campaign_dir, tmp_path):
-    # back to back (the source is packed too: an edit of the checkout in between would rightly change the pack)
-    a, b = (build_pack(10, data_dir=campaign_dir, out_dir=tmp_path / d, aircraft_dir=ADIR, report=False)
-            for d in ("a", "b"))
+def test_two_packs_of_the_same_inputs_are_byte_identical(pack, campaign_dir, tmp_path):
+    # the session's pack and one built now, of the same inputs (the source is packed too: an edit of the checkout
+    # during the test run would rightly change the pack)
+    a, b = pack, build_pack(10, data_dir=campaign_dir, out_dir=tmp_path / "b", aircraft_dir=ADIR, report=False)
     assert a.path.name == b.path.name
     assert a.path.read_bytes() == b.path.read_bytes() and a.sha256 == b.sha256
 

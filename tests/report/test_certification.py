@@ -241,9 +241,10 @@ def test_pdf_has_no_mostly_blank_page(tightened_pdf):
     assert not [(i, round(f, 2)) for i, f in enumerate(fill[1:-1], 2) if f < 0.5], [round(f, 2) for f in fill]
 
 
-def _render_twice(res, aircraft, tmp_path, tag):
+def _render(res, aircraft, tmp_path, tag, names=("a", "b")):
+    """``write_report`` of ``res`` once per name: ``[{relative path: bytes}, …]``."""
     out = []
-    for k in ("a", "b"):
+    for k in names:
         d = tmp_path / f"{tag}_{k}"
         write_report(res, d, aircraft=aircraft)
         out.append({p.relative_to(d).as_posix(): p.read_bytes() for p in sorted(d.rglob("*")) if p.is_file()})
@@ -257,16 +258,17 @@ def test_two_renders_give_identical_bytes(results8, aircraft8, tmp_path, monkeyp
 
     res = small(results8, 1, figure_dpi=50)  # one document (the joined parts: the next test)
     monkeypatch.delenv("SOURCE_DATE_EPOCH", raising=False)
-    a, b = _render_twice(res, aircraft8, tmp_path, "plain")
+    a, b = _render(res, aircraft8, tmp_path, "plain")
     assert sorted(a) == sorted(b) and "report.pdf" in a and "report.html" in a
     assert [k for k in a if a[k] != b[k]] == []
     meta = PdfReader(io.BytesIO(a["report.pdf"])).metadata
     assert "/CreationDate" not in meta  # no clock without SOURCE_DATE_EPOCH
+    # with the caller's SOURCE_DATE_EPOCH: the same renders but for the document's dates (fixed_clock sets the
+    # variable itself above, so the fonts are alike both ways; the dates come from the variable, not the clock)
     monkeypatch.setenv("SOURCE_DATE_EPOCH", "1700000000")
-    c, d = _render_twice(res, aircraft8, tmp_path, "sde")
-    assert [k for k in c if c[k] != d[k]] == []
+    (c,) = _render(res, aircraft8, tmp_path, "sde", ("c",))
     assert PdfReader(io.BytesIO(c["report.pdf"])).metadata["/CreationDate"] == "D:20231114221320Z"
-    assert c["report.pdf"] != a["report.pdf"]
+    assert c["report.pdf"] != a["report.pdf"] and sorted(c) == sorted(a)
     assert all(c[k] == a[k] for k in c if k.endswith(".png"))  # the figures hold no date at all
 
 

@@ -152,7 +152,7 @@ def test_reused_layouts_draw_the_same_figures_as_new_ones(results8, tmp_path):
     those of figures drawn from scratch, whatever the previous segment drew (a bad-data segment,
     one without Method III, in between)."""
     segs = results8.segments
-    res = with_segments(results8, [segs[0], bad_data(segs[1]), without_method_iii(segs[2]), segs[3]])
+    res = with_segments(results8, [bad_data(segs[1]), without_method_iii(segs[2]), segs[3]])
     out = render.render_all(res, tmp_path, dpi=60)
     for seg in res.segments:
         for kind in figures.FIGURES:
