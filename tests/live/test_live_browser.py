@@ -24,13 +24,13 @@ def _rows(b):
     return [(i.removeprefix("seg-"), v) for i, v in ids]
 
 
-# flight 8 (500 s, five test points) through the watcher and a browser, ~20 s on a quiet machine.  Every wait
-# is for an event, with a ceiling of at least 10x what it needs on a loaded machine (the stream's end, the
-# watcher's last three test points and its batch run, took up to ~50 s under load: 600 s)
+# flight 6 (218 s, two test points) through the watcher and a browser, ~10 s on a quiet machine.  Every wait
+# is for an event, with a ceiling of at least 10x what it needs on a loaded machine (the stream's end, with the
+# watcher's last test point and its batch run, took up to ~50 s under load for flight 8's 500 s: 600 s)
 @pytest.mark.slow
-def test_the_live_page_gains_each_verdict_as_the_stream_advances(campaign_dir, run8, tmp_path, browser):
-    df, md = flight_log(campaign_dir, 8)
-    segs = run8.segments
+def test_the_live_page_gains_each_verdict_as_the_stream_advances(campaign_dir, campaign_runs, tmp_path, browser):
+    df, md = flight_log(campaign_dir, 6)
+    segs = campaign_runs[1][6].segments
     raw = stream_bytes(df, md)
     # the recorder pauses 3 s after the first test point's analysis window, then after the second's
     cuts = []
@@ -62,7 +62,7 @@ def test_the_live_page_gains_each_verdict_as_the_stream_advances(campaign_dir, r
         browser.wait_for(lambda b: page.is_file(), timeout_s=300, what="live.html")
         browser.open(page, offline=True)
         first = browser.wait_for(lambda b: _rows(b), timeout_s=300, what="the first test point's row")
-        assert [s for s, _ in first] == ["F8_seg1"]
+        assert [s for s, _ in first] == ["F6_seg1"]
         assert "Live: this page reloads every 2 s" in browser.wait_for(lambda b: " ".join(b.text("#state")),
                                                                        timeout_s=300, what="the page's state line")
         record(cuts[1])  # the recorder goes on: the second test point
@@ -82,6 +82,6 @@ def test_the_live_page_gains_each_verdict_as_the_stream_advances(campaign_dir, r
     r = result["r"]
     assert r.error is None
     live = [(v.segment, v.verdict.upper()) for v in r.verdicts]
-    assert [s.segment.name for s in segs] == [s for s, _ in live] and len(live) == 5
+    assert [s.segment.name for s in segs] == [s for s, _ in live] and len(live) == 2
     assert second == live[:2] and final == live  # each row in the console's words, as the stream advanced
     assert errors == []

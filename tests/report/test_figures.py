@@ -41,14 +41,27 @@ def res(request, results8, results8_json):
     return results8 if request.param == "memory" else results8_json
 
 
-@pytest.mark.slow  # every figure of five segments, twice
-def test_every_figure_draws_for_every_segment(res):
+@pytest.mark.slow  # every figure of five segments
+def test_every_figure_draws_for_every_segment(results8):
+    res = results8
     assert isinstance(figures.fig_envelope(res), Figure)
     assert len(res.segments) == 5
     for seg in res.segments:
         for name, fig in _all(seg, res.settings).items():
             assert isinstance(fig, Figure), name
             fig.canvas.draw()  # drawing, not only building, must work
+
+
+@pytest.mark.slow
+def test_figures_from_results_json_are_those_from_memory(results8, results8_json):
+    """The report drawn from results.json (an evidence pack's rerun, the campaign) is the one drawn from the run:
+    the same PNG bytes, figure by figure (one segment's six, and the envelope)."""
+    a, b = (with_segments(r, r.segments[3:4]) for r in (results8, results8_json))
+    for kind in figures.FIGURES:
+        for sa, sb in zip(a.segments, b.segments):
+            assert render.png_bytes(render.draw(kind, sa, a.settings), 50) == \
+                render.png_bytes(render.draw(kind, sb, b.settings), 50), (sa.segment.name, kind)
+    assert render.png_bytes(figures.fig_envelope(a), 50) == render.png_bytes(figures.fig_envelope(b), 50)
 
 
 def test_figure_functions_take_the_model(results8):
