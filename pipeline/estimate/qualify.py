@@ -88,8 +88,6 @@ def too_short(seg: Segment, *, segments: SegmentConfig, spectrum: SpectrumConfig
     return None
 
 
-
-
 def _spectrum(t, v, f_max_hz: float):
     """``(f, V)``: the FFT of the de-meaned ``v`` over the bins in (0, ``f_max_hz``]; None when it cannot be had."""
     t, v = np.asarray(t, dtype=float), np.asarray(v, dtype=float)

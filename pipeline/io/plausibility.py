@@ -264,9 +264,10 @@ def check_window(*, t, p1, p2, q, nz, stick, config: PlausibilityConfig, path: s
     chans = {"p1_deg": p1, "p2_deg": p2, "q_dps": q, "nz_g": nz}
     frozen = _frozen(t, chans, stick, config, path)
     out = [why for _, why in frozen]
-    if "q_dps" not in {name for name, _ in frozen}:  # a frozen q is said once
+    held = {name for name, _ in frozen}  # a frozen channel is said once, not again as wrong units or sign
+    if "q_dps" not in held:
         out += _q_units(t, p2, q, config, path, None if model is None else model.q_ratio)
-    out += _signs(t, model, config, path, frozen={name for name, _ in frozen})
+    out += _signs(t, model, config, path, frozen=held)
     out += _nz_trim(t, nz, config, path)
     return out
 
