@@ -16,7 +16,12 @@ Worlds (``world``):
   wrong (``SimConfig.offset_min_pct`` / ``offset_max_pct``);
 * ``alt``: a second aircraft configuration the estimators were not tuned on
   (``benchmarks/aircraft/alt-60hz.toml``: 60 Hz, 21 ms of delay, another
-  controller), flown with the default mismatch.
+  controller), flown with the default mismatch;
+* ``very_far``: airframes 30-50 % off their tables in ``K_q``, ``K_nz`` and the
+  three zeros (random sign, beyond the paper's ±20 % box), their short-period
+  mode (``a``, ``b``) within 10 % of the table's: the design table is wrong by
+  more than a flight-test team would accept, and some of the truths fail the
+  requirement where their tables clear it.
 """
 from __future__ import annotations
 
@@ -28,10 +33,11 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 AIRCRAFT_DIRS = {"default": ROOT / "configs" / "aircraft", "far": ROOT / "configs" / "aircraft",
-                 "alt": ROOT / "benchmarks" / "aircraft"}
+                 "alt": ROOT / "benchmarks" / "aircraft", "very_far": ROOT / "configs" / "aircraft"}
 CAMPAIGNS = {"default": ROOT / "configs" / "campaign" / "default.toml",
              "far": ROOT / "configs" / "campaign" / "default.toml",
-             "alt": ROOT / "benchmarks" / "aircraft" / "alt-campaign.toml"}
+             "alt": ROOT / "benchmarks" / "aircraft" / "alt-campaign.toml",
+             "very_far": ROOT / "configs" / "campaign" / "default.toml"}
 WORLDS = tuple(CAMPAIGNS)
 
 
@@ -61,6 +67,9 @@ def sim_config(world: str):
 
     if world == "far":
         return SimConfig(offset_min_pct=10.0, offset_max_pct=15.0)
+    if world == "very_far":
+        return SimConfig(offset_min_pct=30.0, offset_max_pct=50.0, offset_denominator_min_pct=0.0,
+                         offset_denominator_max_pct=10.0, offset_within_bounds=False)
     return SimConfig()
 
 

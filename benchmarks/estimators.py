@@ -1,10 +1,11 @@
 """Estimators: Method III against Method IV, their 95 % intervals, and fused estimates.
 
-Monte Carlo over noise seeds x three worlds (:mod:`benchmarks.cases`): the
+Monte Carlo over noise seeds x four worlds (:mod:`benchmarks.cases`): the
 default campaign, the same test points flown by far-from-table airframes
-(every short-period parameter 10-15 % off its table value), and a second
+(every short-period parameter 10-15 % off its table value), a second
 aircraft configuration (60 Hz, another delay and controller) the estimators
-were not tuned on.  Each labelled segment is estimated from the flight data
+were not tuned on, and very-far airframes (gains and zeros 30-50 % off,
+beyond the paper's box).  Each labelled segment is estimated from the flight data
 (scored against the flown airframe's exact sampled-data margins) and from the
 replay (scored against the design model's, which the replay flies).  Only the
 pipeline's own inputs reach the estimators; the truth scores them.
@@ -23,7 +24,8 @@ the fused error and the reported sigma must fall as n grows (about as 1/sqrt(n)
 while the noise dominates; each member's prior pull towards the table is common
 to all and does not average out).
 
-The Done-when criteria of the estimator issue are checked at the end (PASS /
+Each estimate's verdict is compared with the truth's (wrong clearances,
+inconclusive counts).  The Done-when criteria of issue 23 are checked at the end (PASS /
 FAIL per criterion); the tables go to ``benchmarks/results/estimators.md``.
 """
 from __future__ import annotations
@@ -64,14 +66,41 @@ def _estimate(case, source: str, settings) -> dict:
     flags, _ = extrapolation(iii.margins, identified_band(sp))
     row["III_extrapolated"] = " ".join(n for n, _ in MARGINS if {"gm_db": "gm_flag", "gm_lower_db": "gm_lower_flag",
                                                                 "pm_deg": "pm_flag"}[n] in flags)
+    req = s.requirement
+    t = {k: row[f"true_{k}"] for k, _ in MARGINS}
+    # the truth's verdict on the margins (the exclusion zone is not in the truth sidecar: not judged here)
+    row["true_passes"] = bool(t["gm_db"] >= req.gm_db_min and t["pm_deg"] >= req.pm_deg_min
+                              and not t["gm_lower_db"] > req.gm_lower_db_max)
     for r in (iii, method_iv(sp, ac, **cond)):
         row[f"{r.method}_usable"] = r.usable
         row[f"{r.method}_unmodelled"] = any(i.code is Status.UNMODELLED for i in r.issues)
+        row[f"{r.method}_off_table"] = any(i.code is Status.OFF_TABLE for i in r.issues)
+        row[f"{r.method}_verdict"] = _verdict(r, case.truth["linear_margins"].get("gm_lower_db"), req)
         for k, _ in MARGINS:
             row[f"{r.method}_{k}"] = _num(getattr(r.margins, k))
             lo, hi = getattr(r.interval, k) if r.interval is not None else (math.nan, math.nan)
             row[f"{r.method}_{k}_lo"], row[f"{r.method}_{k}_hi"] = _num(lo), _num(hi)
     return row
+
+
+def _verdict(r, model_gm_lower_db, requirement) -> str:
+    """The product's verdict of one estimate (:func:`pipeline.estimate.verdict.verdict`, as margins.csv has it)."""
+    from pipeline.estimate.verdict import verdict
+
+    m = r.margins
+
+    def opt(v):
+        return None if v is None or not math.isfinite(v) else float(v)
+    ends = None
+    if r.interval is not None:
+        ends = {k: tuple(opt(x) for x in getattr(r.interval, k)) for k, _ in MARGINS}
+        ends["level"] = r.interval.level
+    z = m.zone
+    v, _ = verdict(usable=r.usable, status=r.status, gm_db=opt(m.gm_db), gm_lower_db=opt(m.gm_lower_db),
+                   pm_deg=opt(m.pm_deg), interval=ends, zone_passed=None if z is None else z.passed,
+                   zone_metric=None if z is None else z.min_metric, zone_f_hz=None if z is None else z.f_hz,
+                   issues=r.issues, model_gm_lower_db=opt(model_gm_lower_db), requirement=requirement)
+    return v
 
 
 def _num(v) -> float:
@@ -196,30 +225,74 @@ def _table(rows: list[dict]) -> tuple[list[str], dict]:
     return lines, stats
 
 
-def _criteria(stats: dict) -> list[str]:
-    """The estimator issue's Done-when criteria, one PASS/FAIL line each."""
+#: Method IV's rms and median interval half-width before issue 23 (commit 32d1d9a, 20 seeds, paired rows),
+#: the reference of "no worse than today": (world, source, margin) -> (rms, half-width)
+BEFORE_23 = {("default", "flight", "gm_db"): (0.12, 0.24), ("default", "flight", "gm_lower_db"): (0.21, 0.33),
+             ("default", "flight", "pm_deg"): (0.51, 0.93), ("default", "replay", "gm_db"): (0.03, 0.05),
+             ("default", "replay", "gm_lower_db"): (0.02, 0.05), ("default", "replay", "pm_deg"): (0.09, 0.17),
+             ("far", "flight", "gm_db"): (0.13, 0.22), ("far", "flight", "gm_lower_db"): (0.27, 0.34),
+             ("far", "flight", "pm_deg"): (0.52, 0.85), ("far", "replay", "gm_db"): (0.02, 0.05),
+             ("far", "replay", "gm_lower_db"): (0.02, 0.05), ("far", "replay", "pm_deg"): (0.08, 0.17),
+             ("alt", "flight", "gm_db"): (0.11, 0.29), ("alt", "flight", "gm_lower_db"): (0.20, 0.35),
+             ("alt", "flight", "pm_deg"): (0.62, 0.97), ("alt", "replay", "gm_db"): (0.04, 0.06),
+             ("alt", "replay", "gm_lower_db"): (0.03, 0.04), ("alt", "replay", "pm_deg"): (0.13, 0.16)}
+
+
+def _verdicts(rows: list[dict]) -> tuple[list[str], dict]:
+    """Per world x source x method: the verdicts against the truth's (wrong clearances: cleared, the truth fails)."""
+    lines = ["| world | source | method | estimates | truth fails | cleared | wrong clearances | inconclusive "
+             "| not cleared | off table |", "|" + "---|" * 10]
+    counts = {}
+    for world in WORLDS:
+        for src in SOURCES:
+            sub = [r for r in rows if r["world"] == world and r["source"] == src]
+            for m in ("III", "IV"):
+                v = [r[f"{m}_verdict"] for r in sub]
+                wrong = sum(1 for r in sub if r[f"{m}_verdict"] == "cleared" and not r["true_passes"])
+                n_inc = v.count("inconclusive")
+                counts[world, src, m] = (len(sub), wrong, n_inc)
+                lines.append(f"| {world} | {src} | {m} | {len(sub)} | {sum(not r['true_passes'] for r in sub)} | "
+                             f"{v.count('cleared')} | {wrong} | {n_inc} ({n_inc / max(len(sub), 1):.0%}) | "
+                             f"{v.count('not cleared')} | {sum(r[f'{m}_off_table'] for r in sub)} |")
+    return lines, counts
+
+
+def _criteria(stats: dict, counts: dict) -> list[str]:
+    """The Done-when criteria of the off-the-table issue (23), one PASS/FAIL line each.
+
+    They replace issue 11's "max error ≤ 2.0°" (the information bound below shows that the largest error
+    is a property of the data): no wrong clearance, intervals that cover, IV's rms off the table close to
+    its rms on it, and no loss against the estimator before the issue."""
     out = []
 
     def check(ok: bool, what: str) -> None:
         out.append(f"- {'PASS' if ok else 'FAIL'}: {what}")
 
-    for world in ("default", "alt"):
+    for world in WORLDS:
         for src in SOURCES:
-            for k, unit, mx, hw in (("gm_db", "dB", 0.8, 1.5), ("pm_deg", "deg", 2.0, 3.0)):
+            n, wrong, n_inc = counts.get((world, src, "IV"), (0, 0, 0))
+            check(wrong == 0, f"{world} {src}: IV wrong clearances {wrong} of {n} = 0 "
+                              f"(inconclusive {n_inc}, {n_inc / max(n, 1):.0%})")
+            for k, unit in MARGINS:
                 a, b = stats.get((world, src, k), ({"n": 0}, {"n": 0}))
-                if not a["n"]:
+                if not b["n"]:
                     check(False, f"{world} {src} {k}: no paired estimates")
                     continue
-                check(b["rms"] <= 0.75 * a["rms"], f"{world} {src} {k}: IV rms {b['rms']:.3f} ≤ 0.75 × III "
-                      f"{a['rms']:.3f} = {0.75 * a['rms']:.3f} {unit}")
-                check(b["max"] <= mx, f"{world} {src} {k}: IV max {b['max']:.2f} ≤ {mx} {unit}")
-                check(0.90 <= b["coverage"] <= 0.99, f"{world} {src} {k}: IV 95 % coverage {b['coverage']:.3f} in 0.90–0.99")
-                check(b["hw"] <= hw, f"{world} {src} {k}: IV median half-width {b['hw']:.2f} ≤ {hw} {unit}")
+                check(0.90 <= b["coverage"] <= 0.99, f"{world} {src} {k}: IV 95 % coverage {b['coverage']:.3f} "
+                                                     "in 0.90–0.99")
+                if (world, src, k) in BEFORE_23:
+                    rms0, hw0 = BEFORE_23[world, src, k]
+                    check(b["rms"] <= 1.1 * rms0 + 0.005, f"{world} {src} {k}: IV rms {b['rms']:.3f} ≤ 1.1 × "
+                                                          f"{rms0:.2f} {unit} (before issue 23)")
+                    check(b["hw"] <= 1.25 * hw0 + 0.005, f"{world} {src} {k}: IV median half-width {b['hw']:.2f} ≤ "
+                                                         f"1.25 × {hw0:.2f} {unit} (before issue 23)")
     for src in SOURCES:
         for k, unit in MARGINS:
-            a, b = stats.get(("far", src, k), ({"n": 0}, {"n": 0}))
-            if a["n"]:
-                check(b["rms"] <= a["rms"], f"far {src} {k}: IV rms {b['rms']:.3f} ≤ III {a['rms']:.3f} {unit}")
+            d, v = stats.get(("default", src, k), ({"n": 0}, {"n": 0}))[1], stats.get(("very_far", src, k),
+                                                                                     ({"n": 0}, {"n": 0}))[1]
+            if d["n"] and v["n"]:
+                check(v["rms"] <= 1.3 * d["rms"], f"very_far {src} {k}: IV rms {v['rms']:.3f} ≤ 1.3 × default "
+                                                  f"{d['rms']:.3f} {unit}")
     return out
 
 
@@ -294,8 +367,10 @@ def run_estimators(results: Path, *, seeds: int = 20, workers: int = 2, trials: 
         with ProcessPoolExecutor(max_workers=workers) as ex:
             rows = [r for part in ex.map(_world_seed, jobs) for r in part]
             fusion = [r for part in ex.map(_fusion_trial, [(t, cache) for t in range(trials)]) for r in part]
-        bound = bound_table(rows, seeds=seeds, cache=cache)
+        # the bound needs one airframe per test point over the seeds: not the very-far world (one per seed)
+        bound = bound_table([r for r in rows if r["world"] != "very_far"], seeds=seeds, cache=cache)
     lines, stats = _table(rows)
+    vlines, counts = _verdicts(rows)
     text = "\n".join([
         f"# Estimators: Method III vs Method IV ({seeds} seeds x {len(WORLDS)} worlds, flight and replay)", "",
         "Errors against the exact sampled-data margins of the flown airframe (flight) or of the design model "
@@ -315,7 +390,11 @@ def run_estimators(results: Path, *, seeds: int = 20, workers: int = 2, trials: 
         "noise's true spectrum, which no estimator has). IV sd / bound near 1: IV is efficient there. The last "
         "column but one: the probability that an efficient estimator's errors over these seeds all stay within "
         "the issue's limit on the largest error.", "",
-        *bound, "", "## Done-when criteria", "", *_criteria(stats), ""])
+        *bound, "", "## Verdicts against the truth", "",
+        "Each estimate's verdict by the product's rule (default `[requirement]`), against the truth's on the margins "
+        "(the exclusion zone is not in the truth sidecar). A wrong clearance is the worst defect: `cleared` where "
+        "the flown airframe fails a requirement. `off table`: Method IV's prior-data conflict released the table's "
+        "prior.", "", *vlines, "", "## Done-when criteria (issue 23)", "", *_criteria(stats, counts), ""])
     results.mkdir(parents=True, exist_ok=True)
     (results / "estimators.md").write_text(text)
     with open(results / "estimators.csv", "w", newline="") as fh:

@@ -117,7 +117,17 @@ class EstimatorConfig(Section):
     smooth_bins: int = Field(4, ge=0)
     """Half-width, in bins, of the running mean that turns squared residuals into a noise spectrum."""
     prior_scatter: float = Field(1.0, ge=0.0)
-    """Prior 1-sigma of each parameter about the design table, in units of half its bound width (0: no prior)."""
+    """Prior 1-sigma of each parameter about the design table, in units of half its width in the ``[bounds]`` box
+    (the table's stated scatter: 20 % of the table value with the paper's bounds; 0: no prior).  The box is
+    Method III's bounds; for Method IV it sets the prior's width only, never a bound (``bound_factor``)."""
+    bound_factor: float = Field(4.0, gt=1.0, le=100.0)
+    """Method IV's bounds, which are physical only: each parameter keeps the sign of its table value and lies
+    within 1/bound_factor to bound_factor times it; ``b`` (which may change sign: a stable airframe where the
+    table's is unstable) within ``b0 ± (bound_factor - 1) max(|b0|, a0²)``."""
+    prior_alpha: float = Field(0.01, gt=0.0, lt=1.0)
+    """Level of the prior-data conflict test: where the fit's pull away from the table is larger than the table's
+    scatter and the data's noise explain at this false-alarm probability, the prior is released, the estimate
+    follows the data, and the status says ``off table``."""
     channel_correlation: float = Field(0.8, ge=0.0, le=1.0)
     """Fraction of the measured q-Nz residual cross-spectrum kept in the weights (turbulence moves both channels
     at once; 0: the channels' noise independent, 1: all of the cross-spectrum, whose estimate is biased away from

@@ -77,10 +77,27 @@ def smoothed_power(e: np.ndarray, half_width: int, *, leave_out: bool = False) -
     p = np.abs(np.asarray(e)) ** 2
     if half_width <= 0 or p.size == 0:
         return p
+    return running_mean(p, half_width, leave_out=leave_out)
+
+
+def running_mean(x: np.ndarray, half_width: int, *, leave_out: bool = False) -> np.ndarray:
+    """The mean of each element's ``half_width`` neighbours each side (fewer at the ends; without the element
+    itself when ``leave_out``), of any length.
+
+    ``np.convolve(..., "same")`` returns the longer of its two inputs: with fewer bins than the kernel
+    (a Method III channel with 4-8 bins above its cut-off) it was longer than the data.  The full
+    convolution sliced about its centre is not.  An element without neighbours (``leave_out``, one
+    element) keeps its own value."""
+    x = np.asarray(x)
+    n = x.size
+    if half_width <= 0 or n == 0:
+        return x.astype(float) if not np.iscomplexobj(x) else x
     ker = np.ones(2 * half_width + 1)
     if leave_out:
         ker[half_width] = 0.0
-    return np.convolve(p, ker, "same") / np.convolve(np.ones_like(p), ker, "same")
+    num = np.convolve(x, ker, "full")[half_width:half_width + n]
+    den = np.convolve(np.ones(n), ker, "full")[half_width:half_width + n]
+    return np.where(den > 0, num / np.where(den > 0, den, 1.0), x)
 
 
 def _log_beta(loop: BrokenLoop, f_hz: np.ndarray) -> np.ndarray:
@@ -255,5 +272,5 @@ def loop_maker(aircraft, gear_down: bool, mach: float, alt_ft: float) -> Callabl
     return LoopFactory(aircraft, gear_down, mach=mach, alt_ft=alt_ft)
 
 
-__all__ = ["Interval", "z_of", "smoothed_power", "margin_gradients", "interval", "model_interval",
+__all__ = ["Interval", "z_of", "smoothed_power", "running_mean", "margin_gradients", "interval", "model_interval",
            "gauss_newton_cov", "sandwich_cov", "loop_maker", "MARGINS"]

@@ -22,14 +22,17 @@ channels whose responses differ by two orders) alike.  Method IV instead:
    makes the cost the (Whittle) likelihood of Gaussian noise of that spectrum, and
    every bin of the band is used: a bin in a null of the input weighs nothing
    because its residual is noise only;
-3. **leans weakly on the design table**: each parameter has a Gaussian prior about
-   the table value with a 1-sigma of ``prior_scatter`` times half its bound width
-   (20 % of the table value with the paper's bounds): a parameter the data do not
-   identify stays near the table, one they identify follows the data
-   (maximum a posteriori).  The benchmark flies airframes 10-15 % off their table
-   to check that this does not make the estimate lean on the table
+3. **leans weakly on the design table, and is never fenced in by it**: each parameter has a
+   Gaussian prior about the table value with a 1-sigma of ``prior_scatter`` times half its
+   width in the table's ``[bounds]`` box (20 % of the table value with the paper's bounds): a
+   parameter the data do not identify stays near the table, one they identify follows the
+   data (maximum a posteriori).  The box is Method III's bounds; Method IV's bounds are
+   physical only (:func:`~pipeline.estimate.prior.physical_bounds`: signs, a broad factor).  The prior is tested
+   against the data (:func:`~pipeline.estimate.prior.prior_conflict`): where the fit's displacement from the table is
+   larger than the table's scatter explains, the prior is released, the fit follows the data
+   alone, and the status says ``off table: K_q +41 % (…)``.  The benchmark flies airframes 10-15 % and 30-50 % off their table
    (``benchmarks/estimators.py``).  Where it fits the general Nz form (:func:`_structure`) the prior
-   and bounds are those of the file's general-form table when it has one
+   is that of the file's general-form table when it has one
    (``[model.<cfg>.general]``, written by ``margins aircraft from-jsbsim``);
 4. **tests its own structure**: the final whitened residuals must be white across frequency;
    when they are not, the estimate carries the note ``unmodelled`` (``ok; unmodelled: …``):
@@ -58,12 +61,15 @@ from ..model.loop import LoopFactory
 from ..model.modal import ModalPlant
 from .config import EstimatorConfig, MethodConfig
 from .fitting import StackedResiduals
-from .intervals import gauss_newton_cov, model_interval, smoothed_power
+from .intervals import gauss_newton_cov, model_interval
+from .prior import (RELEASED, Conflict, PriorForm, general_bounds, identified_model, physical_bounds, prior_conflict,
+                    prior_form)
 from .margins import Margins, loop_margins
 from .robust import robust_margins
 from .status import Issue, Status
-from .structure import whiteness
+from .structure import fit_whiteness_note
 from .timing import timed
+from .weights import whitener
 
 #: the method's name in margins.csv
 NAME = "IV"
@@ -88,52 +94,16 @@ class _ClosedLoop:
         return hq * s, hn * s
 
 
-def _noise(e: np.ndarray, half_width: int) -> np.ndarray:
-    """A channel's noise standard deviation per bin from its neighbours' residuals (floored: never a zero weight).
-
-    Leave-one-out: a bin's own residual is left out of its noise estimate, or a bin whose
-    residual happens to be large would weigh itself down and the fit's scatter would be
-    underestimated (the intervals too narrow)."""
-    p = smoothed_power(e, half_width, leave_out=True)
-    floor = max(float(np.max(p)) * 1e-10, 1e-300) if p.size else 1e-300
-    return np.sqrt(np.maximum(p, floor))
-
-
-def _whitener(eq: np.ndarray, en: np.ndarray, half_width: int, rho: float):
-    """Per bin, the Cholesky factor ``(l11, l21, l22)`` of the 2x2 noise covariance of (q, Nz).
-
-    The diagonal is each channel's leave-one-out smoothed residual power (:func:`_noise`); the
-    off-diagonal the smoothed cross-spectrum ``<e_q conj(e_nz)>`` times ``rho`` (shrunk towards
-    independence: a smoothed estimate of a correlation is biased away from zero).  Whitened
-    residuals are ``w1 = e_q / l11``, ``w2 = (e_nz - l21 w1) / l22``.
-    """
-    sq, sn = _noise(eq, half_width), _noise(en, half_width)
-    if rho <= 0:
-        return sq, np.zeros(len(eq), complex), sn
-    c = eq * np.conj(en)
-    cross = rho * (_smooth(c.real, half_width) + 1j * _smooth(c.imag, half_width))
-    l21 = np.conj(cross) / sq
-    l22 = np.sqrt(np.maximum(sn ** 2 - np.abs(l21) ** 2, 1e-3 * sn ** 2))
-    return sq, l21, l22
-
-
-def _smooth(x: np.ndarray, half_width: int) -> np.ndarray:
-    """Leave-one-out running mean of a real sequence over ``half_width`` bins each side."""
-    ker = np.ones(2 * half_width + 1)
-    ker[half_width] = 0.0
-    return np.convolve(x, ker, "same") / np.convolve(np.ones_like(x), ker, "same")
-
-
-def _fit(sp, model: _ClosedLoop, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, c: EstimatorConfig,
-         weights=None, x_start: np.ndarray | None = None):
+def _fit(sp, model: _ClosedLoop, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, c: EstimatorConfig, *,
+         prior_sd: np.ndarray | None, scale: np.ndarray, weights=None, x_start: np.ndarray | None = None):
     """The reweighted MAP fit; ``(solution, residual function, number of data residuals, weights)``.
 
+    ``lo, hi``: the physical bounds; ``prior_sd``: the prior's 1-sigma per parameter about ``x0`` (None: no
+    prior); ``scale``: the parameters' typical scale (the table's box width: the solver's ``x_scale``).
     ``weights``: the whitener ``(l11, l21, l22)`` of a previous fit, kept fixed (one pass, no
     reweighting: two models compared on the same noise); ``x_start``: where to start (default ``x0``)."""
     Q, NZ = sp.Q, sp.NZ
     n = len(Q)
-    half = 0.5 * (hi - lo)
-    prior_sd = c.prior_scatter * half if c.prior_scatter > 0 else None
     # the first pass weights each channel by its mean output power: unit-free, channels on a par
     W = (np.full(n, math.sqrt(float(np.mean(np.abs(Q) ** 2))) or 1.0), np.zeros(n, complex),
          np.full(n, math.sqrt(float(np.mean(np.abs(NZ) ** 2))) or 1.0)) if weights is None else weights
@@ -156,80 +126,63 @@ def _fit(sp, model: _ClosedLoop, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray,
     sol = resid = None
     for k in range(passes + 1):
         resid = make(W)
-        sol = least_squares(resid.fun, x, jac=resid.jac, bounds=(lo, hi), x_scale=hi - lo, method="trf",
+        sol = least_squares(resid.fun, x, jac=resid.jac, bounds=(lo, hi), x_scale=scale, method="trf",
                             max_nfev=c.max_nfev,
                             xtol=1e-10, ftol=1e-10)
         x = sol.x
         if k < passes:
             pq, pn = model(x)
-            W = _whitener(Q - pq, NZ - pn, c.smooth_bins, c.channel_correlation)
+            W = whitener(Q - pq, NZ - pn, c.smooth_bins, c.channel_correlation)
     return sol, resid, 4 * n, W
 
 
-#: relative rms misfit of the fit below which the whiteness test is not run: a misfit of 1e-4 of the
-#: response moves a margin by about 1e-3 dB (20 log10(1 + 1e-4)); noise-free data fit that closely,
-#: and their residual is the record's numerical remainder, never white and never of consequence
-NEGLIGIBLE_MISFIT = 1e-4
-
-
-def _whiteness_note(sp, model: _ClosedLoop, x: np.ndarray, fun: np.ndarray, n_data: int,
-                    c: EstimatorConfig) -> Issue | None:
-    """The ``unmodelled`` note of the final pass's whitened residuals ``fun`` (:func:`_fit`'s layout), or None.
-
-    Only after a reweighting pass are the residuals whitened by the noise measured in each bin, and
-    only a misfit above :data:`NEGLIGIBLE_MISFIT` of the response is tested."""
-    if c.iterations == 0:
-        return None
-    pq, pn = model(x)
-    rel = max(float(np.linalg.norm(d - p) / (np.linalg.norm(d) or 1.0)) for d, p in ((sp.Q, pq), (sp.NZ, pn)))
-    if rel < NEGLIGIBLE_MISFIT:
-        return None
-    n = n_data // 4
-    w = (fun[:n] + 1j * fun[n:2 * n], fun[2 * n:3 * n] + 1j * fun[3 * n:4 * n])
-    return whiteness(w, lags=c.whiteness_lags, alpha=c.whiteness_alpha).issue()
-
-
 class _Structure(NamedTuple):
-    """The fit Method IV keeps: its model form, solution, residuals, bounds, loops and the note saying so."""
+    """The fit Method IV keeps: its model form, solution, residuals, bounds, prior, loops and the note saying so."""
 
     form: str  #: "zeros" (the paper's) or "coefficients" (the general Nz numerator)
     sol: object  #: scipy's least-squares result
     resid: StackedResiduals
     model: _ClosedLoop
     x0: np.ndarray  #: prior centre (the table) in the form's parameters
-    lo: np.ndarray
-    hi: np.ndarray
+    lo: np.ndarray  #: physical lower bounds (:func:`physical_bounds`)
+    hi: np.ndarray  #: physical upper bounds
+    prior_sd: np.ndarray | None  #: the prior's 1-sigma per parameter (None: no prior)
+    scale: np.ndarray  #: the table's box width per parameter (the solver's scale, the gradients' step)
     names: tuple[str, ...]
     note: Issue | None
+    released: np.ndarray | None = None  #: the parameters whose prior the conflict test released (bool)
 
 
-def _general_bounds(lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Bounds of the general numerator's (nz_sum, nz_prod) from the paper's on (z_h2, z_h3): their sums and the
-    extreme corner products (the same box of zeros, closed under complex pairs of that size)."""
-    corners = [lo[5] * lo[6], lo[5] * hi[6], hi[5] * lo[6], hi[5] * hi[6]]
-    return np.r_[lo[:5], lo[5] + lo[6], min(corners)], np.r_[hi[:5], hi[5] + hi[6], max(corners)]
-
-
-def _general_prior(aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi,
-                   general_table: bool = True) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
-    """The general form's prior centre and bounds, and whether they are the file's ``[model.<cfg>.general]``
+def _general_form(aircraft: Aircraft, cond: tuple, x0: ShortPeriod, box, c: EstimatorConfig,
+                  general_table: bool = True) -> tuple[PriorForm, bool]:
+    """The general form's prior and bounds, and whether they are about the file's ``[model.<cfg>.general]``
     table (where it has one and ``general_table``).
 
     That table is the general form fitted to the airframe (``margins aircraft from-jsbsim``); the paper's table
     of an airframe with complex Nz zeros is a compromise in which all seven parameters moved (the F-16's
-    ``a`` and ``z_th2`` by 20-35 %), and bounds built from it can exclude the airframe.  Without one, the
-    paper's table in the general parameters and the box of its zeros (:func:`_general_bounds`)."""
+    ``a`` and ``z_th2`` by 20-35 %), and a prior built from it can exclude the airframe.  Without one, the
+    paper's table in the general parameters, the box of its zeros for the prior and of their physical bounds
+    for the bounds (:func:`~pipeline.estimate.prior.general_bounds`)."""
     gear_down, mach, alt_ft = cond
     g = aircraft.general_model_at(mach, alt_ft, gear_down) if general_table else None
     if g is None:
-        return (NzQuadratic.of(x0).as_vector(), *_general_bounds(lo, hi), False)
-    return (g.as_vector(), *aircraft.bounds.around_general(g), True)
+        xv = x0.as_vector()
+        return prior_form(NzQuadratic.of(x0).as_vector(), general_bounds(*box),
+                          general_bounds(*physical_bounds(xv, c.bound_factor)), c), False
+    gv = g.as_vector()
+    return prior_form(gv, aircraft.bounds.around_general(g), physical_bounds(gv, c.bound_factor), c), True
 
 
-def _structure(sp, aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi, c: EstimatorConfig,
+def _fit_form(sp, model: _ClosedLoop, f: PriorForm, c: EstimatorConfig, **kw):
+    """:func:`_fit` with a form's prior and bounds."""
+    return _fit(sp, model, f.x0, f.lo, f.hi, c, prior_sd=f.prior_sd, scale=f.scale, **kw)
+
+
+def _structure(sp, aircraft: Aircraft, cond: tuple, x0: ShortPeriod, box, c: EstimatorConfig,
                general_table: bool = True) -> _Structure:
     """Fit the paper's form; with ``nz_structure = "auto"`` test it against the general Nz numerator.
 
+    ``box``: the table's ``[bounds]`` box about ``x0`` (the prior's width).
     The test is a likelihood ratio on the **same** noise weights (the paper fit's final whitener,
     kept fixed while the general form is fitted from the paper's solution): with each model's own
     weights the whitened costs are both about the number of residuals (the weights are estimated
@@ -244,32 +197,74 @@ def _structure(sp, aircraft: Aircraft, cond: tuple, x0: ShortPeriod, lo, hi, c: 
     data alone cannot reject the paper's compromise, whose margins then move with the noise
     weights: ``benchmarks/JSBSIM.md``).
     """
-    gx0, glo, ghi, from_table = _general_prior(aircraft, cond, x0, lo, hi, general_table)
+    gf, from_table = _general_form(aircraft, cond, x0, box, c, general_table)
     if c.nz_structure == "auto" and from_table:
         gmodel = _ClosedLoop(aircraft, sp, *cond, nz_form="coefficients")
-        gsol, gresid, _, _ = _fit(sp, gmodel, gx0, glo, ghi, c)
+        gsol, gresid, _, _ = _fit_form(sp, gmodel, gf, c)
         q = NzQuadratic.from_vector(gsol.x)
         note = _complex_note(q, "about the aircraft file's general table") if q.complex_zeros else None
-        return _Structure("coefficients", gsol, gresid, gmodel, gx0, glo, ghi, NZQ_NAMES, note)
+        return _Structure("coefficients", gsol, gresid, gmodel, *gf, NZQ_NAMES, note)
     xv = x0.as_vector()
+    pf = prior_form(xv, box, physical_bounds(xv, c.bound_factor), c)
     model = _ClosedLoop(aircraft, sp, *cond)
-    sol, resid, n_data, W = _fit(sp, model, xv, lo, hi, c)
-    paper = _Structure("zeros", sol, resid, model, xv, lo, hi, PARAM_NAMES, None)
+    sol, resid, n_data, W = _fit_form(sp, model, pf, c)
+    paper = _Structure("zeros", sol, resid, model, *pf, PARAM_NAMES, None)
+    glo, ghi = gf.lo, gf.hi
     s2_min = 0.0 if glo[5] <= 0.0 <= ghi[5] else min(glo[5] ** 2, ghi[5] ** 2)
     if c.nz_structure == "paper" or s2_min >= 4.0 * ghi[6]:  # or the bounds admit no complex pair
         return paper
     gmodel = _ClosedLoop(aircraft, sp, *cond, nz_form="coefficients")
     start = np.clip(NzQuadratic.of(ShortPeriod.from_vector(sol.x)).as_vector(), glo, ghi)
-    fixed, _, _, _ = _fit(sp, gmodel, gx0, glo, ghi, c, weights=W, x_start=start)
+    fixed, _, _, _ = _fit_form(sp, gmodel, gf, c, weights=W, x_start=start)
     lr = float(np.sum(sol.fun[:n_data] ** 2) - np.sum(fixed.fun[:n_data] ** 2))
     if not (lr > chi2_1_quantile(1.0 - c.nz_alpha) and NzQuadratic.from_vector(fixed.x).complex_zeros):
         return paper
-    gsol, gresid, _, _ = _fit(sp, gmodel, gx0, glo, ghi, c, x_start=fixed.x)
+    gsol, gresid, _, _ = _fit_form(sp, gmodel, gf, c, x_start=fixed.x)
     q = NzQuadratic.from_vector(gsol.x)
     if not q.complex_zeros:  # the reweighted fit went back to real zeros: the paper's form holds them
         return paper
     note = _complex_note(q, f"(likelihood ratio {lr:.1f} against the paper's real zeros)")
-    return _Structure("coefficients", gsol, gresid, gmodel, gx0, glo, ghi, NZQ_NAMES, note)
+    return _Structure("coefficients", gsol, gresid, gmodel, *gf, NZQ_NAMES, note)
+
+
+def _release(sp, st: _Structure, c: EstimatorConfig) -> tuple[_Structure, Conflict | None, Issue | None]:
+    """Test the fit's prior against its data; when they conflict, release the whole prior and refit.
+
+    When the test rejects at ``prior_alpha``, the table's declared scatter is wrong for this airframe, in the
+    directions the data inform and so, for all one knows, in those they do not: every parameter loses its
+    prior (1-sigma x :data:`RELEASED`) and the fit is repeated, reweighted, from where it was; its
+    intervals are then the data's alone.  (Releasing only the parameters in conflict left the others pulled
+    towards a table already shown wrong: in the benchmark's very-far world the margins' 95 % intervals
+    covered 0.65-0.75 of the truths that way, 0.83 with the whole prior released.)  Returns the kept fit, the
+    test, and the ``off table`` note naming the parameters in conflict (those whose own ``|z|`` exceeds the
+    Bonferroni quantile, at least the largest) and their distance from their table values."""
+    from statistics import NormalDist
+
+    if st.prior_sd is None or c.iterations == 0:
+        return st, None, None
+    n_data = 4 * len(sp.f_hz)
+    k = len(st.x0)
+    cf = prior_conflict(st.sol.jac, st.sol.fun, n_data, st.sol.x, st.x0, st.prior_sd, np.ones(k, bool))
+    if not (cf.p < c.prior_alpha) or not cf.dof:
+        return st, cf, None
+    zc = NormalDist().inv_cdf(1.0 - 0.5 * c.prior_alpha / cf.dof)
+    az = np.where(np.isfinite(cf.z), np.abs(cf.z), 0.0)
+    named = (az > zc) | ((az == az.max()) & (az > 0))
+    released = np.ones(k, bool)
+    sol, resid, _, _ = _fit(sp, st.model, st.x0, st.lo, st.hi, c, prior_sd=RELEASED * st.prior_sd, scale=st.scale,
+                            x_start=st.sol.x)
+    table_sd = st.prior_sd
+    st = st._replace(sol=sol, resid=resid, prior_sd=RELEASED * st.prior_sd, released=released)
+    parts = []
+    for i in np.flatnonzero(named):
+        x, x0 = st.sol.x[i], st.x0[i]
+        rel = f"{100.0 * (x - x0) / abs(x0):+.0f} %" if x0 != 0 else f"{x - x0:+.3g}"
+        parts.append(f"{st.names[i]} {rel} ({abs(x - x0) / table_sd[i]:.1f} σ of the table's scatter, "
+                     f"conflict z = {cf.z[i]:.1f})")
+    lead = ", ".join(parts) + ": " if parts else ""
+    note = Issue(Status.OFF_TABLE, lead + f"the data conflict with the design table (χ² {cf.chi2:.1f} on {cf.dof} "
+                                          f"dof, p = {cf.p:.1g}); its prior released, the estimate follows the data")
+    return st, cf, note
 
 
 def _complex_note(q: NzQuadratic, how: str) -> Issue:
@@ -286,17 +281,46 @@ def chi2_1_quantile(p: float) -> float:
     return float(ndtri(0.5 + 0.5 * p) ** 2)
 
 
-def _interval(loop_of: LoopFactory, sol, m: Margins, n_data: int, lo, hi, nyq: float, config: MethodConfig):
+def _dof(config: MethodConfig) -> float | None:
+    """Degrees of freedom of the intervals' Student-t ends (None: normal ends): the weights are noise variances
+    estimated from 2 (2 smooth_bins) real residuals each."""
+    return float(4 * config.iv.smooth_bins) if config.iv.iterations > 0 and config.iv.smooth_bins > 0 else None
+
+
+def _identified(st: _Structure, cov: np.ndarray | None, conflict: Conflict | None, config: MethodConfig) -> tuple:
+    """The identified model of the kept fit (:func:`~pipeline.estimate.prior.identified_model`)."""
+    from .intervals import t_of, z_of
+
+    dof = _dof(config)
+    q = z_of(config.confidence) if dof is None else t_of(config.confidence, dof)
+    k = len(st.x0)
+    released = st.released if st.released is not None else np.zeros(k, bool)
+    table_sd = (np.where(released, st.prior_sd / RELEASED, st.prior_sd) if st.prior_sd is not None
+                else np.full(k, math.nan))
+    return identified_model(st.names, st.sol.x, st.x0, table_sd, released, cov,
+                            conflict.z if conflict is not None else np.full(k, math.nan), q)
+
+
+def _interval(loop_of: LoopFactory, sol, m: Margins, cov: np.ndarray | None, st: _Structure, nyq: float,
+              config: MethodConfig):
     """The margins' intervals from the fit's posterior covariance, and each margin's sd under the prior alone."""
-    cov = gauss_newton_cov(sol.jac, sol.fun, n_data)
-    # the weights are noise variances estimated from 2 (2 smooth_bins) real residuals each: Student-t ends
-    dof = float(4 * config.iv.smooth_bins) if config.iv.iterations > 0 and config.iv.smooth_bins > 0 else None
-    # the prior's covariance (as _fit's prior rows): its margin sds let fusion count the table once
-    prior_cov = np.diag((config.iv.prior_scatter * 0.5 * (hi - lo)) ** 2) if config.iv.prior_scatter > 0 else None
-    return model_interval(loop_of, sol.x, m, cov, width=hi - lo, nyquist_hz=nyq, level=config.confidence,
+    dof = _dof(config)
+    # the prior's covariance (as _fit's prior rows, a released one flat): its margin sds let fusion count the
+    # table once
+    prior_cov = np.diag(st.prior_sd ** 2) if st.prior_sd is not None else None
+    return model_interval(loop_of, sol.x, m, cov, width=st.scale, nyquist_hz=nyq, level=config.confidence,
                           method="posterior covariance of the noise-weighted fit through the exact margins"
                                  + (f", Student-t with {dof:g} degrees of freedom" if dof else ""), dof=dof,
                           prior_cov=prior_cov)
+
+
+def _bound_beta(loop_of: LoopFactory, x: np.ndarray, f_hz: np.ndarray) -> np.ndarray:
+    """beta of the loop at a bound vector ``x``; NaN where that corner has no physical realisation (a corner of
+    the physical bounds need not be an airframe)."""
+    try:
+        return loop_of(x).freqresp(f_hz)
+    except (ValueError, np.linalg.LinAlgError):
+        return np.full(len(f_hz), np.nan + 0j)
 
 
 def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach: float, alt_ft: float,
@@ -332,9 +356,10 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
     if len(sp.f_hz) < need:
         why = f"too few bins in the band ({len(sp.f_hz)}; need {need})"
         return MethodResult(NAME, nan_m, f_dense_hz, nan_beta, (Issue(Status.TOO_SHORT, why),))
-    lo, hi = aircraft.bounds.around(x0)
+    box = aircraft.bounds.around(x0)  # the table's stated scatter: the prior's width, not a bound
     try:
-        st = _structure(sp, aircraft, (gear_down, mach, alt_ft), x0, lo, hi, config.iv, general_table)
+        st = _structure(sp, aircraft, (gear_down, mach, alt_ft), x0, box, config.iv, general_table)
+        st, conflict, off = _release(sp, st, config.iv)
     except (ValueError, np.linalg.LinAlgError) as exc:  # e.g. X without a physical (alpha, q) realisation
         return MethodResult(NAME, nan_m, f_dense_hz, nan_beta,
                             (Issue(Status.INTERNAL_ERROR, f"Method IV fit failed: {exc}"),))
@@ -342,18 +367,19 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
     loop_of = LoopFactory(aircraft, gear_down, mach=mach, alt_ft=alt_ft, nz_form=st.form)
     loop = loop_of(sol.x)
     m = loop_margins(loop, zone=config.zone, subject="the fitted model's")
+    cov = gauss_newton_cov(sol.jac, sol.fun, n_data)
     with timed("intervals"):
-        iv = _interval(loop_of, sol, m, n_data, lo, hi, nyq, config)
+        iv = _interval(loop_of, sol, m, cov, st, nyq, config)
     on_bound = tuple(n for n, v, a, b in zip(st.names, sol.x, lo, hi) if min(v - a, b - v) <= 1e-3 * (b - a))
     notes = ((Issue(Status.ON_BOUND, ", ".join(on_bound)),) if on_bound else ()) + tuple(
-        i for i in [st.note, _whiteness_note(sp, model, sol.x, sol.fun, n_data, config.iv)] if i is not None)
+        i for i in [st.note, fit_whiteness_note((sp.Q, sp.NZ), model(sol.x), sol.fun, n_data, config.iv), off] if i is not None)
     m = dataclasses.replace(m, issues=m.issues + notes)
     hq, hn = model.plant(sol.x, sp.f_hz)
     kind = NzQuadratic if st.form == "coefficients" else ShortPeriod
     fit = FitResult(kind.from_vector(sol.x), kind.from_vector(st.x0), lo, hi, float(np.sqrt(np.sum(sol.fun[:n_data] ** 2))),
                     float(np.sqrt(np.sum(resid(np.clip(st.x0, lo, hi))[:n_data] ** 2))), len(sp.f_hz), len(sp.f_hz),
-                    on_bound, int(sol.nfev), hq, hn, loop_of(lo).freqresp(f_dense_hz), loop_of(hi).freqresp(f_dense_hz),
-                    f_dense_hz)
+                    on_bound, int(sol.nfev), hq, hn, _bound_beta(loop_of, lo, f_dense_hz), _bound_beta(loop_of, hi, f_dense_hz),
+                    f_dense_hz, _identified(st, cov, conflict, config), conflict)
     with timed("robust"):
         rob = robust_margins(loop, m)
     return MethodResult(NAME, m, f_dense_hz, loop.freqresp(f_dense_hz), m.issues, fit, iv, rob)

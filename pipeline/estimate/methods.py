@@ -125,6 +125,29 @@ class FitResult:
     beta_lower: np.ndarray  #: beta of the XLB model at the dense frequencies
     beta_upper: np.ndarray  #: beta of the XUB model
     f_dense_hz: np.ndarray  #: dense frequencies of beta / beta_lower / beta_upper
+    #: Method IV: the identified model, each parameter against its table value (empty for Method III)
+    identified: tuple["Identified", ...] = ()
+    #: Method IV: the prior-data conflict test of its first fit (None: no prior, or Method III)
+    conflict: object | None = None
+
+
+@dataclass(frozen=True)
+class Identified:
+    """One parameter of an identified model against its design-table value."""
+
+    name: str  #: the parameter (PARAM_NAMES, or NZQ_NAMES in the general form)
+    value: float  #: identified value, in the parameter's unit
+    table: float  #: design-table value at the condition
+    lo: float  #: lower end of its confidence interval (the margins' level and quantile)
+    hi: float  #: upper end
+    table_sd: float  #: the table's declared scatter (the prior's 1-sigma), same unit
+    released: bool  #: True when the prior-data conflict test released its prior (``off table``)
+    z: float  #: its conflict z (displacement over its sd under the table), NaN where the data do not inform it
+
+    @property
+    def ratio(self) -> float:
+        """``value / table`` (NaN for a zero table value)."""
+        return self.value / self.table if self.table != 0 else math.nan
 
 
 def segment_spectra(sig: SegmentSignals, config: MethodConfig = MethodConfig()) -> Spectra:

@@ -15,6 +15,7 @@ issues most severe first, joined by ``"; "``; ``ok`` alone when none applies::
     extrapolated: <margin> at <f> Hz outside <band>                           (qualifier)
     structure: …               Method IV fitted the general Nz numerator       (note)
     unmodelled: …              the fit's residual is not white noise           (note)
+    off table: …               Method IV's data put a parameter far from the design table (note)
     ok
 
 A *note* says something about a usable estimate that is not wrong with it but
@@ -47,6 +48,7 @@ class Status(str, enum.Enum):
     EXTRAPOLATED = "extrapolated"
     STRUCTURE = "structure"
     UNMODELLED = "unmodelled"
+    OFF_TABLE = "off table"
     OK = "ok"
 
     @property
@@ -57,12 +59,12 @@ class Status(str, enum.Enum):
     @property
     def qualifier(self) -> bool:
         """True for the words that qualify a usable margin (on bound, extrapolated, and the notes)."""
-        return self in (Status.ON_BOUND, Status.EXTRAPOLATED, Status.STRUCTURE, Status.UNMODELLED)
+        return self in (Status.ON_BOUND, Status.EXTRAPOLATED, Status.STRUCTURE, Status.UNMODELLED, Status.OFF_TABLE)
 
     @property
     def note(self) -> bool:
         """True for the words that follow ``ok`` (``ok; unmodelled: …``): usable, read with the note."""
-        return self in (Status.STRUCTURE, Status.UNMODELLED)
+        return self in (Status.STRUCTURE, Status.UNMODELLED, Status.OFF_TABLE)
 
 
 _ORDER = {s: i for i, s in enumerate(Status)}

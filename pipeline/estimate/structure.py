@@ -100,4 +100,28 @@ def whiteness(channels: tuple[np.ndarray, ...], *, lags: int = 6, alpha: float =
     return Whiteness(qs, ps, lags, min(len(w) for w in channels), alpha)
 
 
-__all__ = ["Whiteness", "whiteness", "portmanteau", "CHANNELS"]
+#: relative rms misfit of the fit below which the whiteness test is not run: a misfit of 1e-4 of the
+#: response moves a margin by about 1e-3 dB (20 log10(1 + 1e-4)); noise-free data fit that closely,
+#: and their residual is the record's numerical remainder, never white and never of consequence
+NEGLIGIBLE_MISFIT = 1e-4
+
+
+def fit_whiteness_note(data: tuple[np.ndarray, np.ndarray], predicted: tuple[np.ndarray, np.ndarray],
+                       fun: np.ndarray, n_data: int, c) -> Issue | None:
+    """The ``unmodelled`` note of Method IV's final whitened residuals ``fun`` (``[Re w_q, Im w_q, Re w_nz,
+    Im w_nz, prior rows]``), or None.
+
+    ``data``, ``predicted``: the (Q, NZ) spectra and the fit's prediction of them; ``c``: the ``[methods.iv]``
+    settings.  Only after a reweighting pass are the residuals whitened by the noise measured in each bin,
+    and only a misfit above :data:`NEGLIGIBLE_MISFIT` of the response is tested."""
+    if c.iterations == 0:
+        return None
+    rel = max(float(np.linalg.norm(d - p) / (np.linalg.norm(d) or 1.0)) for d, p in zip(data, predicted))
+    if rel < NEGLIGIBLE_MISFIT:
+        return None
+    n = n_data // 4
+    w = (fun[:n] + 1j * fun[n:2 * n], fun[2 * n:3 * n] + 1j * fun[3 * n:4 * n])
+    return whiteness(w, lags=c.whiteness_lags, alpha=c.whiteness_alpha).issue()
+
+
+__all__ = ["Whiteness", "whiteness", "portmanteau", "fit_whiteness_note", "NEGLIGIBLE_MISFIT", "CHANNELS"]

@@ -13,7 +13,9 @@ flight data (Method IV, the product's estimator; Method III beside it).
 
 A qualifier never hides inside ``cleared`` (DESIGN §5, issue 23).  A fit with a parameter pinned on a
 bound (``on bound``), or whose model the data reject (the notes ``unmodelled``, ``structure``), has margins
-whose interval holds the noise only, not the model's error: such a row is at best ``inconclusive``, the
+whose interval holds the noise only, not the model's error; one whose data put the airframe far from its
+design table (``off table``, Method IV's prior-data conflict) is not the airframe the clearance was
+designed for: such a row is at best ``inconclusive``, the
 reason naming the qualifier (``on bound: K_q: a fit pinned on a bound is never a clearance``).  A crossover
 outside the identified band (``extrapolated``) is named in the reason of a ``cleared`` row (``read with:
 extrapolated: …``): it is the fitted model's own curve, and the lower phase crossover of an unstable
@@ -38,7 +40,9 @@ Verdict = Literal["cleared", "not cleared", "inconclusive"]
 #: the qualifiers that bar a clearance (their row is at best ``inconclusive``), and why, in words
 BARRING = {Status.ON_BOUND: "a fit pinned on a bound is never a clearance",
            Status.UNMODELLED: "the data reject the model, whose error the interval does not hold",
-           Status.STRUCTURE: "the data reject the model's structure, whose error the interval does not hold"}
+           Status.STRUCTURE: "the data reject the model's structure, whose error the interval does not hold",
+           Status.OFF_TABLE: "the airframe is not its design table there, and a clearance then needs a "
+                             "reviewer's reading of the identified model"}
 #: the qualifiers named in a ``cleared`` reason
 NAMED = (Status.EXTRAPOLATED,)
 

@@ -83,13 +83,26 @@ def estimate(source: str, r: MethodResult, *, fit_plant: tuple[np.ndarray, np.nd
                      cost=f.cost, cost0=f.cost0, n_q=f.n_q, n_nz=f.n_nz, on_bound=list(f.on_bound), nfev=f.nfev,
                      beta_lower=rm.FreqResponse.of(f.f_dense_hz, f.beta_lower),
                      beta_upper=rm.FreqResponse.of(f.f_dense_hz, f.beta_upper),
-                     H_q=rm.FreqResponse.of(f.f_dense_hz, hq), H_nz=rm.FreqResponse.of(f.f_dense_hz, hn))
+                     H_q=rm.FreqResponse.of(f.f_dense_hz, hq), H_nz=rm.FreqResponse.of(f.f_dense_hz, hn),
+                     identified=[identified(i) for i in f.identified] or None,
+                     conflict=None if f.conflict is None else rm.PriorConflict(
+                         chi2=f.conflict.chi2, dof=f.conflict.dof, p=f.conflict.p,
+                         released=[i.name for i in f.identified if i.released]))
     flags, extra = qualifiers
     all_issues = ordered(list(r.issues) + list(extra))
     return rm.Estimate(source=source, method=r.method, status=status_text(all_issues), issues=issues(all_issues),
                        usable=usable(all_issues),
                        margins=margin_set(r.margins, flags, interval=r.interval, robust=r.robust),
                        beta=rm.FreqResponse.of(r.f_hz, r.beta), fit=fit)
+
+
+def identified(i) -> rm.IdentifiedParameter:
+    """One parameter of an identified model (:class:`pipeline.estimate.methods.Identified`)."""
+    t = i.table
+    ends = sorted((i.lo / t, i.hi / t)) if t else (None, None)
+    return rm.IdentifiedParameter(name=i.name, value=i.value, table=t, lo=i.lo, hi=i.hi,
+                                  ratio=i.ratio, ratio_lo=ends[0], ratio_hi=ends[1],
+                                  table_sd=i.table_sd, conflict_z=i.z, released=i.released)
 
 
 def failed_estimate(source: str, method: str, issue: StatusIssue) -> rm.Estimate:

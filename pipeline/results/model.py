@@ -46,18 +46,63 @@ SCHEMA_VERSION = 1
 # --------------------------------------------------------------------------- estimates
 
 
+class IdentifiedParameter(Record):
+    """One parameter of Method IV's identified model against its design-table value (docs/conventions.md,
+    Off the design table)."""
+
+    name: str
+    """The parameter (``K_q``, ``z_th2``, ``a``, ``b``, ``K_nz``, ``z_h2``, ``z_h3``; ``nz_sum``, ``nz_prod`` in the
+    general form), units as in :class:`Fit`."""
+    value: Num
+    """Identified value."""
+    table: Num
+    """Design-table value at the segment's flight condition (the prior's centre)."""
+    lo: Num
+    """Lower end of its confidence interval (the margins' level; Student-t ends as theirs)."""
+    hi: Num
+    """Upper end of its confidence interval."""
+    ratio: Num
+    """``value / table`` (None for a zero table value)."""
+    ratio_lo: Num
+    """Lower end of the ratio's interval (``lo / table``, or ``hi / table`` for a negative table value)."""
+    ratio_hi: Num
+    """Upper end of the ratio's interval."""
+    table_sd: Num
+    """The table's declared scatter: the prior's 1-sigma (``prior_scatter`` x half the ``[bounds]`` box), same unit."""
+    conflict_z: Num
+    """Its prior-data conflict z (displacement from the table over its sd under the table's scatter); None where
+    the data do not inform it."""
+    released: bool
+    """True when the conflict test released its prior (status ``off table``): the estimate follows the data."""
+
+
+class PriorConflict(Record):
+    """Method IV's prior-data conflict test of its first fit (docs/conventions.md, Off the design table)."""
+
+    chi2: Num
+    """The statistic over the parameters the data inform."""
+    dof: int
+    """Its degrees of freedom."""
+    p: Num
+    """Its tail probability (the prior is rejected below ``[methods.iv] prior_alpha``)."""
+    released: list[str]
+    """The parameters whose prior was released (empty: the data agree with the table)."""
+
+
 class Fit(Record):
-    """Method III's fit of the short-period parameters X (docs/conventions.md, Method III)."""
+    """Method III's fit of the short-period parameters X (docs/conventions.md, Method III), or Method IV's."""
 
     x: dict[str, Num]
     """Fitted parameters (K_q (deg/s)/deg, z_th2 1/s, a 1/s, b 1/s², K_nz g/deg, z_h2 1/s, z_h3 1/s); Method IV
     with the general Nz numerator (status ``structure``): nz_sum 1/s and nz_prod 1/s² in place of z_h2, z_h3."""
     x0: dict[str, Num]
-    """Design-table values at the segment's flight condition (the centre of the bounds)."""
+    """Design-table values at the segment's flight condition (Method III: the centre of the bounds; Method IV: the
+    prior's centre)."""
     lower: Floats
-    """Lower bounds XLB, in the order of ``x``."""
+    """Lower bounds, in the order of ``x``: Method III's XLB (the ``[bounds]`` box); Method IV's physical bounds
+    (``[methods.iv] bound_factor``)."""
     upper: Floats
-    """Upper bounds XUB, in the order of ``x``."""
+    """Upper bounds, in the order of ``x`` (XUB; Method IV's physical ones)."""
     cost: Num
     """J(X) at the optimum (docs/conventions.md, Method III)."""
     cost0: Num
@@ -78,6 +123,10 @@ class Fit(Record):
     """The fitted model's q/P2 on the dense grid, (deg/s)/deg."""
     H_nz: FreqResponse
     """The fitted model's Nz/P2 on the dense grid, g/deg."""
+    identified: list[IdentifiedParameter] | None = None
+    """Method IV: the identified model, each parameter with its interval and its ratio to the table."""
+    conflict: PriorConflict | None = None
+    """Method IV: the prior-data conflict test (None: no prior)."""
 
 
 class Estimate(Record):
@@ -302,7 +351,7 @@ class FlightResults(Record):
     one entry per condition flown by at least ``min_manoeuvres`` usable ones (empty: none repeats)."""
 
 
-__all__ = ["SCHEMA_VERSION", "Record", "FreqResponse", "Crossing", "ZoneCheck", "MarginInterval", "RobustSet", "MarginSet",
+__all__ = ["SCHEMA_VERSION", "IdentifiedParameter", "PriorConflict", "Record", "FreqResponse", "Crossing", "ZoneCheck", "MarginInterval", "RobustSet", "MarginSet",
            "Issue", "Fit", "Estimate", "ResponseCoherence", "Spectra", "Signals", "SourceData", "LinearModel", "SegmentInfo", "IdealFit",
            "Excitation", "ScoreTerms", "Quality", "SegmentResult", "RankEntry", "FusedEstimate", "FileRef",
            "Provenance", "FlightResults", "Bools", "Floats", "Num"]

@@ -84,12 +84,13 @@ def flight_aircraft(design_sp: ShortPeriod, rng: np.random.Generator, mismatch_p
 
 
 def offset_aircraft(design_sp: ShortPeriod, rng: np.random.Generator, *, min_pct: float, max_pct: float,
-                    bounds: tuple[np.ndarray, np.ndarray], accept=None) -> ShortPeriod:
+                    bounds: tuple[np.ndarray, np.ndarray] | None, accept=None,
+                    denominator_pct: tuple[float, float] | None = None) -> ShortPeriod:
     """A far-from-table airframe: each parameter off the table by ``min_pct``-``max_pct`` %, random sign.
 
     The airframe keeps the paper's structure (any parameter vector with ``M_a != 0`` has a
     physical realisation, :func:`physical_derivatives`).  A draw is kept only when it lies
-    strictly inside ``bounds`` (Method III's XLB, XUB), stays unstable in the open loop
+    strictly inside ``bounds`` (Method III's XLB, XUB; None: anywhere), stays unstable in the open loop
     (``b < 0``) and passes ``accept`` (e.g. a stable closed loop); otherwise it is redrawn
     (up to 200 times, then the design airframe is returned).
 
@@ -101,15 +102,20 @@ def offset_aircraft(design_sp: ShortPeriod, rng: np.random.Generator, *, min_pct
         Draws 14 numbers per attempt (the magnitudes, then the signs).
     min_pct, max_pct : float
         Range of the relative offset of each parameter, %.
-    bounds : (ndarray, ndarray)
-        Method III's bounds about ``design_sp``.
+    bounds : (ndarray, ndarray) or None
+        Method III's bounds about ``design_sp``; None: the draw may lie beyond them.
     accept : callable, optional
         ``accept(sp) -> bool``, a further condition on the draw.
+    denominator_pct : (float, float), optional
+        The offset range of ``a`` and ``b`` instead, % (the same draws, mapped onto this range).
     """
     v0 = design_sp.as_vector()
-    lo, hi = bounds
+    lo, hi = bounds if bounds is not None else (np.full(len(v0), -np.inf), np.full(len(v0), np.inf))
     for _ in range(200):
         mag = rng.uniform(min_pct, max_pct, len(v0)) / 100.0
+        if denominator_pct is not None:  # the same draws, on the denominator's own range
+            u = (mag[2:4] * 100.0 - min_pct) / max(max_pct - min_pct, 1e-12)
+            mag[2:4] = (denominator_pct[0] + u * (denominator_pct[1] - denominator_pct[0])) / 100.0
         sign = np.where(rng.random(len(v0)) < 0.5, -1.0, 1.0)
         v = v0 * (1.0 + sign * mag)
         if np.all((v > lo) & (v < hi)) and v[3] < 0:

@@ -31,6 +31,13 @@ class SimConfig:
     offset_min_pct: float = 0.0
     #: upper end of the far-from-table offset, % (0: off, the default)
     offset_max_pct: float = 0.0
+    #: the offset range of the denominator's ``a`` and ``b`` instead, % (negative: the same range as the others);
+    #: an airframe off its table in its gains and zeros, whose short-period mode is near the table's
+    offset_denominator_min_pct: float = -1.0
+    #: upper end of that range, % (negative: the same as ``offset_max_pct``)
+    offset_denominator_max_pct: float = -1.0
+    #: keep a far-from-table airframe inside Method III's bounds (the paper's ±20 % box); false: beyond it too
+    offset_within_bounds: bool = True
     #: sub-steps per FCS frame for the continuous part and the gust hold
     substeps: int = 8
     #: pilot timing error, 1-sigma fraction of each pulse's nominal duration
@@ -70,7 +77,8 @@ def sim_config_from(table: dict, *, where: str = "campaign") -> SimConfig:
     ----------
     table : dict
         The ``[simulator]`` table: any :class:`SimConfig` field, numbers only
-        (``substeps`` is made an integer, everything else a float).
+        (``substeps`` is made an integer, everything else a float) except the booleans
+        (``offset_within_bounds``: true or false).
     where : str
         Names the source in error messages (e.g. the campaign file).
 
@@ -91,6 +99,11 @@ def sim_config_from(table: dict, *, where: str = "campaign") -> SimConfig:
                          f"(known: {', '.join(sorted(known))})")
     out = {}
     for k, v in table.items():
+        if known[k].type in (bool, "bool"):
+            if not isinstance(v, bool):
+                raise CampaignConfigError(f"{where}: [simulator].{k} must be true or false, got {v!r}")
+            out[k] = v
+            continue
         if isinstance(v, bool) or not isinstance(v, (int, float)):
             raise CampaignConfigError(f"{where}: [simulator].{k} must be a number, got {v!r}")
         out[k] = int(v) if k == "substeps" else float(v)

@@ -203,8 +203,11 @@ def _fly_block(aircraft: Aircraft, seg: dict, *, rng: np.random.Generator, confi
     if config.offset_max_pct > 0:
         def stable(x: ShortPeriod) -> bool:
             return broken_loop(aircraft, x, gd, mach=mach, alt_ft=alt).spectral_radius() < 1.0
+        den = ((config.offset_denominator_min_pct, config.offset_denominator_max_pct)
+               if config.offset_denominator_max_pct >= 0 else None)
         sp = offset_aircraft(design, rng, min_pct=config.offset_min_pct, max_pct=config.offset_max_pct,
-                             bounds=aircraft.bounds.around(design), accept=stable)
+                             bounds=aircraft.bounds.around(design) if config.offset_within_bounds else None,
+                             accept=stable, denominator_pct=den)
     else:
         sp = flight_aircraft(design, rng, config.mismatch_pct)
     blk = _block_stick(rng, fs, float(seg["duration_s"]), config, k0=k0, first=first, last=last)

@@ -170,7 +170,9 @@ def test_method_iv_fits_the_general_form_about_the_files_general_table():
     """JSBSim's F-16 flown 9 in aft of the file's CG (its (alpha, q) block, complex Nz zeros): noise-free, IV
     fits the general form about the file's general-form table and recovers the exact margins (0.05 dB,
     0.1 deg).  Without that table the paper's table, a compromise of all seven parameters for this
-    airframe, gives the prior and the bounds: the test can fail, and does there."""
+    airframe (beyond its own ±20 % box), gives the prior: the data conflict with it, the prior is released
+    and IV follows the data to the same margins, saying ``off table`` (before issue 23 the box fenced the
+    fit in and it missed the margins)."""
     import tempfile
 
     from pipeline.jsbsim.fit import truncation_general
@@ -195,4 +197,97 @@ def test_method_iv_fits_the_general_form_about_the_files_general_table():
     assert r.usable and "about the aircraft file's general table" in r.status, r.status
     assert abs(r.margins.gm_db - truth.gm_db) < 0.05 and abs(r.margins.pm_deg - truth.pm_deg) < 0.1, (r.margins, truth)
     old = method_iv(spec, F16_PAPER, x0=design, gear_down=gd, mach=mach, alt_ft=alt)
-    assert abs(old.margins.gm_db - truth.gm_db) > 0.1 or abs(old.margins.pm_deg - truth.pm_deg) > 0.3, (old.margins, truth)
+    assert "off table" in old.status and "the data conflict with the design table" in old.status, old.status
+    assert abs(old.margins.gm_db - truth.gm_db) < 0.05 and abs(old.margins.pm_deg - truth.pm_deg) < 0.1, (old.margins, truth)
+    assert "off table" not in r.status, r.status  # about its own general table the airframe is on its table
+
+
+def test_physical_bounds_keep_signs_and_let_b_change_sign():
+    """Method IV's bounds: each parameter within 1/4-4 x its table value, its sign kept; b about b0 by 3 x its
+    scale, across zero (a stable airframe where the table's is unstable)."""
+    from pipeline.estimate.prior import physical_bounds
+
+    x0 = np.array([2.0, 0.8, 1.9, -4.0, 0.3, -30.0, 0.5])
+    lo, hi = physical_bounds(x0, 4.0)
+    for i in (0, 1, 2, 4, 5, 6):
+        assert np.sign(lo[i]) == np.sign(hi[i]) == np.sign(x0[i])
+        assert sorted((abs(lo[i]), abs(hi[i]))) == pytest.approx([abs(x0[i]) / 4, abs(x0[i]) * 4])
+    assert lo[3] == pytest.approx(-4.0 - 3 * 4.0) and hi[3] == pytest.approx(-4.0 + 3 * 4.0) and lo[3] < 0 < hi[3]
+    box_lo, box_hi = AC.bounds.around(AC.model_at(*POINTS[0]))
+    xv = AC.model_at(*POINTS[0]).as_vector()
+    plo, phi = physical_bounds(xv, 4.0)
+    assert np.all(plo <= box_lo) and np.all(phi >= box_hi)  # never tighter than the paper's box
+
+
+def test_prior_conflict_is_chi_squared_under_the_prior_and_rejects_a_wrong_table():
+    """A linear-Gaussian model, x drawn from the prior: the statistic rejects at about its level (independent
+    truth: the Gaussian prior predictive); x 4 sigma off the table along an informed direction: always."""
+    from pipeline.estimate.prior import prior_conflict
+
+    rng = np.random.default_rng(5)
+    k, n = 7, 60
+    A = rng.normal(size=(n, k)) * np.r_[3.0, 2.0, 1.0, 0.5, 0.3, 0.05, 0.01]  # some directions barely informed
+    x0, sd = np.zeros(k), np.full(k, 1.0)
+
+    def stat(x_true):
+        y = A @ x_true + rng.normal(size=n)
+        J = np.vstack([A, np.diag(1.0 / sd)])
+        x = np.linalg.lstsq(J, np.r_[y, x0 / sd], rcond=None)[0]
+        fun = np.r_[A @ x - y, (x - x0) / sd]
+        return prior_conflict(J, fun, n, x, x0, sd, np.ones(k, bool))
+
+    draws = [stat(rng.normal(size=k) * sd) for _ in range(1500)]
+    rate = np.mean([c.p < 0.05 for c in draws])
+    assert 0.03 < rate < 0.075, rate
+    assert all(4 <= c.dof <= 6 for c in draws)  # the barely informed directions are not tested
+    off = [stat(x0 + 6.0 * sd * np.r_[1, 0, 0, 0, 0, 0, 0]) for _ in range(100)]
+    assert np.mean([c.p < 0.01 for c in off]) > 0.95
+    assert np.median([abs(c.z[0]) for c in off]) > 4.0
+
+
+def _beyond(mach, alt, gd, factors):
+    design = AC.model_at(mach, alt, gd)
+    return design, design.__class__.from_vector(design.as_vector() * np.asarray(factors))
+
+
+@pytest.mark.slow  # 6 noisy manoeuvres x III and IV
+def test_method_iv_follows_the_data_beyond_the_papers_box_and_says_off_table():
+    """An airframe 35-45 % off its table in K_q, z_th2 and K_nz (beyond the ±20 % box): Method III sits on its
+    bounds, Method IV (physical bounds, prior released) recovers the margins within its intervals, says ``off
+    table``, and its verdict is never ``cleared``.  The same flights of the table's own airframe: no note."""
+    from pipeline.estimate.verdict import RequirementConfig, verdict
+
+    mach, alt, gd = POINTS[0]
+    design, flown = _beyond(mach, alt, gd, [1.45, 0.6, 1.0, 1.0, 1.35, 1.0, 1.0])
+    assert broken_loop(AC, flown, gd, mach=mach, alt_ft=alt).spectral_radius() < 1
+    truth = loop_margins(broken_loop(AC, flown, gd, mach=mach, alt_ft=alt))
+    table = loop_margins(broken_loop(AC, design, gd, mach=mach, alt_ft=alt))
+    assert abs(table.gm_db - truth.gm_db) > 1.0  # the test can fail: the table is far off the truth
+    rng = np.random.default_rng(21)
+    hits, on_bound_iii, notes = 0, 0, 0
+    for _ in range(4):
+        spec = _fly(flown, mach, alt, gd, rng, noisy=True, tail=14.0)
+        iii = method_iii(spec, AC, x0=design, gear_down=gd, mach=mach, alt_ft=alt)
+        iv = method_iv(spec, AC, x0=design, gear_down=gd, mach=mach, alt_ft=alt)
+        on_bound_iii += "on bound" in iii.status
+        assert iv.usable and "on bound" not in iv.status, iv.status
+        notes += "off table" in iv.status
+        for name in ("gm_db", "pm_deg"):
+            lo, hi = getattr(iv.interval, name)
+            hits += lo <= getattr(truth, name) <= hi
+        assert abs(iv.margins.gm_db - truth.gm_db) < 0.6 and abs(iv.margins.pm_deg - truth.pm_deg) < 3.0
+        ident = {i.name: i for i in iv.fit.identified}
+        if "off table" in iv.status:
+            assert all(i.released for i in ident.values())
+            assert ident["K_q"].ratio == pytest.approx(1.45, abs=0.15)
+            v, why = verdict(usable=iv.usable, status=iv.status, gm_db=iv.margins.gm_db,
+                             gm_lower_db=iv.margins.gm_lower_db, pm_deg=iv.margins.pm_deg, zone_passed=True,
+                             issues=iv.issues, requirement=RequirementConfig())
+            assert v != "cleared" and ("off table" in why or v == "not cleared"), (v, why)
+    assert on_bound_iii >= 3 and notes >= 3 and hits >= 6, (on_bound_iii, notes, hits)
+    rng = np.random.default_rng(21)
+    for _ in range(2):  # the table's own airframe: the prior holds, no note
+        iv = method_iv(_fly(design, mach, alt, gd, rng, noisy=True, tail=14.0), AC, x0=design, gear_down=gd,
+                       mach=mach, alt_ft=alt)
+        assert "off table" not in iv.status and not any(i.released for i in iv.fit.identified), iv.status
+        assert iv.fit.conflict is not None and iv.fit.conflict.p > 0.01
