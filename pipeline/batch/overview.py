@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 import re
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from urllib.parse import quote
 
@@ -96,6 +96,10 @@ class PointRow:
     normalised: float | None  #: :func:`normalised_margin` (None: no margin)
     link: str | None  #: ``flight_<NNN>/report.html#seg-<segment>``, None without a report
     flight_failed: bool = False  #: the flight failed in this run: the row is from its last written output
+    #: Method IV's identified model on flight data, ``{parameter: (ratio to the table, lo, hi, the table's relative
+    #: scatter)}`` (the ratio's interval), read from the flight's results.json; empty when it has none
+    identified: dict = field(default_factory=dict)
+    off_table: bool = False  #: the identified model's prior-data conflict released the table's prior
 
 
 @dataclass(frozen=True)
@@ -271,6 +275,31 @@ def _report_of(out: Path, flight: int, state: FlightState | None) -> str | None:
     return rel if (Path(out) / rel).is_file() else None
 
 
+def identified_models(out: Path, flight: int) -> dict[str, tuple[dict, bool]]:
+    """Per segment, Method IV's identified model on flight data from ``OUT/flight_<NNN>/results.json``:
+    ``{segment: ({parameter: (ratio, lo, hi, relative scatter)}, off_table)}``; empty when the file is missing or unreadable
+    (the overview shows what campaign.csv holds either way).  Read as plain JSON, without the typed model:
+    only these fields are needed, of up to a campaign's worth of files."""
+    import json
+
+    path = Path(out) / f"flight_{flight:03d}" / "results.json"
+    try:
+        raw = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return {}
+    got = {}
+    for seg in raw.get("segments") or []:
+        for e in seg.get("estimates") or []:
+            fit = e.get("fit") or {}
+            if e.get("source") == "flight" and e.get("method") == HEADLINE_METHOD and fit.get("identified"):
+                name = (seg.get("segment") or {}).get("name")
+                ratios = {i["name"]: (i.get("ratio"), i.get("ratio_lo"), i.get("ratio_hi"),
+                                      abs(i["table_sd"] / i["table"]) if i.get("table_sd") is not None and i.get("table")
+                                      else None) for i in fit["identified"]}
+                got[name] = (ratios, bool((fit.get("conflict") or {}).get("released")))
+    return got
+
+
 def point_rows(out: Path, rows: list[dict], states: dict[int, FlightState], r: RequirementConfig) -> list[PointRow]:
     """One :class:`PointRow` per (flight, segment) of ``rows``, by flight, segments in CSV (time) order."""
     groups: dict[tuple[int, str], list[dict]] = {}
@@ -278,10 +307,14 @@ def point_rows(out: Path, rows: list[dict], states: dict[int, FlightState], r: R
         if not is_fused(x):  # a fused row spans manoeuvres: shown in its own table
             groups.setdefault((int(x["flight"]), x["segment"]), []).append(x)
     out_rows = []
-    for (n, _), g in sorted(groups.items(), key=lambda kv: kv[0][0]):  # stable: segments keep their order
+    models: dict[int, dict] = {}
+    for (n, seg), g in sorted(groups.items(), key=lambda kv: kv[0][0]):  # stable: segments keep their order
         st = states.get(n)
-        out_rows.append(_point(n, g, link=_report_of(out, n, st), failed=st is not None and st.status == "failed",
-                               r=r))
+        p = _point(n, g, link=_report_of(out, n, st), failed=st is not None and st.status == "failed", r=r)
+        if n not in models:
+            models[n] = identified_models(out, n)
+        ident, off = models[n].get(seg, ({}, False))
+        out_rows.append(replace(p, identified=ident, off_table=off))
     return out_rows
 
 
@@ -359,6 +392,6 @@ def build_overview(out: Path, states: list[FlightState], *, requirement: Require
 
 
 __all__ = ["FlightState", "Margins", "PointRow", "Failure", "FlightSummary", "WhatsNew", "CampaignOverview",
-           "build_overview", "is_fused", "campaign_verdict", "whats_new", "failures", "failure_reason", "point_rows", "read_rows",
+           "build_overview", "identified_models", "is_fused", "campaign_verdict", "whats_new", "failures", "failure_reason", "point_rows", "read_rows",
            "normalised_margin", "dynamic_pressure_kpa", "segment_anchor", "report_link", "plural",
            "CLEARED", "NOT_CLEARED", "INCONCLUSIVE", "CHANGES"]

@@ -21,7 +21,7 @@ from ..io.atomic import atomic_write
 from ..model.aircraft import NZQ_NAMES, PARAM_NAMES
 from .fit import fit_short_period
 from .grid import GRID
-from .model import DEFAULT_MODEL, JSBSimAirframe, JSBSimError, working_copy
+from .model import DEFAULT_MODEL, JSBSimAirframe, JSBSimError, control_power, working_copy
 
 @dataclass(frozen=True)
 class PitchLaw:
@@ -74,8 +74,8 @@ def build_tables(model: str | Path = DEFAULT_MODEL, *, root: Path | None = None,
                  grid: dict | None = None, work: Path, say=print) -> dict:
     """Trim, linearise and fit over ``grid``; per configuration ``{"mach", "alt_ft", "values", "fits"}``."""
     grid = grid or GRID
-    jroot, name, half = working_copy(model, work, root=root, cg_shift_in=cg_shift_in)
-    af = JSBSimAirframe(jroot, name, half)
+    jroot, name, slope = working_copy(model, work, root=root, cg_shift_in=cg_shift_in)
+    af = JSBSimAirframe(jroot, name, slope)
     out = {}
     for cfg, (machs, alts) in grid.items():
         values = {n: np.zeros((len(machs), len(alts))) for n in PARAM_NAMES}
@@ -98,6 +98,15 @@ def build_tables(model: str | Path = DEFAULT_MODEL, *, root: Path | None = None,
                     + f"; fit residual {100 * f.residual:.1f} % (general Nz form {100 * f.general_residual:.1f} %)"
                     + ("; Nz zeros complex" if f.complex_nz_zeros else ""))
         out[cfg] = {"mach": machs, "alt_ft": alts, "values": values, "general": general, "fits": fits}
+        # the control power checked independently at the grid's first point (control_power's docstring)
+        m0, h0 = machs[0], alts[0]
+        cp = control_power(af, m0, h0, cfg == "gear_down")
+        kq = values["K_q"][0, 0]
+        out[cfg]["control_power"] = cp
+        say(f"{name} {cfg} Mach {m0:.2f} {h0:7.0f} ft: control power check (elevator {af.slope:.4g} rad per unit "
+            f"command): pitch acceleration per elevon deg, linearisation {cp.linearised:.3f}, finite difference "
+            f"{cp.finite_difference:.3f} (ratio {cp.ratio:.3f}); the table's K_q / finite difference "
+            f"{kq / cp.finite_difference:.3f}")
     return out
 
 

@@ -212,8 +212,8 @@ def write_jsbsim_campaign(out_dir: Path, *, seed: int = 0, campaign_path=None, a
     engine = {"name": "jsbsim", "model": str(model), "cg_shift_in": float(cg_shift_in), "rate_hz": float(rate_hz)}
     paths: list[Path] = []
     with tempfile.TemporaryDirectory(prefix="margins-jsbsim-") as work:
-        root, name, half = working_copy(model, Path(work), root=jsbsim_root, cg_shift_in=cg_shift_in)
-        af = JSBSimAirframe(root, name, half, rate_hz=rate_hz)
+        root, name, slope = working_copy(model, Path(work), root=jsbsim_root, cg_shift_in=cg_shift_in)
+        af = JSBSimAirframe(root, name, slope, rate_hz=rate_hz)
         for f in order:
             df, truth = fly_flight(ac, f, camp["segment"], airframe=af, config=config, seed=seed, engine=engine)
             paths.extend(write_flight_files(out_dir, df, truth))

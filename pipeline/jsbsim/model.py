@@ -7,8 +7,9 @@ user's files are never written):
 
 * the FCS channel named ``Pitch`` is rewritten up to the first component after the elevator's
   ``aerosurface_scale``: what is left is ``fcs/elevator-cmd-norm + fcs/pitch-trim-cmd-norm``
-  scaled onto the elevator's own range into ``fcs/elevator-pos-rad`` — no feedback, no
-  filter, no rate limit — so that the elevator is exactly what the Python actuator commands
+  times one slope (the larger side of the elevator's travel, rad per unit: :func:`bypass_pitch`),
+  clipped to that travel, into ``fcs/elevator-pos-rad`` — no feedback, no filter, no rate
+  limit — so that the elevator is exactly what the Python actuator commands
   (``fcs/elevator-cmd-norm``) and JSBSim's trim can still use the pitch trim.  The components
   after it (e.g. the F-16's differential tail mixers) are kept;
 * a relaxed-stability CG shift: the empty-weight CG (``<location name="CG">``, inches, the
@@ -66,15 +67,36 @@ def _model_dir(model: str | Path, root: Path | None) -> tuple[Path, str]:
 
 
 _PITCH = re.compile(r'<channel\s+name="Pitch"\s*>')
-_SCALE = re.compile(r'<aerosurface_scale\s+name="[^"]*">(?:(?!</aerosurface_scale>).)*?<output>\s*fcs/elevator-pos-rad\s*'
-                    r'</output>\s*</aerosurface_scale>', re.S)
-_RANGE = re.compile(r"<range>\s*<min>\s*([-+\d.eE]+)\s*</min>\s*<max>\s*([-+\d.eE]+)\s*</max>\s*</range>", re.S)
+_SCALE = re.compile(r'<aerosurface_scale\s+name="[^"]*"\s*>(?:(?!</aerosurface_scale\s*>).)*?<output>\s*fcs/elevator-pos-rad\s*'
+                    r'</output>\s*</aerosurface_scale\s*>', re.S)
+_NUM = r"\s*([-+\d.eE]+)\s*"
+_RANGE = re.compile(rf"<range>\s*<min>{_NUM}</min>\s*<max>{_NUM}</max>\s*</range>", re.S)
+_GAIN = re.compile(rf"<gain>{_NUM}</gain>", re.S)
 _CG = re.compile(r'(<location\s+name="CG"\s+unit="IN"\s*>\s*<x>)\s*([-+\d.eE]+)\s*(</x>)', re.S)
+
+
+def elevator_travel_rad(scale_xml: str) -> tuple[float, float]:
+    """The elevator's travel ``(min, max)`` in rad from its ``aerosurface_scale`` element (JSBSim's rule).
+
+    The output is ``gain x`` the input mapped from its ``<domain>`` onto the ``<range>``: the range is in
+    whatever unit the model wrote it (degrees, with ``<gain>0.01745</gain>``, in the F-15 and the
+    Cessna 172), the gain makes it rad.  Without a range JSBSim's default is ±0.436 rad (25°)."""
+    r = _RANGE.search(scale_xml)
+    lo, hi = (float(r.group(1)), float(r.group(2))) if r else (-0.436, 0.436)
+    g = _GAIN.search(scale_xml)
+    k = float(g.group(1)) if g else 1.0
+    return min(k * lo, k * hi), max(k * lo, k * hi)
 
 
 def bypass_pitch(xml: str, *, cg_shift_in: float = 0.0, name: str = "model") -> tuple[str, float]:
     """The model's XML with its pitch law bypassed and its CG moved (module docstring); and the
-    elevator's half range, rad."""
+    elevator's slope, rad per unit of ``fcs/elevator-cmd-norm``.
+
+    The command is mapped onto the elevator by one slope, the larger side of its travel (rad per unit),
+    clipped to the travel.  JSBSim's own zero-centred ``aerosurface_scale`` maps the two sides of an
+    asymmetric travel (the F-15's −26…+15°) with two slopes: a linearisation about a trim on one side
+    and a manoeuvre across zero then see different control powers, and a half-span slope made the
+    fitted table's control power 0.73x the flown airframe's (issue 23)."""
     m = _PITCH.search(xml)
     if not m:
         raise JSBSimError(f"{name}: no FCS channel named 'Pitch': cannot bypass the model's pitch control")
@@ -82,31 +104,34 @@ def bypass_pitch(xml: str, *, cg_shift_in: float = 0.0, name: str = "model") -> 
     s = _SCALE.search(xml, m.end(), end)
     if not s:
         raise JSBSimError(f"{name}: its Pitch channel has no aerosurface_scale writing fcs/elevator-pos-rad")
-    r = _RANGE.search(s.group(0))
-    lo, hi = (float(r.group(1)), float(r.group(2))) if r else (-0.436, 0.436)
-    half = 0.5 * (hi - lo)
+    lo, hi = elevator_travel_rad(s.group(0))
+    if not hi > lo:
+        raise JSBSimError(f"{name}: the elevator's travel {lo!r} to {hi!r} rad is empty")
+    slope = max(abs(lo), abs(hi))
     new = (f'{m.group(0)}\n'
-           '   <!-- margins: the pitch law runs in Python; this channel only maps the command onto the elevator -->\n'
+           '   <!-- margins: the pitch law runs in Python; this channel only maps the command onto the elevator,\n'
+           '        one slope (rad per unit command) clipped to the travel -->\n'
            '   <summer name="fcs/margins-elevator-cmd">\n'
            '     <input>fcs/elevator-cmd-norm</input>\n     <input>fcs/pitch-trim-cmd-norm</input>\n'
            '   </summer>\n'
-           '   <aerosurface_scale name="fcs/margins-elevator-position">\n'
+           '   <pure_gain name="fcs/margins-elevator-position">\n'
            '     <input>fcs/margins-elevator-cmd</input>\n'
-           f'     <range><min>{lo!r}</min><max>{hi!r}</max></range>\n'
-           '     <output>fcs/elevator-pos-rad</output>\n   </aerosurface_scale>\n')
+           f'     <gain>{slope!r}</gain>\n'
+           f'     <clipto><min>{lo!r}</min><max>{hi!r}</max></clipto>\n'
+           '     <output>fcs/elevator-pos-rad</output>\n   </pure_gain>\n')
     xml = xml[:m.start()] + new + xml[s.end():]
     if cg_shift_in:
         c = _CG.search(xml)
         if not c:
             raise JSBSimError(f"{name}: no <location name=\"CG\" unit=\"IN\"> to move")
         xml = xml[:c.start()] + f"{c.group(1)} {float(c.group(2)) + cg_shift_in!r} {c.group(3)}" + xml[c.end():]
-    return xml, half
+    return xml, slope
 
 
 def working_copy(model: str | Path, dest: Path, *, root: Path | None = None, cg_shift_in: float = 0.0) -> tuple[Path, str, float]:
     """Copy ``model`` (a name under ``root/aircraft``, or a model directory) with its engines and systems
     into ``dest`` (a JSBSim root), bypass its pitch law and move its CG; ``(root, model name, elevator
-    half range in rad)``."""
+    slope in rad per unit command)``."""
     src, name = _model_dir(model, root)
     base = Path(root) if root else (src.parent.parent if (src.parent.parent / "engine").is_dir() else jsbsim_root())
     dest = Path(dest)
@@ -153,11 +178,11 @@ class Longitudinal:
 class JSBSimAirframe:
     """One JSBSim model (a working copy: :func:`working_copy`) to trim, linearise and fly."""
 
-    def __init__(self, root: Path, name: str, elevator_half_rad: float, *, rate_hz: float = SIM_RATE_HZ):
+    def __init__(self, root: Path, name: str, elevator_rad_per_norm: float, *, rate_hz: float = SIM_RATE_HZ):
         import jsbsim
 
         jsbsim.FGJSBBase().debug_lvl = 0  # no banner on standard output (the CLI's output is the user's)
-        self.root, self.name, self.half = Path(root), name, float(elevator_half_rad)
+        self.root, self.name, self.slope = Path(root), name, float(elevator_rad_per_norm)
         self.fdm = jsbsim.FGFDMExec(str(self.root))
         self.fdm.set_debug_level(0)
         if not self.fdm.load_model(name):
@@ -165,7 +190,7 @@ class JSBSimAirframe:
         self.fdm.set_dt(1.0 / rate_hz)
         self.rate_hz = rate_hz
         #: project elevon deg per unit of fcs/elevator-cmd-norm
-        self.deg_per_norm = ELEVON_SIGN * math.degrees(self.half)
+        self.deg_per_norm = ELEVON_SIGN * math.degrees(self.slope)
 
     def trim(self, mach: float, alt_ft: float, gear_down: bool) -> None:
         """Trim straight and level at ``mach`` and ``alt_ft`` (engine running, gear as given)."""
@@ -212,5 +237,46 @@ class JSBSimAirframe:
         return Longitudinal(A, B, C, D, mach, alt_ft, gear_down, float(f["aero/alpha-deg"]), self.elevon_deg(), vt)
 
 
-__all__ = ["DEFAULT_MODEL", "ELEVON_SIGN", "SIM_RATE_HZ", "JSBSimError", "JSBSimAirframe", "Longitudinal",
-           "bypass_pitch", "working_copy", "jsbsim_root"]
+@dataclass(frozen=True)
+class ControlPower:
+    """The linearisation's control power against a finite difference of JSBSim's own pitch acceleration."""
+
+    mach: float
+    alt_ft: float
+    gear_down: bool
+    linearised: float  #: dq'/d(elevon) of :meth:`JSBSimAirframe.linearise`, (deg/s²)/deg
+    finite_difference: float  #: the same from JSBSim's ``accelerations/qdot-rad_sec2`` about trim, (deg/s²)/deg
+
+    @property
+    def ratio(self) -> float:
+        """``linearised / finite_difference``."""
+        return self.linearised / self.finite_difference
+
+
+def control_power(af: "JSBSimAirframe", mach: float, alt_ft: float, gear_down: bool, *,
+                  step_norm: float = 0.002) -> ControlPower:
+    """Check :meth:`JSBSimAirframe.linearise`'s control power independently (issue 23).
+
+    The pitch acceleration JSBSim computes one 0.1 ms step after the elevator command is moved by
+    ``± step_norm`` from trim, over the elevator's own change (``fcs/elevator-pos-rad``): a central
+    difference that knows nothing of the command's scaling, which is where a wrong slope hides.  It leaves
+    out what the elevator does through the angle-of-attack rate (``CLadot``, ``Cmadot`` terms: their
+    ``alphadot`` is the previous step's), which the linearisation includes: the two agree to about 5 %
+    on the F-15, to 1 % on the F-16, A-4 and T-37."""
+    q, e = [], []
+    for sign in (1.0, -1.0):
+        af.trim(mach, alt_ft, gear_down)
+        f = af.fdm
+        f.set_dt(1e-4)
+        f["fcs/elevator-cmd-norm"] = f["fcs/elevator-cmd-norm"] + sign * step_norm
+        f.run()
+        q.append(f["accelerations/qdot-rad_sec2"])
+        e.append(f["fcs/elevator-pos-rad"])
+        f.set_dt(1.0 / af.rate_hz)
+    fd = ELEVON_SIGN * (q[0] - q[1]) / (e[0] - e[1])  # rad/s² per rad = (deg/s²) per deg
+    lon = af.linearise(mach, alt_ft, gear_down)
+    return ControlPower(mach, alt_ft, gear_down, float(lon.B[3, 0]), float(fd))
+
+
+__all__ = ["ControlPower", "control_power", "DEFAULT_MODEL", "ELEVON_SIGN", "SIM_RATE_HZ", "JSBSimError", "JSBSimAirframe", "Longitudinal",
+           "bypass_pitch", "elevator_travel_rad", "working_copy", "jsbsim_root"]

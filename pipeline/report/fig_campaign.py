@@ -14,6 +14,10 @@ encodes them without metadata, so the same campaign gives the same PNG bytes.
   Mach, altitude and dynamic pressure (columns): the flight-data headline-method
   estimates as points, the linear model as a line through its values sorted by
   the abscissa, the requirement as a horizontal line.
+* :func:`fig_identified_vs_condition`: Method IV's identified model on flight data, each
+  parameter's ratio to its design-table value with its interval (rows: ``K_q``, ``z_th2``,
+  ``K_nz``) against Mach and altitude (columns); the table (1) and its declared scatter (the band);
+  ▲ where the prior-data conflict released the table's prior (``off table``).
 """
 from __future__ import annotations
 
@@ -159,4 +163,56 @@ def fig_margins_vs_condition(points: Sequence[PointRow], requirement: Requiremen
     return fig
 
 
-__all__ = ["fig_campaign_envelope", "fig_margins_vs_condition", "ABSCISSAE", "ORDINATES"]
+#: the identified parameters drawn (:func:`fig_identified_vs_condition`): (name, axis label)
+IDENTIFIED = (("K_q", "K_q / table"), ("z_th2", "z_th2 / table"), ("K_nz", "K_nz / table"))
+
+
+@styled
+def fig_identified_vs_condition(points: Sequence[PointRow], *, headline_method: str = HEADLINE_METHOD) -> Figure:
+    """The identified model's ratios to the design table against Mach and altitude (issue 23).
+
+    The band about 1 is the table's declared relative scatter (the prior's 1-sigma over the table value, the
+    median over the points).  Points off the table (``PointRow.off_table``) are triangles."""
+    fig = new_figure(7.6, 5.6, left=0.085, right=0.985, bottom=0.085, top=0.88, wspace=0.08, hspace=0.3)
+    axs = fig.subplots(len(IDENTIFIED), 2, sharex="col", sharey="row")
+    for j, (field, xlabel, xscale) in enumerate(ABSCISSAE[:2]):
+        x = _column(points, field, xscale)
+        for i, (name, ylabel) in enumerate(IDENTIFIED):
+            ax = axs[i, j]
+            sc = [p.identified[name][3] for p in points if name in p.identified and p.identified[name][3] is not None]
+            if sc:
+                scatter = float(np.median(sc))
+                ax.axhspan(1.0 - scatter, 1.0 + scatter, color=C_LIN, alpha=0.12, lw=0,
+                           label=f"the table's declared scatter (±{100 * scatter:.0f} %)")
+            ax.axhline(1.0, color=C_LIN, ls="--", lw=0.9, label="design table")
+            got = [p.identified.get(name, (None,) * 4) for p in points]
+            r, lo, hi = (np.array([num(g[k]) for g in got], dtype=float) for k in range(3))
+            for off, mk, colour, lab in ((False, "o", C_FLIGHT, "on the table"),
+                                         (True, "^", C_III, "off table (prior released)")):
+                sel = np.isfinite(x) & np.isfinite(r) & np.array([p.off_table == off for p in points], dtype=bool)
+                if sel.any():
+                    err = np.vstack([r[sel] - lo[sel], hi[sel] - r[sel]])
+                    ax.errorbar(x[sel], r[sel], yerr=np.where(np.isfinite(err), np.abs(err), 0.0), ls="none",
+                                marker=mk, ms=4.5, mfc=colour, mec="#222", mew=0.5, ecolor=colour, elinewidth=0.9,
+                                capsize=2, label=f"Method {headline_method}, flight: {lab}", zorder=3)
+            if i == len(IDENTIFIED) - 1:
+                ax.set_xlabel(xlabel)
+            if j == 0:
+                ax.set_ylabel(ylabel)
+    if not any(p.identified for p in points):
+        note(axs[1, 1], "no identified model")
+    handles, labels = [], []
+    for ax in axs.flat:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    if handles:
+        fig.legend(handles, labels, loc="upper center", ncols=min(4, len(handles)), fontsize=6.8,
+                   bbox_to_anchor=(0.5, 0.995), frameon=False)
+    fig.suptitle("The identified model against the design table", y=0.93, fontsize=8.5, fontweight="bold")
+    return fig
+
+
+__all__ = ["fig_campaign_envelope", "fig_margins_vs_condition", "fig_identified_vs_condition", "ABSCISSAE",
+           "ORDINATES", "IDENTIFIED"]

@@ -33,7 +33,7 @@ from ..io.atomic import atomic_write
 from ..resources import templates_dir
 from ..results import fmt
 from . import pdf as _pdf
-from .fig_campaign import fig_campaign_envelope, fig_margins_vs_condition
+from .fig_campaign import fig_campaign_envelope, fig_identified_vs_condition, fig_margins_vs_condition
 from .front import HEADERS
 from .render import data_uri, png_bytes
 from .style import DPI
@@ -61,10 +61,12 @@ def _css(name: str = "report.css") -> str:
 
 
 def figures(overview: CampaignOverview, *, dpi: int = DPI) -> dict[str, str]:
-    """The overview's figures as data URIs: ``envelope`` and ``margins``."""
+    """The overview's figures as data URIs: ``envelope``, ``margins`` and ``identified``."""
     env = fig_campaign_envelope(overview.points, headline_method=overview.headline_method)
     mar = fig_margins_vs_condition(overview.points, overview.requirement, headline_method=overview.headline_method)
-    return {"envelope": data_uri(png_bytes(env, dpi)), "margins": data_uri(png_bytes(mar, dpi))}
+    ide = fig_identified_vs_condition(overview.points, headline_method=overview.headline_method)
+    return {"envelope": data_uri(png_bytes(env, dpi)), "margins": data_uri(png_bytes(mar, dpi)),
+            "identified": data_uri(png_bytes(ide, dpi))}
 
 
 def render_overview(overview: CampaignOverview, *, figs: dict[str, str] | None = None) -> str:
@@ -73,7 +75,7 @@ def render_overview(overview: CampaignOverview, *, figs: dict[str, str] | None =
     figs = figs or {}
     return _env().get_template("overview.html.j2").render(
         css=_css(), screen_css=_css("screen.css"), o=overview, r=overview.requirement,
-        fig={k: figs.get(k) for k in ("envelope", "margins")},
+        fig={k: figs.get(k) for k in ("envelope", "margins", "identified")},
         software="stability-margins", version=__version__, commit=git_commit(), pdf_date=_pdf.w3c_date(),
         headers=HEADERS, fusion=overview.fusion)
 

@@ -240,6 +240,29 @@ def param_table(seg: SegmentResult, source: str) -> list[dict]:
             for i, (n, x) in enumerate(fit.x.items())]
 
 
+def identified_table(seg: SegmentResult, source: str = "flight") -> dict | None:
+    """Method IV's identified model (flight data): each parameter against its table value, and the prior-data
+    conflict test; None without a Method IV fit."""
+    e = seg.estimate(source, "IV")
+    fit = e.fit if e is not None else None
+    if fit is None or not fit.identified:
+        return None
+    rows = [{"name": i.name, "table": i.table, "value": i.value, "ratio": i.ratio, "ratio_lo": i.ratio_lo,
+             "ratio_hi": i.ratio_hi, "scatter_pct": (100.0 * i.table_sd / abs(i.table)
+                                                     if i.table_sd is not None and i.table else None),
+             "conflict_z": i.conflict_z, "released": i.released} for i in fit.identified]
+    c = fit.conflict
+    if c is None:
+        test = "no prior (no conflict test)"
+    elif c.released:
+        test = (f"the data conflict with the design table (χ² {c.chi2:.1f} on {c.dof} dof, p = {c.p:.1g}): its "
+                "prior released, the model follows the data alone")
+    else:
+        test = f"the data agree with the design table's scatter (χ² {c.chi2:.1f} on {c.dof} dof, p = {c.p:.2f})"
+    return {"rows": rows, "test": test, "released": bool(c is not None and c.released),
+            "level": e.margins.interval.level if e.margins.interval is not None else None}
+
+
 def _largest(values) -> float | None:
     v = [abs(x) for x in values if x is not None]
     return max(v) if v else None
@@ -304,6 +327,7 @@ def segment_view(seg: SegmentResult, rank: dict, figs: dict[str, str]) -> dict:
         "tables": {s: margin_table(seg, s) for s in ("replay", "flight")},
         "model_summary": model_summary(seg),
         "params": {s: param_table(seg, s) for s in SOURCES},
+        "identified": identified_table(seg),
         "fig": {k: figs.get(f"{name}_{k}") for k in ("input", "methods", "spectra", "freqresp",
                                                        "nichols_replay", "nichols_flight")},
     }
@@ -338,4 +362,4 @@ def context(results: FlightResults, aircraft, figs: dict[str, str]) -> dict:
 __all__ = ["SOURCES", "MARGIN_ROWS", "diff", "neg", "status_words", "margin_flags", "unsaid_flags",
            "stability_words",
            "requirement", "config_rows", "meta", "method_rows", "margin_table", "param_table", "quality_rows",
-           "segment_view", "coherence_rows", "model_table", "model_summary", "MODEL_ROWS", "summary", "context"]
+           "segment_view", "coherence_rows", "identified_table", "model_table", "model_summary", "MODEL_ROWS", "summary", "context"]

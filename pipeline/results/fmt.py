@@ -12,7 +12,8 @@ import numpy as np
 
 #: decimals per quantity (by column-name suffix)
 DECIMALS = {"_db": 2, "_deg": 2, "_hz": 3, "_s": 3, "mach": 3, "alt_ft": 0, "metric": 3, "_lo": 2, "_hi": 2,
-            "_ms": 1, "_alpha": 3, "_level": 2, "coherence": 3, "_sd": 3}
+            "_ms": 1, "_alpha": 3, "_level": 2, "coherence": 3, "_sd": 3,
+            "ratio": 2, "_z": 1, "_pct": 0}
 
 
 def decimals_for(name: str) -> int:

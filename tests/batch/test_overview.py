@@ -209,3 +209,28 @@ def test_fused_rows_in_campaign_csv_parquet_and_overview(tmp_path):
 
     html = render_overview(o, figs={})
     assert "Fused estimates" in html and "F6_seg1 + F8_seg1" in html and "IV-fused" in html
+
+
+def test_the_identified_models_of_the_flights_reach_the_overview(tmp_path):
+    """The overview reads each flight's identified model from its results.json (issue 23) into its test points
+    and draws them; a missing or unreadable file leaves the points without one."""
+    import json
+
+    from pipeline.batch.overview import identified_models
+    from pipeline.report.fig_campaign import fig_identified_vs_condition
+
+    d = tmp_path / "flight_008"
+    d.mkdir()
+    fit = {"identified": [{"name": "K_q", "ratio": 1.4, "ratio_lo": 1.3, "ratio_hi": 1.5, "table_sd": 0.5,
+                           "table": 2.5}], "conflict": {"released": ["K_q"]}}
+    seg = {"segment": {"name": "F8_seg1"}, "estimates": [
+        {"source": "replay", "method": "IV", "fit": {"identified": [{"name": "K_q", "ratio": 1.0}]}},
+        {"source": "flight", "method": "IV", "fit": fit}]}
+    (d / "results.json").write_text(json.dumps({"segments": [seg]}))
+    got = identified_models(tmp_path, 8)
+    assert got == {"F8_seg1": ({"K_q": (1.4, 1.3, 1.5, pytest.approx(0.2))}, True)}
+    assert identified_models(tmp_path, 9) == {}
+    (d / "results.json").write_text("{not json")
+    assert identified_models(tmp_path, 8) == {}
+    fig = fig_identified_vs_condition([])
+    assert len(fig.axes) == 6

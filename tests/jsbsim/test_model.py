@@ -72,3 +72,31 @@ def test_stock_cg_is_stable(tmp_path):
     root, name, half = working_copy("f16", tmp_path)
     lon = JSBSimAirframe(root, name, half).linearise(0.5, 10000.0, False)
     assert np.all(lon.short_period_poles().real < 0)
+
+
+# (model, Mach, altitude ft, the elevator's travel in rad as the model writes it)
+TRAVELS = [("f16", 0.5, 10000.0, (-0.436, 0.436)),  # symmetric, rad
+           ("f15", 0.6, 15000.0, (-26 * 0.01745, 15 * 0.01745)),  # asymmetric, in degrees with <gain>0.01745</gain>
+           ("A4", 0.5, 10000.0, (-0.35, 0.30))]  # asymmetric, rad
+
+
+@pytest.mark.parametrize("model, mach, alt_ft, travel", TRAVELS)
+def test_the_control_power_is_right_for_any_elevator_mapping(model, mach, alt_ft, travel, tmp_path):
+    """Issue 23: the command maps onto the elevator by one slope (the larger side of its travel, read with its
+    units and gain), clipped to the travel, and the linearisation's pitch acceleration per elevon degree agrees
+    with JSBSim's own (a finite difference about trim) to 6 % (the alpha-rate terms: control_power's
+    docstring).  Before, the F-15's range in degrees was taken as rad and an asymmetric travel's half span as
+    the slope: ratios 1.20 (F-15) and 1.07 (A-4)."""
+    from pipeline.jsbsim.model import control_power
+
+    root, name, slope = working_copy(model, tmp_path)
+    assert slope == pytest.approx(max(abs(travel[0]), abs(travel[1])), rel=1e-9)
+    af = JSBSimAirframe(root, name, slope)
+    af.trim(mach, alt_ft, False)
+    f = af.fdm
+    for cmd in (0.2, -0.2, 0.9, -0.9):  # inside the travel: one slope; beyond it: clipped
+        f["fcs/elevator-cmd-norm"], f["fcs/pitch-trim-cmd-norm"] = cmd, 0.0
+        f.run()
+        assert f["fcs/elevator-pos-rad"] == pytest.approx(min(max(cmd * slope, travel[0]), travel[1]), abs=1e-9)
+    cp = control_power(af, mach, alt_ft, False)
+    assert cp.finite_difference > 0 and cp.ratio == pytest.approx(1.0, abs=0.06), cp

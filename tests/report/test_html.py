@@ -325,3 +325,28 @@ def test_coherence_and_random_errors_of_the_measured_responses(html_run, results
     text = _html_text(html_run["html"])
     assert text.count("Coherence and random error of the measured responses") == len(results8.segments)
     assert "P2 → Nz (Method II)" in text
+
+
+def test_the_identified_model_in_results_json_and_the_report(html_run, results8, results8_json):
+    """Issue 23: per test point, Method IV's identified model (each parameter, its interval, its ratio to the
+    table) and the prior-data conflict test, kept in results.json and tabled in the report (Table 4b)."""
+    n = 0
+    for seg, seg_json in zip(results8.segments, results8_json.segments):
+        e = seg.estimate("flight", "IV")
+        if e is None or e.fit is None:
+            continue
+        n += 1
+        ident = e.fit.identified
+        assert [i.name for i in ident] == list(e.fit.x)  # the fit's own parameters, in its order
+        for i in ident:
+            assert i.value == pytest.approx(e.fit.x[i.name]) and i.table == pytest.approx(e.fit.x0[i.name])
+            assert i.ratio == pytest.approx(i.value / i.table, rel=1e-6)
+            assert i.ratio_lo <= i.ratio <= i.ratio_hi
+            assert i.table_sd > 0 and not i.released
+        c = e.fit.conflict
+        assert c is not None and 0.0 <= c.p <= 1.0 and c.dof >= 1 and c.released == []
+        assert seg_json.estimate("flight", "IV").fit.identified == ident  # written and read back
+    assert n == len(results8.segments)
+    text = _html_text(html_run["html"])
+    assert text.count("Table 4b. Identified model, Method IV, flight data") == n
+    assert "Prior–data conflict test: the data agree with the design table's scatter" in text

@@ -13,7 +13,7 @@ from pipeline.errors import ReportError
 from pipeline.estimate.verdict import HEADLINE_METHOD
 from pipeline.report import overview as report_overview
 from pipeline.report import pdf as report_pdf
-from pipeline.report.fig_campaign import fig_campaign_envelope, fig_margins_vs_condition
+from pipeline.report.fig_campaign import fig_campaign_envelope, fig_identified_vs_condition, fig_margins_vs_condition
 from pipeline.report.overview import figures, render_overview, write_overview
 from pipeline.report.render import png_bytes
 from pipeline.results.table import CSV_COLUMNS
@@ -100,7 +100,7 @@ def test_self_contained_only_relative_links_to_flight_reports(page):
         assert attr.startswith("data:image/png;base64,") or attr.startswith("#") or REPORT_LINK.match(attr), attr
     assert "<link" not in page and "@import" not in page and "@font-face" not in page
     assert re.findall(r"url\(", page) == []
-    assert page.count('src="data:image/png;base64,') == 2 and "figure not drawn" not in page
+    assert page.count('src="data:image/png;base64,') == 3 and "figure not drawn" not in page
 
 
 def test_verdict_first_then_new_failures_table_figures(page, campaign):
@@ -155,13 +155,21 @@ def test_figures_reproducible_and_drawn_without_points():
     assert a == png_bytes(fig_campaign_envelope(pts), 50) and a[:8] == b"\x89PNG\r\n\x1a\n"
     m = png_bytes(fig_margins_vs_condition(pts, REQ), 50)
     assert m == png_bytes(fig_margins_vs_condition(pts, REQ), 50)
-    for fig in (fig_campaign_envelope([]), fig_margins_vs_condition([], REQ)):
+    for fig in (fig_campaign_envelope([]), fig_margins_vs_condition([], REQ), fig_identified_vs_condition([])):
         assert png_bytes(fig, 40)[:4] == b"\x89PNG"
+    # the identified model's figure (issue 23): same bytes twice, one triangle series where a point is off table
+    from dataclasses import replace
+    ident = [replace(p, identified={"K_q": (1.0 + 0.1 * i, 0.95 + 0.1 * i, 1.05 + 0.1 * i, 0.2)}, off_table=i == 3)
+             for i, p in enumerate(pts)]
+    i1 = png_bytes(fig_identified_vs_condition(ident), 50)
+    assert i1 == png_bytes(fig_identified_vs_condition(ident), 50)
+    labels = fig_identified_vs_condition(ident).legends[0].get_texts()
+    assert any("off table" in t.get_text() for t in labels) and any("scatter (±20 %)" in t.get_text() for t in labels)
 
 
 def test_figures_missing_are_noted(campaign):
     h = render_overview(campaign["overview"], figs={})
-    assert h.count("figure not drawn") == 2
+    assert h.count("figure not drawn") == 3
 
 
 def test_every_file_through_the_atomic_writer(campaign, tmp_path, monkeypatch):
@@ -214,14 +222,14 @@ def test_pdf_written_with_relative_links(campaign, tmp_path):
 
 def test_figures_are_data_uris(campaign):
     figs = figures(campaign["overview"], dpi=40)
-    assert set(figs) == {"envelope", "margins"}
+    assert set(figs) == {"envelope", "margins", "identified"}
     assert all(v.startswith("data:image/png;base64,") for v in figs.values())
 
 
 @pytest.mark.slow  # a real browser (headless Chromium over WebDriver)
 def test_in_a_browser_offline_without_console_errors(page, campaign, browser):
     """The page as a person opens it: loaded from disk with the network off, the verdict first, every
-    test point's row, both figures decoded, the contents' links inside the page, no console error."""
+    test point's row, its three figures decoded, the contents' links inside the page, no console error."""
     o = campaign["overview"]
     browser.open(campaign["out"] / "index.html", offline=True)
     assert browser.text("#verdict h2") == [o.headline]
@@ -229,7 +237,7 @@ def test_in_a_browser_offline_without_console_errors(page, campaign, browser):
         "return Array.from(document.querySelectorAll('table.points tr.point')).map("
         "r => [r.cells[1].textContent.trim(), r.cells[r.cells.length - 1].textContent.trim()]);")
     assert rows == [[p.segment, p.verdict] for p in o.points] and len(rows) == 3
-    assert browser.images_loaded() == [True, True]
+    assert browser.images_loaded() == [True, True, True]
     toc = browser.driver.execute_script(
         "return Array.from(document.querySelectorAll('#contents a')).map(a => a.getAttribute('href'));")
     assert toc and all(h.startswith("#") and browser.driver.execute_script(
