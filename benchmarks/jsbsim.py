@@ -1,7 +1,9 @@
 """JSBSim: Methods III and IV against the truth of a world this project's model did not make.
 
-Each case is one test point flown by JSBSim's F-16 (its CG 9 in aft: statically unstable) with
-the pitch law of ``configs/aircraft/f16.toml`` (:mod:`pipeline.jsbsim.fly`), the built-in
+Each case is one test point flown by a JSBSim airframe (:data:`AIRFRAMES`): the F-16 (its CG 9 in aft:
+statically unstable) with the pitch law of ``configs/aircraft/f16.toml``, and the F-15 (its CG 42 in
+aft: an unstable root of +0.4 to +0.6 1/s) with a law designed for it (:data:`F15_LAW`, in
+``benchmarks/aircraft/f15.toml``, written by :func:`write_f15_aircraft`) (:mod:`pipeline.jsbsim.fly`), the built-in
 pilot's test block and its piloted 3-2-1-1, one seed each; ``margins run`` (the pipeline as a
 user runs it, with the packaged settings) estimates the margins from the log, using the aircraft
 file built by ``margins aircraft from-jsbsim`` at the **stock** CG: its design tables are not the
@@ -32,6 +34,10 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 ADIR = ROOT / "configs" / "aircraft"
+BENCH_ADIR = ROOT / "benchmarks" / "aircraft"
+#: the JSBSim airframes flown: name -> (JSBSim model, CG shift flown (in aft), the estimator's aircraft file,
+#: whose tables were built at the stock CG: not the airframe flown)
+AIRFRAMES = {"f16": ("f16", 9.0, ADIR / "f16.toml"), "f15": ("f15", 42.0, BENCH_ADIR / "f15.toml")}
 CONDITIONS = ((0.45, 6000.0), (0.55, 10000.0), (0.6, 15000.0))
 MARGINS = (("gm_db", "dB"), ("pm_deg", "deg"), ("gm_lower_db", "dB"))
 METHODS = ("III", "IV")
@@ -39,9 +45,25 @@ METHODS = ("III", "IV")
 SMALL = 0.3
 
 
+#: the F-15's pitch law (issue 23), designed on JSBSim's linearisation at CG +42 in over the benchmark's conditions
+#: by a grid over (kq, knz, ki) for the largest smallest normalised margin with a phase margin near 45-50°:
+#: upper gain margin 9.9-12.1 dB, lower -8.7 to -9.1 dB, phase margin 44.4-51.3° (Mach 0.45, 6000 ft: 0.6°
+#: short of the 45° requirement, a truth that fails where the stock-CG table clears)
+F15_LAW = {"kq": 0.8, "knz": 3.0, "ki": 1.5}
+
+
+def write_f15_aircraft(path: Path = AIRFRAMES["f15"][2]) -> Path:
+    """Write the benchmark's F-15 aircraft file: ``margins aircraft from-jsbsim f15`` at the stock CG with
+    :data:`F15_LAW`."""
+    from pipeline.jsbsim.aircraft_toml import LAW, from_jsbsim
+
+    law = dataclasses.replace(LAW, **F15_LAW)
+    return from_jsbsim("f15", aircraft_dir=Path(path).parent, name=Path(path).stem, law=law, say=lambda s: None)
+
+
 def _case(args) -> list[dict]:
     """Fly one test point and estimate it; one row per amplitude factor flown."""
-    mach, alt, seed, turbulence, amplitudes = args
+    airframe, mach, alt, seed, turbulence, amplitudes = args
     from pipeline.io.aircraft_file import load_aircraft
     from pipeline.jsbsim.fly import fly_flight
     from pipeline.jsbsim.model import JSBSimAirframe, working_copy
@@ -50,13 +72,14 @@ def _case(args) -> list[dict]:
     from pipeline.sim.config import SimConfig
     from pipeline.threads import single_blas_thread
 
-    ac = load_aircraft(ADIR / "f16.toml")
+    model, cg_shift, afile = AIRFRAMES[airframe]
+    ac = load_aircraft(afile)
     seg = {"name": "F1_seg1", "flight": 1, "duration_s": 20.0, "gear_down": False, "mach": mach, "alt_ft": alt}
     rows = []
     with tempfile.TemporaryDirectory() as d, single_blas_thread():
         d = Path(d)
-        root, name, half = working_copy("f16", d / "jsb", cg_shift_in=9.0)
-        af = JSBSimAirframe(root, name, half)
+        root, name, slope = working_copy(model, d / "jsb", cg_shift_in=cg_shift)
+        af = JSBSimAirframe(root, name, slope)
         for amp in amplitudes:
             base = SimConfig()
             cfg = dataclasses.replace(base, stick_amplitude=base.stick_amplitude * amp,
@@ -64,12 +87,14 @@ def _case(args) -> list[dict]:
             df, truth = fly_flight(ac, 1, [seg], airframe=af, config=cfg, seed=seed)
             data = d / f"data{amp}"
             write_flight_files(data, df, truth)
-            o = run_flight(1, data_dir=data, out_dir=d / f"out{amp}", aircraft_dir=ADIR, report=False)
+            o = run_flight(1, data_dir=data, out_dir=d / f"out{amp}", aircraft_dir=afile.parent, report=False)
             t = truth["segments"][0]
             # the segment the pipeline labelled at the flown 3-2-1-1 (matched by start time)
             segs = [s for s in o.results.segments if abs(s.segment.start_s - t["start_s"]) < 1.0]
-            row = {"mach": mach, "alt_ft": alt, "seed": seed, "turbulence": turbulence, "amplitude": amp,
-                   "found": bool(segs)}
+            row = {"airframe": airframe, "mach": mach, "alt_ft": alt, "seed": seed, "turbulence": turbulence,
+                   "amplitude": amp, "found": bool(segs),
+                   "refused": "; ".join(e.status for s in o.results.segments for e in s.estimates
+                                        if e.source == "flight" and e.method == "IV" and not e.usable)}
             for k, _ in MARGINS:
                 row[f"true_{k}"] = _num(t["true_margins"].get(k))
                 row[f"trim_{k}"] = _num(t["true_margins_trim"].get(k))
@@ -81,6 +106,7 @@ def _case(args) -> list[dict]:
                         row[f"{e.method}_usable"] = e.usable
                         row[f"{e.method}_status"] = e.status
                         row[f"{e.method}_unmodelled"] = any(i.code.value == "unmodelled" for i in e.issues)
+                        row[f"{e.method}_verdict"] = e.verdict
                         for k, _ in MARGINS:
                             row[f"{e.method}_{k}"] = _num(getattr(e.margins, k))
                             iv = e.margins.interval
@@ -177,27 +203,47 @@ def _condition_table(sel_rows: list[dict]) -> tuple[list[str], list[tuple[str, b
     return L, checks
 
 
-def run_jsbsim(results_dir: Path, *, seeds: int = 10, workers: int = 2) -> str:
-    """Run the benchmark; the markdown, also written to ``results_dir/jsbsim.md``."""
-    jobs = [(m, h, s, turb, (1.0,)) for m, h in CONDITIONS for turb in (True, False) for s in range(seeds)]
-    nl_seeds = min(seeds, 5)
-    jobs += [(m, h, s, False, (0.5, 2.0)) for m, h in CONDITIONS for s in range(nl_seeds)]
-    jobs += [(m, h, s, turb, (SMALL,)) for m, h in CONDITIONS for turb in (True, False) for s in range(seeds)]
-    with ProcessPoolExecutor(max_workers=workers) as ex:
-        rows = [r for rs in ex.map(_case, jobs) for r in rs]
+def _verdict_table(rows: list[dict], requirement) -> list[str]:
+    """Per airframe x amplitude x turbulence: IV's verdicts against the truth's (issue 23's wrong clearances)."""
+    L = ["| airframe | amplitude | turbulence | flights | segment found | IV usable | truth fails | cleared | "
+         "wrong clearances | inconclusive | not cleared |", "|" + "---|" * 11]
+    for af in AIRFRAMES:
+        for amp in sorted({r["amplitude"] for r in rows}):
+            for turb in (True, False):
+                sel = [r for r in rows if (r["airframe"], r["amplitude"], r["turbulence"]) == (af, amp, turb)]
+                if not sel:
+                    continue
+                found = [r for r in sel if r["found"]]
+                fails = [not _truth_passes(r, requirement) for r in found]
+                v = [r.get("IV_verdict", "not cleared") for r in found]
+                wrong = sum(1 for r, f in zip(found, fails) if f and r.get("IV_verdict") == "cleared")
+                L.append(f"| {af} | x{amp:g} | {'on' if turb else 'off'} | {len(sel)} | {len(found)} | "
+                         f"{sum(bool(r.get('IV_usable')) for r in found)} | {sum(fails)} | {v.count('cleared')} | "
+                         f"{wrong} | {v.count('inconclusive')} | {v.count('not cleared')} |")
+    return L
+
+
+def _truth_passes(r: dict, req) -> bool:
+    """The truth (the window's mean condition) against the requirement's margins (the zone is not judged)."""
+    return bool(r["true_gm_db"] >= req.gm_db_min and r["true_pm_deg"] >= req.pm_deg_min
+                and not r["true_gm_lower_db"] > req.gm_lower_db_max)
+
+
+def _airframe_section(af: str, rows: list[dict], seeds: int, nl_seeds: int) -> tuple[list[str], list]:
+    """The tables of one airframe; its criteria."""
+    model, cg, afile = AIRFRAMES[af]
     nominal = [r for r in rows if r["amplitude"] == 1.0]
-    L = ["# JSBSim: Methods III and IV against JSBSim's truth", "",
-         f"F-16 of the jsbsim package, CG 9 in aft, flown with configs/aircraft/f16.toml's law; the estimator's "
-         f"tables built at the stock CG. {len(CONDITIONS)} conditions x {seeds} seeds x turbulence on / off "
-         f"(one test point each); flight data; errors = estimate - truth (exact loop of JSBSim's linearisation at the mean condition of the analysis window).", ""]
+    L = [f"## {model.upper()}: CG {cg:g} in aft, flown with {afile.relative_to(ROOT)}'s law", "",
+         f"The estimator's tables built at the stock CG. {len(CONDITIONS)} conditions x {seeds} seeds x turbulence "
+         "on / off (one test point each); flight data; errors = estimate - truth (exact loop of JSBSim's "
+         "linearisation at the mean condition of the analysis window).", ""]
     table, checks = _condition_table(nominal)
     L += table
     L += ["", *_trim_table(nominal)]
     small, small_checks = _condition_table([r for r in rows if r["amplitude"] == SMALL])
-    L += ["", f"The same seeds flown at {SMALL:g} of the stick amplitude (Nz within about 0.6 g of 1 g instead of -1 to "
-          "+2.7 g): inside the airframe's linear range, where the truth (a linearisation) is the airframe flown. "
-          "The same criteria, for the record (the issue's are those of the table above):", "", *small, "",
-          *[f"- {'PASS' if ok else 'FAIL'} (x{SMALL:g}): {what}" for what, ok in small_checks]]
+    L += ["", f"The same seeds flown at {SMALL:g} of the stick amplitude: inside the airframe's linear range, where "
+          "the truth (a linearisation) is the airframe flown. The same criteria, for the record:", "", *small, "",
+          *[f"- {'PASS' if ok else 'FAIL'} ({af}, x{SMALL:g}): {what}" for what, ok in small_checks]]
     L += ["", "Nonlinearity: IV's flight-data margins at half and double the stick amplitude minus at the nominal one "
           f"(still air, seeds 0-{nl_seeds - 1}; mean and max |change|):", "",
           "| condition | amplitude | GM change mean / max (dB) | PM change mean / max (deg) |", "|---|---|---|---|"]
@@ -215,11 +261,41 @@ def run_jsbsim(results_dir: Path, *, seeds: int = 10, workers: int = 2) -> str:
                 f"{_fmt(float(np.mean(v)) if v else None)} / {_fmt(float(np.max(np.abs(v))) if v else None)}"
                 for v in d.values()) + " |")
     # the note's details (its statistics) differ on every row: its word alone
-    statuses = sorted({"; ".join("unmodelled: …" if e.startswith("unmodelled") else e for e in
-                                 r.get("IV_status", "").split("; ")) for r in nominal if r["found"]})
+    statuses = sorted({"; ".join(e.split(":")[0] + ": …" if e.startswith(("unmodelled", "off table")) else e
+                                 for e in r.get("IV_status", "").split("; ")) for r in nominal if r["found"]})
     L += ["", "IV's statuses seen: " + "; ".join(f"`{s}`" for s in statuses), ""]
+    refused = sorted({r["refused"] for r in rows if r["refused"]})
+    L += ["Flights whose IV estimate was not usable (refused): " + (
+        f"{sum(bool(r['refused']) for r in rows)} of {len(rows)}: " + "; ".join(f"`{x}`" for x in refused)
+        if refused else f"none of {len(rows)}."), ""]
     L += _note_split(nominal)
-    L += ["", "## Criteria", ""]
+    return L, [(f"{af}: {what}", ok) for what, ok in checks]
+
+
+def run_jsbsim(results_dir: Path, *, seeds: int = 10, workers: int = 2) -> str:
+    """Run the benchmark; the markdown, also written to ``results_dir/jsbsim.md``."""
+    from pipeline.settings import Settings
+
+    nl_seeds = min(seeds, 5)
+    jobs = []
+    for af in AIRFRAMES:
+        jobs += [(af, m, h, s, turb, (1.0,)) for m, h in CONDITIONS for turb in (True, False) for s in range(seeds)]
+        jobs += [(af, m, h, s, False, (0.5, 2.0)) for m, h in CONDITIONS for s in range(nl_seeds)]
+        jobs += [(af, m, h, s, turb, (SMALL,)) for m, h in CONDITIONS for turb in (True, False) for s in range(seeds)]
+    with ProcessPoolExecutor(max_workers=workers) as ex:
+        rows = [r for rs in ex.map(_case, jobs) for r in rs]
+    L = ["# JSBSim: Methods III and IV against JSBSim's truth", "",
+         "Airframes of the jsbsim package flown with a digital pitch law of this project's, their CG moved aft "
+         "(statically unstable); the estimator's aircraft files built at the stock CG (`margins aircraft "
+         "from-jsbsim`): their design tables are not the airframes flown.", "",
+         "## Verdicts against the truth (Method IV, default `[requirement]`)", "",
+         *_verdict_table(rows, Settings().requirement), ""]
+    checks = []
+    for af in AIRFRAMES:
+        sec, c = _airframe_section(af, [r for r in rows if r["airframe"] == af], seeds, nl_seeds)
+        L += sec + [""]
+        checks += c
+    L += ["## Criteria", ""]
     L += [f"- {'PASS' if ok else 'FAIL'}: {what}" for what, ok in checks]
     text = "\n".join(L) + "\n"
     results_dir.mkdir(parents=True, exist_ok=True)
@@ -227,4 +303,4 @@ def run_jsbsim(results_dir: Path, *, seeds: int = 10, workers: int = 2) -> str:
     return text
 
 
-__all__ = ["run_jsbsim"]
+__all__ = ["run_jsbsim", "write_f15_aircraft", "AIRFRAMES", "F15_LAW"]

@@ -158,8 +158,11 @@ def aircraft_text(tables: dict, *, title: str, source: str, cg_shift_in: float, 
 
 
 def from_jsbsim(model: str | Path, *, aircraft_dir: Path, name: str, cg_shift_in: float = 0.0,
-                root: Path | None = None, grid: dict | None = None, say=print) -> Path:
-    """Build and write ``aircraft_dir/name.toml`` (atomically; checked by loading it back); its path."""
+                root: Path | None = None, grid: dict | None = None, law: PitchLaw = LAW, say=print) -> Path:
+    """Build and write ``aircraft_dir/name.toml`` (atomically; checked by loading it back); its path.
+
+    ``law``: the digital pitch law written into the file (default: :data:`LAW`, this tool's default for a
+    relaxed-stability fighter; the benchmark's F-15 has a law designed for it, ``benchmarks/jsbsim.py``)."""
     import tempfile
 
     from ..io.aircraft_file import load_aircraft
@@ -168,7 +171,7 @@ def from_jsbsim(model: str | Path, *, aircraft_dir: Path, name: str, cg_shift_in
         tables = build_tables(model, root=root, cg_shift_in=cg_shift_in, grid=grid, work=Path(work), say=say)
     source = str(model)
     title = f"{Path(source).name} from JSBSim, CG {cg_shift_in:+g} in"
-    text = aircraft_text(tables, title=title, source=source, cg_shift_in=cg_shift_in)
+    text = aircraft_text(tables, title=title, source=source, cg_shift_in=cg_shift_in, law=law)
     out = Path(aircraft_dir) / f"{name}.toml"
     with tempfile.TemporaryDirectory() as chk:  # the reader must accept what the writer wrote
         p = Path(chk) / f"{name}.toml"
