@@ -104,8 +104,11 @@ def _spectra(w: dict, fs: float, input_start_s: float, settings: Settings):
 
 
 def _estimate_source(source: str, w: dict, sp, aircraft: Aircraft, seg: Segment, lin_sp, settings: Settings,
-                     timer: Timer, table_issues: list[Issue]):
-    """Methods I-III on one source's spectra ``sp``; ``(SourceData, estimates, Method III's dense grid)``."""
+                     timer: Timer, table_issues: list[Issue], window_issues: list[Issue]):
+    """Methods I-IV on one source's spectra ``sp``; ``(SourceData, estimates, Method III's dense grid)``.
+
+    ``table_issues``: the flight condition beyond the tables (Methods III and IV); ``window_issues``: the window
+    cut short by the log's ends (every method)."""
     t0 = time.perf_counter()
     # the replay flies the paper's table (the design model): Method IV's general table is not its airframe
     results = run_methods(sp, aircraft, x0=lin_sp, gear_down=seg.gear_down, mach=seg.mach, alt_ft=seg.alt_ft,
@@ -118,10 +121,10 @@ def _estimate_source(source: str, w: dict, sp, aircraft: Aircraft, seg: Segment,
         if r.fit is not None:  # the fitted model's q/P2 and Nz/P2 on the dense grid (Fig. 8)
             plant = broken_loop(aircraft, r.fit.x, seg.gear_down, mach=seg.mach,
                                 alt_ft=seg.alt_ft).plant_freqresp(r.fit.f_dense_hz)
-        quals = ({}, [])
+        quals = ({}, list(window_issues))  # a window cut short: every method's row carries it
         if r.method in ("III", "IV"):  # a fitted model's margins beyond the identified band are extrapolations
             quals = extrapolation(r.margins, identified_band(sp))
-            quals[1].extend(table_issues)
+            quals[1].extend(table_issues + window_issues)
         ests.append(build.estimate(source, r, fit_plant=plant, qualifiers=quals))
     data = SourceData(source=source, window=build.signals(w),
                       spectra=build.spectra(sp, fit, n_avg=settings.methods.spectrum.coherence_n_avg))
@@ -160,7 +163,7 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, setting
     if short:
         return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.TOO_SHORT, short)), failed=short)
     implausible = check_window(t=w["time_s"], p1=w["p1"], p2=w["p2"], q=w["q"], nz=w["nz"], stick=w["stick"],
-                               config=settings.data, path=None,
+                               config=settings.data, path=None, dtypes=flight.stored_dtypes,
                                model=model_response(w, lin_loop, aircraft.stick_filter, dt=1.0 / aircraft.sample_rate_hz))
     if implausible:  # frozen sensors, q in rad/s, an Nz trim far from 1 g: this segment cannot be trusted
         why = "; ".join(implausible)
@@ -176,6 +179,7 @@ def _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, lin_mr, settings: Setti
     lin_m, lin_r = lin_mr
     edge = table_edge(aircraft, seg)
     table_issues = [Issue(Status.EXTRAPOLATED, edge)] if edge else []
+    cut = [Issue(Status.WINDOW_CUT, seg.cut)] if seg.cut else []
     if edge:
         seg = dataclasses.replace(seg, flags=seg.flags + (edge,))
     fs = flight.sample_rate_hz
@@ -194,7 +198,8 @@ def _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, lin_mr, settings: Setti
         t0 = time.perf_counter()
         sp = spectra.get(source) or _spectra(sw, fs, input_start, settings)
         timer.add("methods", t0)
-        data, ests, f_dense = _estimate_source(source, sw, sp, aircraft, seg, lin_sp, settings, timer, table_issues)
+        data, ests, f_dense = _estimate_source(source, sw, sp, aircraft, seg, lin_sp, settings, timer, table_issues,
+                                               cut)
         sources.append(data)
         estimates += ests
     hq, hn = lin_loop.plant_freqresp(f_dense)

@@ -35,6 +35,7 @@ from ..errors import SegmentOverrideError
 from ..io.flightlog import Flight
 from ..io.overrides import load_overrides, override_path
 from .config import SegmentConfig
+from ..model.sigproc import mask_runs
 from .detect import PATTERN, Candidate, _prepare, detect_3211
 
 __all__ = ["PATTERN", "Segment", "SegmentConfig", "SegmentOverrideError", "find_segments", "largest_input", "load_overrides",
@@ -63,6 +64,9 @@ class Segment:
     problem: str | None = None  #: a reason the segment cannot be analysed (bad span in the window, ...), else None
     detected_name: str | None = None  #: the detection name before overrides / renumbering
     residual: float = math.nan  #: rms misfit of the plateaus-and-ramps model over the amplitude (detected only)
+    #: the window cut short of ``pre_s`` / ``post_s`` by the start or end of the log, in words (None: not cut);
+    #: the estimates then carry the note ``window cut`` (never cleared, batch and live alike)
+    cut: str | None = None
 
     @property
     def duration_s(self) -> float:
@@ -78,9 +82,11 @@ class Segment:
 
 
 def _window(start, end, others: list[tuple[float, float]], t0: float, t1: float, cfg: SegmentConfig,
-            flags: list[str]):
+            flags: list[str], cut: list[str]):
     """Analysis window ``(ws, we)``: ``pre_s`` / ``post_s`` around the input, stopped short of the
-    neighbouring activity ``others`` and at the ends ``t0``, ``t1`` of the log (each truncation flagged)."""
+    neighbouring activity ``others`` and at the ends ``t0``, ``t1`` of the log (each truncation flagged; a cut
+    by the log's ends also said in ``cut``: the log has less than the window needs, which a neighbouring
+    input's margin does not make)."""
     ws, we = start - cfg.pre_s, end + cfg.post_s
     m = cfg.neighbour_margin_s
     for a, b in others:
@@ -93,11 +99,15 @@ def _window(start, end, others: list[tuple[float, float]], t0: float, t1: float,
     if we < end + cfg.post_s - 1e-6:
         flags.append(f"window end truncated to t={we:.2f} s by neighbouring stick activity")
     if ws < t0:
-        ws = t0
         flags.append("window start truncated at the start of the log")
+        cut.append(f"the log starts {start - t0:.2f} s before the input (the window needs [segments] pre_s = "
+                   f"{cfg.pre_s:.2f} s)")
+        ws = t0
     if we > t1:
-        we = t1
         flags.append("window end truncated at the end of the log")
+        cut.append(f"the log ends {t1 - end:.2f} s after the input (the window needs [segments] post_s = "
+                   f"{cfg.post_s:.2f} s of settling)")
+        we = t1
     return max(ws, t0), min(we, t1)
 
 
@@ -162,6 +172,42 @@ def _stick_trim(flight: Flight, start: float) -> float:
     i0 = int(np.searchsorted(flight.data["time_s"].to_numpy(), start))
     seg = flight.data["stick_pitch"].to_numpy(dtype=float)[max(0, i0 - int(2 * flight.sample_rate_hz)):max(i0, 1)]
     return float(np.nanmedian(seg)) if np.isfinite(seg).any() else math.nan
+
+
+def _gap_interrupted(flight: Flight, activity: list[tuple[float, float]], t: np.ndarray, x: np.ndarray,
+                     cfg: SegmentConfig, largest: float) -> list[Candidate]:
+    """The stick inputs a time gap interrupts, as candidates that will fail with their gap.
+
+    The detection bridges a gap by interpolation; a gap of a second or more inside a 3-2-1-1 then
+    spoils its pulses, and the input used to vanish (only a gap warning, exit 0).  A burst of activity
+    that overlaps a gap of the log, as large as a 3-2-1-1 must be (``min_amp_frac`` of the flight's
+    largest input) and as long as one may be (7 ``T`` for ``T`` in ``min_pulse_s``..``max_pulse_s``
+    widened by ``timing_tol``) is kept as a segment whose window holds the gap: it fails, ``bad data``
+    naming the gap, and the test point shows."""
+    gaps = [(a, b) for a, b, ch, _ in flight.bad_spans if ch == "time_s"]
+    n = sum(PATTERN)
+    lo, hi = n * cfg.min_pulse_s * (1 - cfg.timing_tol), n * cfg.max_pulse_s * (1 + cfg.timing_tol)
+    out = []
+    for a, b in activity:
+        if not any(g0 < b and g1 > a for g0, g1 in gaps) or not lo <= b - a <= hi:
+            continue
+        i0, i1 = np.searchsorted(t, [a, b])
+        xs = x[i0:i1 + 1]
+        amp = float(np.max(np.abs(xs))) if xs.size else 0.0
+        if amp < cfg.min_amp_frac * largest:
+            continue
+        # pulses of both signs outside the gap, each as long as a 3-2-1-1's shortest: the input of a 3-2-1-1
+        # (a gap may hide two of its four pulses), not a correction or a trim change
+        ts = t[i0:i1 + 1]
+        seen = ~np.any([(ts > g0) & (ts < g1) for g0, g1 in gaps], axis=0) & (np.abs(xs) >= 0.5 * amp)
+        signs = {int(np.sign(xs[r0])) for r0, r1 in mask_runs(seen)
+                 if ts[r1] - ts[r0] >= cfg.min_pulse_s * (1 - cfg.timing_tol)}
+        if signs != {-1, 1}:
+            continue
+        first = xs[np.flatnonzero(np.abs(xs) >= 0.5 * amp)[0]] if amp > 0 else 1.0
+        out.append(Candidate(a, b, (b - a) / n, amp, 1 if first >= 0 else -1, (), _stick_trim(flight, a),
+                             int(i0), int(i1), a, b))
+    return out
 
 
 # --------------------------------------------------------------------------- overrides
@@ -257,11 +303,14 @@ def _segment(flight: Flight, it: dict, name: str, others: list[tuple[float, floa
     """
     t0, t1 = float(t[0]), float(t[-1])
     flags = list(it["flags"])
-    ws, we = _window(it["start"], it["end"], others, t0, t1, cfg, flags)
-    if it["win"][0] is not None:
+    cut: list[str] = []
+    ws, we = _window(it["start"], it["end"], others, t0, t1, cfg, flags, cut)
+    if it["win"][0] is not None:  # the override's window is the user's choice, not a cut
         ws = float(it["win"][0])
+        cut = [c for c in cut if not c.startswith("the log starts")]
     if it["win"][1] is not None:
         we = float(it["win"][1])
+        cut = [c for c in cut if not c.startswith("the log ends")]
     mach, alt, gear = _conditions(flight, ws, we, flags)
     problem = flight.span_is_clean(ws, we)
     p1 = _p1_check(flight, it["start"], it["end"], cfg)
@@ -276,7 +325,8 @@ def _segment(flight: Flight, it: dict, name: str, others: list[tuple[float, floa
         win_start_s=float(ws), win_end_s=float(we), pulse_s=float(it["T"]), amplitude=float(it["amp"]),
         mach=mach, alt_ft=alt, gear_down=gear, origin=it["origin"], sign=int(it["sign"]),
         pulses=tuple(it["pulses"]), stick_trim=trim, flags=tuple(flags), problem=problem,
-        detected_name=it["detected_name"], residual=float(it.get("residual", math.nan)))
+        detected_name=it["detected_name"], residual=float(it.get("residual", math.nan)),
+        cut="; ".join(cut) or None)
 
 
 def largest_input(flight: Flight, *, config: SegmentConfig = SegmentConfig()) -> float:
@@ -315,9 +365,14 @@ def find_segments(flight: Flight, *, config: SegmentConfig = SegmentConfig(),
         If the override file exists but is invalid (file and key named).
     """
     cfg = config
-    t, x, cands, activity, _, _ = detect_3211(flight, cfg, largest_input=largest_input)
+    t, x, cands, activity, _, largest = detect_3211(flight, cfg, largest_input=largest_input)
     fno = flight.flight
-    items = _detected_items(cands, fno)
+    gapped = _gap_interrupted(flight, activity, t, x, cfg, largest)
+    activity = [sp for sp in activity if sp not in {(c.start, c.end) for c in gapped}]
+    items = _detected_items(cands + gapped, fno)
+    for it in items:
+        if any(it["start"] == c.start for c in gapped):
+            it["flags"].append("an input interrupted by a time gap: not tested as a 3-2-1-1")
     if overrides_dir is not None:
         p = override_path(fno, overrides_dir)
         if p.is_file():

@@ -16,6 +16,7 @@ issues most severe first, joined by ``"; "``; ``ok`` alone when none applies::
     structure: …               Method IV fitted the general Nz numerator       (note)
     unmodelled: …              the fit's residual is not white noise           (note)
     off table: …               Method IV's data put a parameter far from the design table (note)
+    window cut: …              the log's start or end cut the analysis window short (note)
     ok
 
 A *note* says something about a usable estimate that is not wrong with it but
@@ -49,6 +50,7 @@ class Status(str, enum.Enum):
     STRUCTURE = "structure"
     UNMODELLED = "unmodelled"
     OFF_TABLE = "off table"
+    WINDOW_CUT = "window cut"
     OK = "ok"
 
     @property
@@ -59,12 +61,13 @@ class Status(str, enum.Enum):
     @property
     def qualifier(self) -> bool:
         """True for the words that qualify a usable margin (on bound, extrapolated, and the notes)."""
-        return self in (Status.ON_BOUND, Status.EXTRAPOLATED, Status.STRUCTURE, Status.UNMODELLED, Status.OFF_TABLE)
+        return self in (Status.ON_BOUND, Status.EXTRAPOLATED, Status.STRUCTURE, Status.UNMODELLED, Status.OFF_TABLE,
+                        Status.WINDOW_CUT)
 
     @property
     def note(self) -> bool:
         """True for the words that follow ``ok`` (``ok; unmodelled: …``): usable, read with the note."""
-        return self in (Status.STRUCTURE, Status.UNMODELLED, Status.OFF_TABLE)
+        return self in (Status.STRUCTURE, Status.UNMODELLED, Status.OFF_TABLE, Status.WINDOW_CUT)
 
 
 _ORDER = {s: i for i, s in enumerate(Status)}

@@ -42,7 +42,9 @@ BARRING = {Status.ON_BOUND: "a fit pinned on a bound is never a clearance",
            Status.UNMODELLED: "the data reject the model, whose error the interval does not hold",
            Status.STRUCTURE: "the data reject the model's structure, whose error the interval does not hold",
            Status.OFF_TABLE: "the airframe is not its design table there, and a clearance then needs a "
-                             "reviewer's reading of the identified model"}
+                             "reviewer's reading of the identified model",
+           Status.WINDOW_CUT: "a window shorter than the analysis needs is never a clearance (the record's "
+                              "transient and its lowest frequencies are not what the estimate assumes)"}
 #: the qualifiers named in a ``cleared`` reason
 NAMED = (Status.EXTRAPOLATED,)
 

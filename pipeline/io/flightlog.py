@@ -69,6 +69,9 @@ class Flight:
     bad_spans: list[tuple[float, float, str, str]] = field(default_factory=list)
     metadata: dict[str, str] = field(default_factory=dict)  #: all schema metadata (UTF-8), pandas' own excluded
     aircraft_def: object = field(default=None, repr=False)  #: the loaded :class:`pipeline.aircraft.Aircraft`
+    #: each float channel's dtype as stored (``"float32"``, ``"int16"``...) before its conversion to float64: the
+    #: resolution the frozen-sensor check allows for (:func:`pipeline.io.plausibility.check_window`)
+    stored_dtypes: dict[str, str] = field(default_factory=dict)
 
     @property
     def name(self) -> str:
@@ -210,18 +213,22 @@ def _frame(table: pa.Table, cmap: dict[str, str], path: Path, found: list[str]) 
     return df
 
 
-def _check_float_dtypes(df: pd.DataFrame, path: Path, warnings: list[str]) -> None:
-    """Floats must be real numbers; integers / float32 are converted in place (and said so)."""
+def _check_float_dtypes(df: pd.DataFrame, path: Path, warnings: list[str]) -> dict[str, str]:
+    """Floats must be real numbers; integers / float32 are converted in place (and said so).  Returns each
+    channel's stored dtype."""
+    stored = {}
     for c in FLOAT_CHANNELS:
         s = df[c]
         dt = s.dtype
         if pd.api.types.is_bool_dtype(dt) or not pd.api.types.is_numeric_dtype(dt):
             raise FlightLogError(f"{path}: channel '{c}': dtype {dt} is not float64 (the contract needs float64)")
+        stored[c] = str(dt)
         if dt != np.float64:
             df[c] = s.astype(np.float64)
             warnings.append(f"{path}: channel '{c}': stored as {dt}, converted to float64")
     if len(df) < 2:
         raise FlightLogError(f"{path}: channel 'time_s': only {len(df)} sample(s)")
+    return stored
 
 
 def _check_time(t: np.ndarray, path: Path) -> np.ndarray:
@@ -342,14 +349,15 @@ def read_flight(path, *, aircraft_dir=None, channel_map: dict[str, str] | None =
 
 
 def checked_flight(df: pd.DataFrame, *, path: Path, meta: tuple, aircraft, sha256: str,
-                   plausibility: PlausibilityConfig | None) -> Flight:
+                   plausibility: PlausibilityConfig | None, stored_dtypes: dict[str, str] | None = None) -> Flight:
     """The :class:`Flight` of the contract-named samples ``df`` after every check of :func:`read_flight`
-    (``meta``: flight, aircraft name, sample rate, schema metadata); also for a live stream's buffer."""
+    (``meta``: flight, aircraft name, sample rate, schema metadata); also for a live stream's buffer
+    (``stored_dtypes``: the stream's dtypes, its buffer being float64 already)."""
     flight, aircraft_name, fs, md = meta
     ac, sha = aircraft, sha256
     warnings: list[str] = []
     bad: list[tuple[float, float, str, str]] = []
-    _check_float_dtypes(df, path, warnings)
+    stored = {**_check_float_dtypes(df, path, warnings), **(stored_dtypes or {})}
     t = df["time_s"].to_numpy()
     dts = _check_time(t, path)
     _check_gear(df, t, path, warnings, bad)
@@ -361,7 +369,7 @@ def checked_flight(df: pd.DataFrame, *, path: Path, meta: tuple, aircraft, sha25
     for a, b, ch, why in bad:
         warnings.append(f"{path}: channel '{ch}': {why} from t={a:.3f} s to t={b:.3f} s")
     return Flight(path=path, flight=flight, aircraft=aircraft_name, sample_rate_hz=fs, data=df, sha256=sha,
-                  warnings=warnings, bad_spans=bad, metadata=md, aircraft_def=ac)
+                  warnings=warnings, bad_spans=bad, metadata=md, aircraft_def=ac, stored_dtypes=stored)
 
 
 # --------------------------------------------------------------------------- writing (its own module)

@@ -134,12 +134,35 @@ def _off_trim(stick, frac: float) -> np.ndarray | None:
     return off if off.any() else None
 
 
-def _frozen(t, chans: dict[str, np.ndarray], stick, config: PlausibilityConfig, path) -> list[tuple[str, str]]:
+#: a held run entered by a step of at most this many quanta of the channel's stored dtype is the signal settling
+#: into its own resolution, not a stale word (:func:`_frozen`)
+SETTLE_QUANTA = 2.0
+
+
+def quantum(value: float, dtype: str | None) -> float:
+    """The resolution of a value stored as ``dtype`` (its spacing for a float type, 1 for an integer type;
+    float64's when unknown)."""
+    dt = np.dtype(dtype or "float64")
+    if dt.kind in "iu":
+        return 1.0
+    return float(np.abs(np.spacing(dt.type(value)))) if dt.kind == "f" else float(np.spacing(abs(value)))
+
+
+def _frozen(t, chans: dict[str, np.ndarray], stick, config: PlausibilityConfig, path,
+            dtypes: dict[str, str] | None = None) -> list[tuple[str, str]]:
     """``(channel, reason)`` for each channel holding one value while the pilot's input is in progress.
 
     The input lasts from the first to the last sample with the stick off trim; P1, the stick
     through a filter, counts only the held samples with the stick off trim (a deadband may hold
     it at trim, also between two pulses).
+
+    A stored resolution is allowed for (``dtypes``: each channel's stored dtype): a slowly settling
+    signal logged as float32 or float16 repeats its value exactly once its change per sample is
+    below one quantum (P1 on a held stick plateau, in float32 for about a second).  Such a run is
+    entered by a step of a quantum or two; a stale data word holds the value the signal had while it
+    moved, so its run is entered by the signal's own step, many quanta.  A run entered by at most
+    :data:`SETTLE_QUANTA` quanta is the former and is not frozen (in float64 a quantum is 1e-16 of
+    the value: a run is then frozen as before).
     """
     off = _off_trim(stick, config.frozen_stick_frac)
     if off is None:
@@ -154,10 +177,13 @@ def _frozen(t, chans: dict[str, np.ndarray], stick, config: PlausibilityConfig, 
         v = np.asarray(v, dtype=float)
         counts = off if name == "p1_deg" else during
         same = np.isfinite(v[1:]) & (np.diff(v) == 0.0)
+        dtype = (dtypes or {}).get(name)
         for i0, i1 in mask_runs(same):
             j0, j1 = i0, i1 + 1  # samples j0..j1 hold one value
             if int(counts[j0:j1 + 1].sum()) < n_min:
                 continue
+            if j0 > 0 and abs(v[j0] - v[j0 - 1]) <= SETTLE_QUANTA * quantum(v[j0], dtype):
+                continue  # settled into the stored resolution, not held
             out.append((name, f"{_where(path)}channel '{name}': frozen at {v[j0]:.6g} {UNITS[name]} for "
                         f"{t[j1] - t[j0]:.3f} s ({j1 - j0 + 1} samples) from t={t[j0]:.3f} s to t={t[j1]:.3f} s, "
                         f"during the pilot's input (t={t[idx[0]]:.3f} s to t={t[idx[-1]]:.3f} s): "
@@ -233,7 +259,7 @@ def _nz_trim(t, nz, config: PlausibilityConfig, path) -> list[str]:
 
 
 def check_window(*, t, p1, p2, q, nz, stick, config: PlausibilityConfig, path: str | Path | None,
-                 model=None) -> list[str]:
+                 model=None, dtypes: dict[str, str] | None = None) -> list[str]:
     """Why one analysis window cannot be analysed: frozen sensor, q in rad/s, Nz trim far from 1 g.
 
     Parameters
@@ -252,6 +278,9 @@ def check_window(*, t, p1, p2, q, nz, stick, config: PlausibilityConfig, path: s
         q below ``q_model_min_frac`` of the model's q/P2 ratio is refused, and a channel whose correlation
         with the model's prediction is below ``sign_min_corr`` (q and Nz from P2, P1 from the stick) is
         logged with a reversed sign.  None: only the absolute floor ``q_p2_min_ratio`` applies, no sign check.
+    dtypes : dict, optional
+        Each channel's stored dtype (:attr:`pipeline.io.flightlog.Flight.stored_dtypes`): the frozen check allows
+        for its resolution (float64 when not given).
 
     Returns
     -------
@@ -262,7 +291,7 @@ def check_window(*, t, p1, p2, q, nz, stick, config: PlausibilityConfig, path: s
     if t.size < 2:
         return []
     chans = {"p1_deg": p1, "p2_deg": p2, "q_dps": q, "nz_g": nz}
-    frozen = _frozen(t, chans, stick, config, path)
+    frozen = _frozen(t, chans, stick, config, path, dtypes)
     out = [why for _, why in frozen]
     held = {name for name, _ in frozen}  # a frozen channel is said once, not again as wrong units or sign
     if "q_dps" not in held:
@@ -272,4 +301,4 @@ def check_window(*, t, p1, p2, q, nz, stick, config: PlausibilityConfig, path: s
     return out
 
 
-__all__ = ["GAP_FACTOR", "PlausibilityConfig", "UNITS", "check_window", "gap_spans", "limit_spans", "nonfinite_spans"]
+__all__ = ["quantum", "SETTLE_QUANTA", "GAP_FACTOR", "PlausibilityConfig", "UNITS", "check_window", "gap_spans", "limit_spans", "nonfinite_spans"]

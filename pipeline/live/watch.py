@@ -11,12 +11,15 @@ printed: the segment, its flight condition, the headline method's margins with t
 verdict in capitals and why.  At the end of the stream the same per-flight function as
 ``margins run`` runs on the recorded log, so ``OUT/flight_<NNN>/`` holds what ``margins run``
 would write.  A batch that breaks the contract is reported with its time range and skipped; a
-stream that ends before a segment's settling has passed gives that segment no verdict, and says
-so; damaged framing ends the watch with an error, the verdicts so far kept.
+segment whose settling the end of the stream cuts is analysed by the batch rule on the window that is
+left (its estimates carry ``window cut``: never cleared, as the batch run on the recorded log says);
+one whose window is no longer in the buffer gets no verdict, and says so; damaged framing ends the
+watch with an error, the verdicts so far kept.
 """
 from __future__ import annotations
 
 import dataclasses
+import logging
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -34,6 +37,9 @@ from ..io.flightlog import CHANNELS, FLOAT_CHANNELS, _aircraft, _metadata, _pars
 from ..results import fmt
 from ..settings import Settings
 from .stream import StreamError, read_batches
+
+
+log = logging.getLogger(__name__)
 
 
 def segment_outcome(*a, **kw):
@@ -174,22 +180,34 @@ class Watcher:
     def _flight(self):
         data = pd.DataFrame({c: (self._buf[c].astype(np.float64) if c in FLOAT_CHANNELS else self._buf[c])
                              for c in CHANNELS})
+        # the stream's own dtypes: the buffer is float64, but a float32 stream has float32's resolution
+        stored = ({c: str(self._schema.field(c).type.to_pandas_dtype().__name__) for c in FLOAT_CHANNELS}
+                  if getattr(self, "_schema", None) is not None else None)
         return checked_flight(data, path=Path(self.name), meta=(self.flight, self.aircraft_name, self.fs, self.md),
-                              aircraft=self.aircraft, sha256="", plausibility=self.settings.data)
+                              aircraft=self.aircraft, sha256="", plausibility=self.settings.data,
+                              stored_dtypes=stored)
 
-    def _detect(self, arrived: float | None) -> None:
+    def _detect(self, arrived: float | None, *, final: bool = False) -> None:
+        """Label the buffer's segments and say the verdict of each whose window has passed; ``final`` (the
+        stream is over): also those whose window the end of the stream cut, by the batch rule (their
+        estimates carry ``window cut``: never cleared, as the batch run on the recorded log says)."""
         fl = self._flight()
         # the thresholds are fractions of the flight's largest input: the largest so far, not the buffer's
         segs = find_segments(fl, config=self.settings.segments, overrides_dir=None, largest_input=self._largest)
         self._largest = max(self._largest, largest_input(fl, config=self.settings.segments))
         t_buf0 = float(fl.data["time_s"].iloc[0])
+        if final:
+            self._buffer_start = t_buf0
+            self._final_seen: set[float] = set()
         for seg in segs:
             # the same input as one seen before: its start within 2 s (the detector refines it as data arrive)
             key = next((k for k in (*self._done, *self._pending) if abs(k - seg.start_s) < 2.0), seg.start_s)
+            if final:
+                self._final_seen.add(key)
             if key in self._done or seg.win_start_s < t_buf0:
                 continue  # reported already, or its window no longer all in the buffer
             name = f"F{self.flight}_seg{len(self._done) + 1}"
-            if seg.win_end_s > self._last_t - 1.0 / self.fs:
+            if seg.win_end_s > self._last_t - 1.0 / self.fs and not (final and seg.cut):
                 self._pending[key] = (name, seg.win_end_s)
                 continue
             self._pending.pop(key, None)
@@ -207,9 +225,15 @@ class Watcher:
         """The stream is over (``ended``: by its end-of-stream marker): the pending segments said, the log closed."""
         if self._buf:
             self._last_detect = None
-            self._detect(None)
+            self._detect(None, final=True)
+        seen, t0 = getattr(self, "_final_seen", None), getattr(self, "_buffer_start", -np.inf)
         for key, (name, win_end) in sorted(self._pending.items()):
             if key in self._done:
+                continue
+            if seen is not None and key not in seen and key >= t0:
+                # detected early (the flight's largest input not yet flown), and not a segment of the whole
+                # stream: the batch run on the recorded log does not have it either
+                log.debug("%s: t=%.3f s: an early detection the whole stream does not support: dropped", self.name, key)
                 continue
             line = (f"{name}: no verdict — the stream ended at t={self._last_t:.3f} s, before the end of its analysis "
                     f"window at t={win_end:.3f} s (its settling time had not passed)")

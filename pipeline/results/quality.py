@@ -45,6 +45,9 @@ class SegmentInfo(Record):
     """The detector's name before overrides and renumbering."""
     residual: Num = None
     """Rms misfit of the plateaus-and-ramps model over the amplitude (detected segments)."""
+    cut: str | None = None
+    """The window cut short of ``[segments] pre_s`` / ``post_s`` by the start or end of the log, in words (None:
+    not cut); every estimate then carries the note ``window cut`` and is never ``cleared``."""
 
 
 class IdealFit(Record):

@@ -32,6 +32,31 @@ def test_window_stays_in_log(tmp_path):
     assert s.win_start_s == 0.0 and s.win_end_s == pytest.approx(15.0 - 1 / FS)
 
 
+def test_window_cut_by_the_ends_of_the_log_is_said(tmp_path):
+    """Issue 24: a log that ends 1 s after the input cuts the window short of post_s: the segment says so in
+    ``cut`` (its estimates will carry ``window cut``); a window cut by neighbouring activity is not a cut."""
+    log = Log(29.0).add(p3211(20.0, 1.0))  # the input ends at about 27.2 s, the log at 29 s
+    (s,) = find_segments(log.write(tmp_path), overrides_dir=None)
+    assert s.cut is not None and s.cut.startswith("the log ends 1.") and "post_s = 9.00 s" in s.cut, s.cut
+    log = Log(100.0, seed=2).add(p3211(20.0, 1.0)).add(pulses(33.0, [0.5], [1.0]), truth=False)
+    (s,) = find_segments(log.write(tmp_path), overrides_dir=None)
+    assert s.cut is None and any("end truncated" in x for x in s.flags)
+
+
+def test_a_gap_inside_the_input_keeps_the_segment_which_fails_with_its_gap(tmp_path):
+    """Issue 24: 3 s of samples missing inside the 3-2-1-1 used to make it vanish (a gap warning, exit 0).  It
+    is still found, and fails naming the gap; a gap in quiet flight adds no segment."""
+    log = Log(120.0).add(p3211(20.0, 1.0))
+    df = log.df()
+    f = log.write(tmp_path, df=df[(df.time_s < 22.5) | (df.time_s > 25.5)].reset_index(drop=True))
+    (s,) = find_segments(f, overrides_dir=None)
+    assert not s.ok and "gap of 3.0" in s.problem and 19.0 < s.start_s < 21.0, s
+    assert any("interrupted by a time gap" in x for x in s.flags)
+    f = log.write(tmp_path, df=df[(df.time_s < 80.0) | (df.time_s > 83.0)].reset_index(drop=True))
+    (s,) = find_segments(f, overrides_dir=None)
+    assert s.ok and not any("interrupted" in x for x in s.flags)
+
+
 def test_bad_span_fails_that_segment_only(tmp_path):
     log = Log(120.0).add(p3211(20.0, 1.0)).add(p3211(70.0, 1.0))
     df = log.df()

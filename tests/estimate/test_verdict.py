@@ -77,6 +77,8 @@ ON_BOUND = Issue(Status.ON_BOUND, "K_q")
 UNMODELLED = Issue(Status.UNMODELLED, "residual not white (Ljung-Box p = 0.001)")
 STRUCTURE = Issue(Status.STRUCTURE, "the general Nz form fits better")
 EXTRAPOLATED = Issue(Status.EXTRAPOLATED, "gm_lower_db at 0.079 Hz outside 0.10–3.80 Hz")
+OFF_TABLE = Issue(Status.OFF_TABLE, "K_q +41 % (2.0 σ of the table's scatter, conflict z = 3.0): the data conflict")
+WINDOW_CUT = Issue(Status.WINDOW_CUT, "the log ends 1.00 s after the input (the window needs [segments] post_s = 9.00 s)")
 IV = {"gm_db": (8.5, 9.5), "gm_lower_db": (-9.5, -8.5), "pm_deg": (58.0, 62.0), "level": 0.95}
 
 
@@ -88,6 +90,8 @@ IV = {"gm_db": (8.5, 9.5), "gm_lower_db": (-9.5, -8.5), "pm_deg": (58.0, 62.0), 
     ((STRUCTURE,), {}, "inconclusive", ["structure: the general Nz form fits better"]),
     ((ON_BOUND, UNMODELLED), {}, "inconclusive", ["on bound: K_q", "unmodelled: residual"]),
     ((EXTRAPOLATED,), {}, "cleared", ["read with: extrapolated: gm_lower_db at 0.079 Hz"]),
+    ((OFF_TABLE,), {}, "inconclusive", ["off table: K_q +41 %", "a reviewer's reading of the identified model"]),
+    ((WINDOW_CUT,), {}, "inconclusive", ["window cut: the log ends 1.00 s after the input", "never a clearance"]),
     ((EXTRAPOLATED, ON_BOUND), {}, "inconclusive", ["on bound: K_q"]),
     # a requirement missed outright is not cleared whatever else is said
     ((ON_BOUND,), {"pm_deg": 40.0, "interval": None}, "not cleared", ["phase margin 40.00°, the requirement"]),

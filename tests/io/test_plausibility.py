@@ -133,6 +133,38 @@ def test_frozen_on_a_stick_plateau():
     assert len(reasons) == 2 and "channel 'q_dps': frozen" in reasons[1] and "channel 'p1_deg': frozen" in reasons[0]
 
 
+@pytest.mark.parametrize("dtype", ["float32", "float16"])
+def test_a_reduced_precision_log_is_not_frozen_but_a_stale_word_in_it_is(dtype, campaign_dir, tmp_path):
+    """Issue 24: a log stored as float32 or float16 (converted to float64 with a warning) used to fail every
+    segment "p1_deg frozen", because a slowly settling P1 repeats exactly once its change per sample is below
+    one quantum.  The check allows for the stored resolution: the default campaign's flight 8 passes; a
+    q data word held 0.5 s inside the input is still caught."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    t = pq.read_table(campaign_dir / "flight_008.parquet")
+    cols = [pa.array(t[n].to_numpy().astype(dtype)) if n in ("p1_deg", "p2_deg", "q_dps", "nz_g") else t[n]
+            for n in t.column_names]
+    small = tmp_path / "small"
+    small.mkdir()
+    pq.write_table(pa.Table.from_arrays(cols, names=t.column_names).replace_schema_metadata(t.schema.metadata),
+                   small / "flight_008.parquet")
+    fl = read_flight(small / "flight_008.parquet", aircraft_dir=ADIR)
+    assert fl.stored_dtypes["q_dps"] == dtype and any(f"stored as {dtype}" in w for w in fl.warnings)
+    segs = find_segments(fl, config=Settings().segments, overrides_dir=None)
+    for seg in segs:
+        o = analyse_segment(fl, fl.aircraft_def, seg, settings=Settings(), timer=Timer())
+        assert o.failed is None or "frozen" not in o.failed, o.failed
+    seg = segs[0]
+    w = window(fl, seg)
+    i = int(np.searchsorted(w["time_s"], seg.start_s + 1.0))
+    q = w["q"].copy()
+    q[i:i + 40] = q[i]  # a stale word: 0.5 s held while the aircraft moves
+    why = check_window(t=w["time_s"], p1=w["p1"], p2=w["p2"], q=q, nz=w["nz"], stick=w["stick"], config=CFG,
+                       path=None, dtypes=fl.stored_dtypes)
+    assert len(why) == 1 and "channel 'q_dps': frozen" in why[0], why
+
+
 def test_constant_channel_at_trim_or_too_short_is_not_frozen():
     w = _window()
     w["p1"] = w["p1"].copy()

@@ -63,17 +63,27 @@ def test_a_stream_at_full_speed_gives_the_batch_margins(campaign_dir, batch8, tm
 
 
 @pytest.mark.slow
-def test_a_stream_that_stops_mid_manoeuvre_gives_no_verdict_and_says_so(campaign_dir, tmp_path):
-    df, md = _log(campaign_dir, 10)
-    full = watch(_stream(df, md), name="s", out=tmp_path / "full", settings=Settings(), aircraft_dir=ADIR,
+def test_a_stream_that_stops_a_second_after_the_input_is_window_cut_live_and_batch_alike(campaign_dir, tmp_path):
+    """Issue 24: a stream ending 1 s after the 3-2-1-1 (its settling cut) used to give "no verdict" live and
+    then "cleared" in the batch run at the end of the same watch.  Now one rule: the window is cut short of
+    post_s, every estimate carries ``window cut``, and live and batch give the same verdict, never cleared."""
+    df, md = _log(campaign_dir, 6)
+    first = df[df["time_s"] <= 120.0]  # F6_seg1 (57-74 s) and its settling, not F6_seg2 (from 168 s)
+    full = watch(_stream(first, md), name="s", out=tmp_path / "full", settings=Settings(), aircraft_dir=ADIR,
                  report=False, say=lambda s: None)
     (v,) = full.verdicts
-    cut = df[df["time_s"] <= v.window_end_s - 2.0]  # the settling not over when the stream ends
+    assert v.verdict == "cleared"  # the test can fail: the whole window clears
+    post = Settings().segments.post_s
+    cut = df[df["time_s"] <= v.window_end_s - post + 1.0]  # one second of settling after the input
     lines = []
     r = watch(_stream(cut, md), name="s", out=tmp_path / "cut", settings=Settings(), aircraft_dir=ADIR,
               report=False, say=lines.append)
-    assert [x.verdict for x in r.verdicts] == [None]
-    assert "no verdict" in lines[-1] and "before the end of its analysis window" in lines[-1]
+    (lv,) = r.verdicts
+    assert lv.verdict == "inconclusive" and "window cut: the log ends 1.0" in lines[-1], lines[-1]
+    batch = {x["segment"]: x for x in _rows(tmp_path / "cut" / "flight_006" / "margins.csv")
+             if (x["source"], x["method"]) == ("flight", HEADLINE_METHOD)}
+    assert batch[lv.segment]["verdict"] == lv.verdict and "window cut" in batch[lv.segment]["status"]
+    assert f"{lv.verdict.upper()} — {batch[lv.segment]['verdict_reason']}" in lines[-1]
 
 
 @pytest.mark.slow
