@@ -205,15 +205,15 @@ def _condition_table(sel_rows: list[dict]) -> tuple[list[str], list[tuple[str, b
 
 def _verdict_table(rows: list[dict], requirement) -> list[str]:
     """Per airframe x amplitude x turbulence: IV's verdicts against the truth's (issue 23's wrong clearances)."""
-    L = ["| airframe | amplitude | turbulence | flights | segment found | IV usable | truth fails | cleared | "
-         "wrong clearances | inconclusive | not cleared |", "|" + "---|" * 11]
+    L = ["| airframe | amplitude | turbulence | flights | segment found, with a truth | IV usable | truth fails | "
+         "cleared | wrong clearances | inconclusive | not cleared |", "|" + "---|" * 11]
     for af in AIRFRAMES:
         for amp in sorted({r["amplitude"] for r in rows}):
             for turb in (True, False):
                 sel = [r for r in rows if (r["airframe"], r["amplitude"], r["turbulence"]) == (af, amp, turb)]
                 if not sel:
                     continue
-                found = [r for r in sel if r["found"]]
+                found = [r for r in sel if r["found"] and math.isfinite(r["true_pm_deg"])]  # a truth to judge by
                 fails = [not _truth_passes(r, requirement) for r in found]
                 v = [r.get("IV_verdict", "not cleared") for r in found]
                 wrong = sum(1 for r, f in zip(found, fails) if f and r.get("IV_verdict") == "cleared")

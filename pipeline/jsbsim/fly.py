@@ -45,7 +45,7 @@ from ..model.loop import BrokenLoop, broken_loop, series, tf_ss
 from ..sim.config import SimConfig
 from ..sim.flight import _LOG_COLUMNS, _block_stick, _margins_dict, block_truth, flight_seed
 from .fit import fit_short_period
-from .model import SIM_RATE_HZ, JSBSimAirframe, Longitudinal
+from .model import SIM_RATE_HZ, JSBSimAirframe, JSBSimError, Longitudinal
 
 FT_PER_M = 1.0 / 0.3048
 
@@ -148,10 +148,15 @@ def _truth_segment(aircraft: Aircraft, name: str, seg: dict, blk, lon: Longitudi
     base = block_truth(name, seg, blk)
     wm, wh = _window_condition(cols, aircraft.sample_rate_hz, k0, base)
     fit = fit_short_period(lon)
+    try:
+        true_m, note = _margins_dict(loop_margins(true_loop(aircraft, af.linearise(wm, wh, gd)))), None
+    except JSBSimError as exc:  # the manoeuvre slowed the airframe where it has no trim: no truth there
+        true_m = {k: math.nan for k in ("gm_db", "wpc_hz", "gm_lower_db", "pm_deg", "wgc_hz")}
+        note = f"no truth at the window's mean condition: {exc}"
     return {
         **base, "true_params": fit.sp.as_dict(), "design_params": aircraft.model_at(wm, wh, gd).as_dict(),
-        "window_mach": wm, "window_alt_ft": wh,
-        "true_margins": _margins_dict(loop_margins(true_loop(aircraft, af.linearise(wm, wh, gd)))),
+        "window_mach": wm, "window_alt_ft": wh, "truth_note": note,
+        "true_margins": true_m,
         "linear_margins": _linear_margins(aircraft, wm, wh, gd),
         "true_margins_trim": _margins_dict(loop_margins(true_loop(aircraft, lon))),
         "linear_margins_trim": _linear_margins(aircraft, mach, alt, gd),
