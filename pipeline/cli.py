@@ -152,6 +152,10 @@ def _evidence_parsers(sub, kw: dict) -> None:
                    help="for a pack made with --no-inputs: the directory holding its flight log flight_<NNN>.parquet")
     v.add_argument("--no-rerun", action="store_true",
                    help="check the files and the signature only (the numbers are not re-derived)")
+    v.add_argument("--max-member-mib", type=float, default=1024.0, metavar="MIB",
+                   help="the largest file of the pack read, unpacked (default 1024 MiB: a 12-hour flight's log)")
+    v.add_argument("--max-total-mib", type=float, default=4096.0, metavar="MIB",
+                   help="the most all files of the pack may unpack to together (default 4096 MiB)")
     k = sub.add_parser("keygen", help="a new Ed25519 key pair for signing evidence packs",
                        description="Write DIR/signing.key (the private key, mode 0600: keep it secret) and "
                                    "DIR/signing.pub (the public key: give it to whoever verifies). Never "
@@ -324,7 +328,12 @@ def _evidence(args) -> int:
 def _verify(args) -> int:
     from .evidence.verify import verify_pack
 
-    res = verify_pack(args.pack, pubkey=args.pubkey, data=args.data, rerun=not args.no_rerun)
+    from .evidence.verify import Limits
+
+    if not (args.max_member_mib > 0 and args.max_total_mib > 0):
+        raise UsageError("--max-member-mib and --max-total-mib must be positive")
+    res = verify_pack(args.pack, pubkey=args.pubkey, data=args.data, rerun=not args.no_rerun,
+                      limits=Limits(member_mib=args.max_member_mib, total_mib=args.max_total_mib))
     for line in res.lines():
         if not args.quiet or line.startswith("FAILED") or line.endswith("VERIFIED."):
             print(line, flush=True)

@@ -13,6 +13,13 @@
    it the re-run cannot be done and the check fails, unless ``--no-rerun`` asked for the
    files and the signature only.
 
+Bounded (:class:`Limits`, ``--max-member-mib``, ``--max-total-mib``): a manifest larger than
+``manifest_mib``, a member whose declared or actual size exceeds ``member_mib``, or a pack whose
+members declare more than ``total_mib`` unpacked fails before (or while) it is read, and every
+hash is streamed; nothing is unpacked past a limit.  Every entry must be a regular file: a
+symlink or a special entry (its Unix mode) fails, and the mode the manifest records for a file
+(``mode``, under the signature) must be the entry's.
+
 The verdict is exit 0 only when every check that was asked for holds.
 """
 from __future__ import annotations
@@ -28,6 +35,19 @@ from ..errors import UsageError
 from . import rerun as rr
 from . import signing, stage
 from .zipio import MANIFEST, OWN, SIGNATURE, safe_name, sha256_file
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What ``margins verify`` reads at most (MiB = 2^20 bytes).  The defaults hold a pack of a 12-hour flight's
+    log (a 6-hour log is about 560 MiB) and refuse a decompression bomb; raise them for a larger pack."""
+
+    manifest_mib: float = 64.0  #: MANIFEST.json (a pack's is a few kB)
+    member_mib: float = 1024.0  #: any one file of the pack, unpacked
+    total_mib: float = 4096.0  #: all files of the pack together, unpacked
+
+    def bytes(self, which: str) -> int:
+        return int(getattr(self, which) * (1 << 20))
 
 
 @dataclass
@@ -58,7 +78,8 @@ class Result:
         return [f"pack: {self.pack} (SHA-256 {self.sha256})"] + self.lines_ + end
 
 
-def _entry_digest(zf: zipfile.ZipFile, name: str) -> tuple[str, int] | str:
+def _entry_digest(zf: zipfile.ZipFile, name: str, limit: int) -> tuple[str, int] | str:
+    """Streamed SHA-256 and size of an entry, never reading more than ``limit`` bytes of it."""
     import hashlib
 
     h, n = hashlib.sha256(), 0
@@ -67,9 +88,39 @@ def _entry_digest(zf: zipfile.ZipFile, name: str) -> tuple[str, int] | str:
             while chunk := fh.read(1 << 20):
                 h.update(chunk)
                 n += len(chunk)
+                if n > limit:
+                    return f"unpacks to more than {limit / (1 << 20):g} MiB (--max-member-mib): refused"
     except (zipfile.BadZipFile, zlib.error, OSError, EOFError) as exc:
         return f"cannot be read back from the zip ({exc})"
     return h.hexdigest(), n
+
+
+def _modes(zf: zipfile.ZipFile, res: Result) -> dict[str, int]:
+    """Each entry's Unix mode (a zip made elsewhere than Unix: a regular file); symlinks and special entries
+    failed."""
+    import stat
+
+    modes = {}
+    for i in zf.infolist():
+        mode = (i.external_attr >> 16) if i.create_system == 3 else 0
+        kind = stat.S_IFMT(mode)
+        if kind not in (0, stat.S_IFREG) and not i.is_dir():
+            what = "a symbolic link" if kind == stat.S_IFLNK else f"a special entry (mode {mode:o})"
+            res.fail(f"{i.filename}: is {what}, not a regular file: refused")
+        modes[i.filename] = mode or (stat.S_IFREG | 0o644)
+    return modes
+
+
+def _read_manifest(zf: zipfile.ZipFile, limits: Limits) -> dict:
+    """MANIFEST.json, read no further than ``limits.manifest_mib``."""
+    cap = limits.bytes("manifest_mib")
+    if zf.getinfo(MANIFEST).file_size > cap:
+        raise ValueError(f"it declares {zf.getinfo(MANIFEST).file_size} bytes, more than {limits.manifest_mib:g} MiB")
+    with zf.open(MANIFEST) as fh:
+        raw = fh.read(cap + 1)
+    if len(raw) > cap:
+        raise ValueError(f"it unpacks to more than {limits.manifest_mib:g} MiB")
+    return json.loads(raw)
 
 
 def _listed(res: Result, what: str, names: list[str]) -> None:
@@ -79,26 +130,42 @@ def _listed(res: Result, what: str, names: list[str]) -> None:
         res.fail(f"... and {len(names) - rr.MAX_LISTED} more files {what}")
 
 
-def check_files(zf: zipfile.ZipFile, res: Result) -> dict | None:
+def check_files(zf: zipfile.ZipFile, res: Result, limits: Limits = Limits()) -> dict | None:
     """Step 1; the manifest (None when there is none to check against)."""
     names = [i.filename for i in zf.infolist() if not i.is_dir()]
     dup = sorted({n for n in names if names.count(n) > 1})
     _listed(res, "stands more than once in the zip", dup)
     _listed(res, "is not a safe relative path (absolute, '..' or a drive)", [n for n in names if not safe_name(n)])
+    modes = _modes(zf, res)
     if MANIFEST not in names:
         res.fail(f"no {MANIFEST}: not an evidence pack, or its manifest was removed")
         return None
     try:
-        man = json.loads(zf.read(MANIFEST))
+        man = _read_manifest(zf, limits)
         files, _ = man["files"], int(man["flight"])
         if not all(isinstance(v, dict) for v in files.values()):
             raise ValueError("an entry of 'files' is not {sha256, size}")
-    except (ValueError, KeyError, TypeError, AttributeError, zipfile.BadZipFile, zlib.error) as exc:
+    except (ValueError, KeyError, TypeError, AttributeError, OverflowError, RecursionError, zipfile.BadZipFile,
+            zlib.error) as exc:
         res.fail(f"{MANIFEST}: not a readable manifest ({exc})")
         return None
+    declared = sum(i.file_size for i in zf.infolist())
+    if declared > limits.bytes("total_mib"):
+        res.fail(f"the pack's files declare {declared / (1 << 20):.0f} MiB unpacked, more than {limits.total_mib:g} "
+                 "MiB (--max-total-mib): not read")
+        return None
+    member = limits.bytes("member_mib")
     differ, missing = [], sorted(n for n in files if n not in names)
     for n in sorted(set(files) - set(missing)):
-        got = _entry_digest(zf, n)
+        mode = files[n].get("mode")
+        if mode is not None and mode != f"{modes.get(n, 0):o}":
+            differ.append((n, f"has mode {modes.get(n, 0):o}; {MANIFEST} says {mode}"))
+            continue
+        if zf.getinfo(n).file_size > member:
+            differ.append((n, f"declares {zf.getinfo(n).file_size / (1 << 20):.0f} MiB, more than "
+                              f"{limits.member_mib:g} MiB (--max-member-mib): not read"))
+            continue
+        got = _entry_digest(zf, n, member)
         if isinstance(got, str):
             differ.append((n, got))
         elif got != (files[n].get("sha256"), files[n].get("size")):
@@ -109,7 +176,7 @@ def check_files(zf: zipfile.ZipFile, res: Result) -> dict | None:
         res.fail(f"{n}: {why}")
     _listed(res, f"is missing (listed in {MANIFEST}, not in the zip)", missing)
     _listed(res, f"is extra (in the zip, not listed in {MANIFEST})", extra)
-    if not (differ or missing or extra or dup):
+    if not (differ or missing or extra or dup) and res.ok:
         res.say(f"files: all {len(files)} files match {MANIFEST} (SHA-256 and size); none missing, none extra")
         res.proven.append(f"no file of the pack was altered, removed or added since {MANIFEST} was written")
     return man
@@ -201,8 +268,10 @@ def _report(c: rr.Comparison, env: rr.Environment, res: Result) -> None:
                           f"number of margins.csv {how}")
 
 
-def verify_pack(pack: Path, *, pubkey: Path | None = None, data: Path | None = None, rerun: bool = True) -> Result:
-    """Check ``pack``; the :class:`Result` (``ok`` only when every check asked for holds)."""
+def verify_pack(pack: Path, *, pubkey: Path | None = None, data: Path | None = None, rerun: bool = True,
+                limits: Limits = Limits()) -> Result:
+    """Check ``pack``; the :class:`Result` (``ok`` only when every check asked for holds); nothing read past
+    ``limits``."""
     pack = Path(pack)
     if not pack.is_file():
         raise UsageError(f"{pack}: no such evidence pack", file=pack)
@@ -215,7 +284,7 @@ def verify_pack(pack: Path, *, pubkey: Path | None = None, data: Path | None = N
         res.fail(f"not a readable zip file ({exc})")
         return res
     with zf:
-        man = check_files(zf, res)
+        man = check_files(zf, res, limits)
         if man is None:
             return res
         check_signature(zf, man, pubkey, res)
@@ -228,4 +297,4 @@ def verify_pack(pack: Path, *, pubkey: Path | None = None, data: Path | None = N
     return res
 
 
-__all__ = ["verify_pack", "check_files", "check_signature", "Result"]
+__all__ = ["verify_pack", "check_files", "check_signature", "Result", "Limits"]

@@ -2,7 +2,7 @@
 
 The same files give the same zip, byte for byte: entries in sorted order, every one dated
 ``SOURCE_DATE_EPOCH`` (else 1980-01-01 00:00:00, the earliest date a zip can hold), mode
-0644, "made on Unix", deflated at level 9, no directory entries, no extra fields, no comment.
+0644 (a regular file, recorded in the manifest beside each file's SHA-256 and size), "made on Unix", deflated at level 9, no directory entries, no extra fields, no comment.
 An entry's name is a relative POSIX path (never absolute, never ``..``).
 """
 from __future__ import annotations
@@ -26,6 +26,8 @@ FORMAT_VERSION = 1
 
 _CHUNK = 1 << 20
 EPOCH_1980 = 315532800  # 1980-01-01T00:00:00Z
+#: every entry's Unix mode: a regular file, rw-r--r-- (recorded per file in the manifest: under the signature)
+ENTRY_MODE = 0o100644
 
 
 def source_date_epoch() -> int:
@@ -77,7 +79,7 @@ def manifest(entries: dict[str, Entry], head: dict) -> dict:
     for name in sorted(entries):
         if name not in OWN:
             sha, size = entries[name].digest()
-            files[name] = {"sha256": sha, "size": size}
+            files[name] = {"sha256": sha, "size": size, "mode": f"{ENTRY_MODE:o}"}
     return {"format": FORMAT, "format_version": FORMAT_VERSION, **head, "files": files}
 
 
@@ -91,7 +93,7 @@ def _write_zip(tmp: Path, entries: dict[str, Entry]) -> None:
             info.compress_type = zipfile.ZIP_DEFLATED
             info._compresslevel = 9  # noqa: SLF001 - ZipInfo has no public setter (Python 3.11)
             info.create_system = 3
-            info.external_attr = (0o100644 << 16)
+            info.external_attr = (ENTRY_MODE << 16)
             e = entries[name]
             big = (e.path.stat().st_size if e.path is not None else len(e.data)) > 0x7FFF0000
             with e.open() as src, zf.open(info, "w", force_zip64=big) as dst:
@@ -107,5 +109,5 @@ def sha256_file(path: Path) -> str:
     return Entry(path=Path(path)).digest()[0]
 
 
-__all__ = ["Entry", "manifest", "write_zip", "safe_name", "source_date_epoch", "zip_date", "sha256_file", "MANIFEST",
+__all__ = ["ENTRY_MODE", "Entry", "manifest", "write_zip", "safe_name", "source_date_epoch", "zip_date", "sha256_file", "MANIFEST",
            "SIGNATURE", "OWN", "FORMAT", "FORMAT_VERSION"]

@@ -194,3 +194,63 @@ def test_csv_comparison_rule():
     assert not rerun.compare_csv(a, word, exact=False).reproduced
     nan = (head + "S1,flight,I,NaN,ok\n").encode()
     assert rerun.compare_csv(nan, nan, exact=False).reproduced and not rerun.compare_csv(a, nan, exact=False).reproduced
+
+
+# --------------------------------------------------------------------------- bounded (issue 24)
+
+def _zero_member(pack, rewrite, name: str, size: int):
+    """``name`` replaced by ``size`` zero bytes with its true SHA-256 and size in MANIFEST.json (no signature)."""
+    import hashlib
+
+    data = bytes(size)
+    with zipfile.ZipFile(pack.path) as zf:
+        man = json.loads(zf.read(MANIFEST))
+    man["files"][name] = {"sha256": hashlib.sha256(data).hexdigest(), "size": size, "mode": "100644"}
+    return rewrite(pack.path, change={name: data, MANIFEST: json.dumps(man).encode()})
+
+
+def test_verify_is_bounded_by_its_limits(pack, rewrite):
+    """A manifest of blanks, a member that unpacks past the member limit (its true hash listed) and a pack whose
+    members declare more than the total limit are refused, each named, without reading past the limit (the
+    issue's 1 GiB manifest peaked at 2 GiB of memory and said VERIFIED; here the limits are small, the rule the
+    same)."""
+    from pipeline.evidence.verify import Limits
+
+    with zipfile.ZipFile(pack.path) as zf:
+        man = zf.read(MANIFEST)
+    blank = rewrite(pack.path, change={MANIFEST: man + b" " * (3 << 20)})
+    res = verify_pack(blank, limits=Limits(manifest_mib=1.0), rerun=False)
+    assert not res.ok and "MANIFEST.json: not a readable manifest (it declares" in _failed(res)
+    bomb = _zero_member(pack, rewrite, "inputs/settings.toml", 3 << 20)
+    res = verify_pack(bomb, limits=Limits(member_mib=1.0), rerun=False)
+    assert not res.ok and "inputs/settings.toml: declares 3 MiB, more than 1 MiB (--max-member-mib)" in _failed(res)
+    assert verify_pack(bomb, limits=Limits(member_mib=8.0), rerun=False).ok  # the limit raised: the hashes hold
+    res = verify_pack(bomb, limits=Limits(total_mib=2.0), rerun=False)
+    assert not res.ok and "more than 2 MiB (--max-total-mib): not read" in _failed(res)
+
+
+def test_a_symlink_entry_or_a_changed_mode_is_refused(pack, rewrite, tmp_path):
+    """Entry types and modes are covered: a symlink-type entry is refused, and a file whose mode differs from the
+    one MANIFEST.json records (under the signature) fails."""
+    with zipfile.ZipFile(pack.path) as zf:
+        man = json.loads(zf.read(MANIFEST))
+    assert all(v["mode"] == "100644" for v in man["files"].values())
+    link = zipfile.ZipInfo("results/link")
+    link.create_system, link.external_attr = 3, (0o120777 << 16)
+    dst = tmp_path / "symlink.zip"
+    with zipfile.ZipFile(pack.path) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for info in zin.infolist():
+            if info.filename == "inputs/settings.toml":
+                info.external_attr = 0o100755 << 16  # made executable
+            zout.writestr(info, zin.read(info.filename))
+        zout.writestr(link, "/etc/passwd")
+    res = verify_pack(dst, rerun=False)
+    assert not res.ok
+    assert "results/link: is a symbolic link, not a regular file: refused" in _failed(res)
+    assert "inputs/settings.toml: has mode 100755; MANIFEST.json says 100644" in _failed(res)
+
+
+def test_verify_limits_on_the_command_line(pack, capsys):
+    assert main(["verify", str(pack.path), "--no-rerun", "--max-member-mib", "0.0001"]) == 1
+    assert "(--max-member-mib)" in capsys.readouterr().out
+    assert main(["verify", str(pack.path), "--no-rerun", "--max-total-mib", "nan"]) == 2
