@@ -51,6 +51,41 @@ def pin_blas() -> None:
         pass
 
 
+#: how often a worker looks whether the campaign that started it is still alive, s
+PARENT_POLL_S = 0.5
+
+
+def die_with_parent(parent: int | None = None) -> None:
+    """End this worker process (exit 1) as soon as its parent process is gone.
+
+    ``kill -9`` of ``margins campaign --workers 2`` used to leave its workers running their flights (one
+    for 15 minutes, holding the caller's pipes).  A daemon thread polls the parent's process id every
+    :data:`PARENT_POLL_S`: when it is no longer ``parent`` (the process was reparented: its parent died),
+    the worker ends at once with ``os._exit`` (no clean-up is owed: the campaign's outputs are written
+    atomically, and a flight not finished is run again by the next campaign).  Portable; Linux's
+    ``PR_SET_PDEATHSIG`` is not used because it follows the thread that started the worker, not the
+    process."""
+    import threading
+
+    parent = os.getppid() if parent is None else parent
+    if os.getppid() != parent:  # started by another process than the one named: nothing to watch
+        log.debug("worker %d: its parent is %d, not %d: not watched", os.getpid(), os.getppid(), parent)
+        return
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL_S)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="die-with-parent", daemon=True).start()
+
+
+def worker_init() -> None:
+    """A pool worker's start: one BLAS thread, and an end with its parent (:func:`die_with_parent`)."""
+    pin_blas()
+    die_with_parent()
+
+
 def _lost(kw: dict, why: str, t0: float) -> FlightRecord:
     n = int(kw["flight_no"])
     return FlightRecord(n, "failed", EXIT_FAILED, f"flight {n:3d}: FAILED at worker: {why}", stage="worker",
@@ -88,7 +123,7 @@ def run_pool(kws: list[dict], workers: int, fn: Callable[..., FlightRecord] = pr
         t0 = time.perf_counter()
         broken = False
         with ProcessPoolExecutor(max_workers=1 if isolate else min(workers, len(batch)),
-                                 initializer=pin_blas) as ex:
+                                 initializer=worker_init) as ex:
             futs = {ex.submit(fn, **kw): n for n, kw in batch}
             for fut in as_completed(futs):
                 n = futs[fut]
@@ -128,6 +163,8 @@ def run_dask(kws: list[dict], workers: int, scheduler: str | None,
                                dashboard_address=None, scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
                                silence_logs=logging.ERROR)
         client = Client(cluster)
+        # the LocalCluster's worker processes are this process's children: they end with it
+        client.run(die_with_parent, os.getpid())
     t0 = time.perf_counter()
     try:
         futs = {client.submit(fn, pure=False, key=f"flight-{int(kw['flight_no']):03d}-{os.getpid()}-{i}", **kw): kw

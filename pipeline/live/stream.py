@@ -10,6 +10,7 @@ followed like ``tail -f`` until the end-of-stream marker.
 from __future__ import annotations
 
 import io
+import os
 import sys
 import time
 from pathlib import Path
@@ -77,10 +78,28 @@ class FollowFile(io.RawIOBase):
         super().__init__()
         self.path = Path(path)
         self._fh = open(self.path, "rb")
+        st = os.fstat(self._fh.fileno())
+        self._id = (st.st_dev, st.st_ino)
         self.poll_s, self.idle_timeout_s = poll_s, idle_timeout_s
 
     def readable(self) -> bool:
         return True
+
+    def _check(self) -> None:
+        """A file the recorder only appends to: one that shrank, or another file now at the path, ends the
+        reading with a :class:`StreamError` (waiting for bytes that will never come was silent and endless)."""
+        pos = self._fh.tell()
+        try:
+            st = os.stat(self.path)
+        except OSError:
+            raise StreamError(f"{self.path}: the followed file was removed after {pos} bytes", file=self.path) \
+                from None
+        if (st.st_dev, st.st_ino) != self._id:
+            raise StreamError(f"{self.path}: the followed file was replaced by another after {pos} bytes "
+                              "(a recorder that rewrites its file cannot be followed)", file=self.path)
+        if st.st_size < pos:
+            raise StreamError(f"{self.path}: the followed file shrank from {pos} to {st.st_size} bytes "
+                              "(truncated, or rewritten in place)", file=self.path)
 
     def readinto(self, b) -> int:
         waited = 0.0
@@ -88,6 +107,7 @@ class FollowFile(io.RawIOBase):
             got = self._fh.readinto(b)
             if got:
                 return got
+            self._check()
             if self.idle_timeout_s is not None and waited >= self.idle_timeout_s:
                 return 0
             time.sleep(self.poll_s)
@@ -128,6 +148,8 @@ def read_batches(fh: BinaryIO, *, name: str) -> tuple[pa.Schema, Iterator[pa.Rec
                 b = reader.read_next_batch()
             except StopIteration:
                 return
+            except StreamError:
+                raise  # the followed file shrank or was replaced: said as such
             except (pa.ArrowInvalid, OSError) as exc:
                 raise StreamError(f"{name}: the stream's framing is damaged after the batches received ({exc})") \
                     from None

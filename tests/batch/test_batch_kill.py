@@ -23,7 +23,7 @@ import pipeline.run as run
 real, gate = run.process_flight, Path(os.environ["GATE"])
 def gated(**kw):
     n = int(kw["flight_no"])
-    (gate / f"started_{n}").touch()
+    (gate / f"started_{n}").write_text(str(os.getpid()))
     while not (gate / f"go_{n}").exists():
         time.sleep(0.05)
     return real(**kw)
@@ -94,3 +94,67 @@ def test_sigkill_part_way_then_rerun_finishes_only_what_is_missing(campaign_dir,
         assert ("up to date" in line) == (n in done), line
     assert sorted(int(d.name[-3:]) for d in out.glob("flight_*")) == list(flights)
     assert not list(out.glob(".*.tmp-*")) and not list(out.glob(".*.old-*")) and not (out / ".campaign.lock").exists()
+
+
+def _children(pid: int) -> list[int]:
+    """The live child processes of ``pid`` (Linux /proc)."""
+    out = []
+    for d in Path("/proc").iterdir():
+        try:
+            fields = (d / "stat").read_text().split(")")[-1].split()
+        except (OSError, ValueError):
+            continue
+        if d.name.isdigit() and int(fields[1]) == pid and fields[0] != "Z":
+            out.append(int(d.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    # a zombie (ended, not yet reaped by its new parent) counts as gone
+    try:
+        return Path(f"/proc/{pid}/stat").read_text().split(")")[-1].split()[0] != "Z"
+    except OSError:
+        return True
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("executor", ["local", "dask"])
+def test_the_workers_end_with_a_killed_campaign(campaign_dir, tmp_path, executor):
+    """Issue 24: ``kill -9`` of ``campaign --workers 2`` left both workers alive (one for 15 min).  Each worker
+    now ends within a second or two of its parent (``die_with_parent``), for the local pool and Dask's
+    LocalCluster alike."""
+    if executor == "dask":
+        pytest.importorskip("distributed")
+    data, out, gate = tmp_path / "data", tmp_path / "out", tmp_path / "gate"
+    data.mkdir()
+    gate.mkdir()
+    t = pq.read_table(campaign_dir / "flight_010.parquet")
+    for n in (10, 11):
+        pq.write_table(t.replace_schema_metadata({**t.schema.metadata, b"flight": str(n).encode()}),
+                       data / f"flight_{n:03d}.parquet")
+    env = {**os.environ, "GATE": str(gate)}
+    # the local pool's workers are held at their flights' start (GATED); Dask's workers are fresh interpreters the
+    # gate does not reach: they are found as the campaign's child processes while its flights run
+    proc = subprocess.Popen(_cmd(data, out, "--workers", "2", "--executor", executor, gated=executor == "local"),
+                            cwd=tmp_path, start_new_session=True, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)
+    try:
+        if executor == "local":
+            _wait(lambda: all((gate / f"started_{n}").exists() for n in (10, 11)) or proc.poll() is not None)
+            pids = [int((gate / f"started_{n}").read_text()) for n in (10, 11)]
+        else:
+            _wait(lambda: len(_children(proc.pid)) >= 2 or proc.poll() is not None)
+            pids = _children(proc.pid)
+        assert proc.poll() is None
+        assert proc.pid not in pids and all(_alive(p) for p in pids)  # the workers, at work
+        os.kill(proc.pid, signal.SIGKILL)  # the campaign alone, not its process group
+        proc.wait()
+        _wait(lambda: not any(_alive(p) for p in pids), timeout_s=30.0)
+    finally:
+        os.killpg(proc.pid, signal.SIGKILL) if _alive(proc.pid) else None
+        for n in (10, 11):
+            (gate / f"go_{n}").touch()

@@ -225,3 +225,54 @@ def test_live_thresholds_are_those_of_the_flight_so_far_not_of_the_buffer(campai
     r = watch(_stream(long, md), name="s", out=tmp_path / "live", settings=Settings(), aircraft_dir=ADIR,
               report=False, say=lambda s: None)
     assert [round(v.start_s) for v in r.verdicts] == [47], [(v.segment, v.start_s) for v in r.verdicts]
+
+
+@pytest.mark.parametrize("how", ["shrink", "replace", "remove"])
+def test_a_followed_file_that_shrinks_or_is_replaced_ends_the_reading_with_a_clear_error(tmp_path, how):
+    """Issue 24: a followed file that shrank made ``watch`` wait forever, silently.  A file the recorder only
+    appends to that shrinks, is replaced by another or removed ends the reading with a StreamError naming it."""
+    import os
+
+    from pipeline.live.stream import StreamError
+
+    p = tmp_path / "tele.arrow"
+    p.write_bytes(b"x" * 100)
+    f = FollowFile(p, poll_s=0.01)
+    assert f.read(100) == b"x" * 100
+    if how == "shrink":
+        with open(p, "r+b") as fh:
+            fh.truncate(10)
+    elif how == "replace":
+        (tmp_path / "new").write_bytes(b"y" * 200)
+        os.replace(tmp_path / "new", p)
+    else:
+        p.unlink()
+    with pytest.raises(StreamError, match={"shrink": "shrank from 100 to 10 bytes", "replace": "replaced by another",
+                                           "remove": "was removed after 100 bytes"}[how]):
+        f.read(1)
+    f.close()
+
+
+def test_watch_ends_with_the_error_of_a_followed_file_that_shrank(campaign_dir, tmp_path):
+    """The watch keeps what it had, says why it ended, and exits 1 (its result carries the error)."""
+    df, md = _log(campaign_dir, 10)
+    raw = _stream(df, md).getvalue()
+    p = tmp_path / "tele.arrow"
+    p.write_bytes(raw[:len(raw) // 2])  # the recorder has written half of the flight
+    fh = io.BufferedReader(FollowFile(p, poll_s=0.01))
+
+    def shrink():
+        _wait_for(lambda: (tmp_path / "o" / "flight_010.parquet").exists())
+        with open(p, "r+b") as out:
+            out.truncate(1000)
+    threading.Thread(target=shrink, daemon=True).start()
+    r = watch(fh, name=str(p), out=tmp_path / "o", settings=Settings(), aircraft_dir=ADIR, report=False,
+              say=lambda s: None)
+    assert r.error is not None and "the followed file shrank from" in r.error and str(p) in r.error
+
+
+def _wait_for(pred, timeout_s=120.0):
+    t0 = time.monotonic()
+    while not pred():
+        assert time.monotonic() - t0 < timeout_s
+        time.sleep(0.02)
