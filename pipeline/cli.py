@@ -9,12 +9,24 @@ from __future__ import annotations
 
 import argparse
 import logging
+import re
 import sys
 import traceback
 from pathlib import Path
 
 from . import __version__
 from .errors import EXIT_FAILED, EXIT_OK, EXIT_USAGE, MarginsError, UsageError, debug_enabled, exit_code
+
+
+def flight_number(text: str) -> int:
+    """A flight number as the command line takes it: ASCII digits only, 0 to 999999 (``int`` alone also took
+    ``+1_0`` and Arabic-Indic digits as 10, naming a log the user did not write)."""
+    import argparse
+
+    if not re.fullmatch(r"[0-9]{1,6}", text):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a flight number (digits 0-9 only, at most 6)")
+    return int(text)
+
 
 log = logging.getLogger("pipeline")
 
@@ -103,7 +115,7 @@ def parser() -> argparse.ArgumentParser:
                        description="Process one flight log: label the 3-2-1-1 segments, grade the inputs, run "
                                    "Methods I-IV on the flight data and on a replay, and write margins.csv, "
                                    "results.json and the HTML/PDF report into OUT/flight_<NNN>/.", **kw)
-    r.add_argument("--flight", type=int, required=True, metavar="N", help="flight number N (reads flight_<NNN>.parquet)")
+    r.add_argument("--flight", type=flight_number, required=True, metavar="N", help="flight number N (reads flight_<NNN>.parquet)")
     _inputs(r)
     c = sub.add_parser("campaign", help="every flight in DIR, incrementally",
                        description="Process every flight_<NNN>.parquet of DIR whose results are out of date (its "
@@ -132,7 +144,7 @@ def _evidence_parsers(sub, kw: dict) -> None:
                                    "dependencies, platform) and MANIFEST.json (optionally signed). Prints the zip's "
                                    "SHA-256 and path on stdout (sha256sum format), also with --quiet.", **kw)
     which = e.add_mutually_exclusive_group(required=True)
-    which.add_argument("--flight", type=int, metavar="N", help="flight number N (reads flight_<NNN>.parquet)")
+    which.add_argument("--flight", type=flight_number, metavar="N", help="flight number N (reads flight_<NNN>.parquet)")
     which.add_argument("--all", action="store_true", help="every flight_<NNN>.parquet of DIR, one pack each")
     _inputs(e, out="evidence", out_help="where the packs are written", report=False)
     e.add_argument("--no-inputs", action="store_true",

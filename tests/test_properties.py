@@ -94,3 +94,57 @@ def test_margins_of_random_loops_flip_closed_loop_stability_when_applied(k, p1, 
         assert m.gm_lower_db < 0
         assert _cl_stable(loop, 10 ** ((m.gm_lower_db + eps) / 20))
         assert not _cl_stable(loop, 10 ** ((m.gm_lower_db - eps) / 20))
+
+
+# --------------------------------------------------------------------------- sign reversals and NaN settings (issue 24)
+
+@pytest.mark.slow  # a flight run per example
+@settings(max_examples=6)
+@given(channel=st.sampled_from(("q_dps", "nz_g", "p1_deg")), gain=st.floats(0.5, 2.0))
+def test_a_channel_logged_with_its_sign_reversed_never_clears(flight10, tmp_path_factory, channel, gain):
+    """A rate gyro mounted backwards (q), an accelerometer upside down (Nz), P1 with the wrong sign: whatever the
+    scale, the test point is never cleared (a reversed q used to clear flight 10)."""
+    df, truth = flight10
+    df = df.copy()
+    trim = float(df[channel].median()) if channel == "nz_g" else 0.0  # Nz reversed about its 1 g trim
+    df[channel] = trim - gain * (df[channel] - trim)
+    d = tmp_path_factory.mktemp("reversed")
+    write_flight(df, d / "flight_010.parquet", flight=10, aircraft="lca-like", sample_rate_hz=80.0)
+    try:
+        run_flight(10, data_dir=d, out_dir=d / "out", aircraft_dir=ADIR, report=False)
+    except MarginsError:
+        return
+    rows = list(csv.DictReader(open(d / "out" / "flight_010" / "margins.csv")))
+    head = [r for r in rows if (r["source"], r["method"]) == ("flight", "IV")]
+    assert head and all(r["verdict"] != "cleared" for r in head), [(r["status"], r["verdict"]) for r in head]
+
+
+NUMERIC_SETTINGS = [("requirement", "gm_db_min"), ("requirement", "gm_lower_db_max"), ("requirement", "pm_deg_min"),
+                    ("data", "q_max_dps"), ("data", "frozen_min_s"), ("data", "q_model_min_frac"),
+                    ("data", "sign_min_corr"), ("methods.iv", "prior_scatter"), ("methods.iv", "bound_factor"),
+                    ("methods.iv", "prior_alpha"), ("methods", "q_cutoff_db"), ("segments", "pre_s"),
+                    ("segments", "post_s"), ("quality", "f_gc_hz")]
+
+
+@settings(max_examples=25)
+@given(where=st.sampled_from(NUMERIC_SETTINGS), value=st.sampled_from(["nan", "inf", "-inf", "+nan"]))
+def test_a_non_finite_setting_is_refused_at_load(tmp_path_factory, where, value):
+    """Every number of the settings is finite: a NaN or infinite value is refused when the file loads, the file
+    and key named (a NaN requirement used to clear every test point)."""
+    from pipeline.errors import SettingsError
+    from pipeline.settings import load_settings
+
+    table, key = where
+    p = tmp_path_factory.mktemp("nan") / "settings.toml"
+    p.write_text(f"[{table}]\n{key} = {value}\n", encoding="utf-8")
+    with pytest.raises(SettingsError) as exc:
+        load_settings(p)
+    assert str(p) in str(exc.value) and key in str(exc.value)
+
+
+def test_the_verdict_refuses_a_non_finite_requirement():
+    from pipeline.estimate.verdict import RequirementConfig, verdict
+
+    r = RequirementConfig.model_construct(gm_db_min=float("nan"), gm_lower_db_max=-6.0, pm_deg_min=45.0)
+    with pytest.raises(ValueError, match="gm_db_min is not a finite number"):
+        verdict(usable=True, status="ok", gm_db=10.0, gm_lower_db=-9.0, pm_deg=60.0, zone_passed=True, requirement=r)

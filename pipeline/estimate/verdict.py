@@ -26,6 +26,7 @@ The ``[requirement]`` settings table, :class:`RequirementConfig`, is defined in 
 """
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable
 from typing import Literal
 
@@ -122,6 +123,9 @@ def verdict(*, usable: bool, status: str, gm_db, gm_lower_db, pm_deg, zone_passe
     cleared`` (a pitch-rate sensor mounted backwards gave exactly that, and cleared).
     """
     r = requirement
+    bad = [k for k in ("gm_db_min", "gm_lower_db_max", "pm_deg_min") if not math.isfinite(getattr(r, k))]
+    if bad:  # the settings refuse it at load; a requirement built around them must not clear everything either
+        raise ValueError(f"the requirement's {', '.join(bad)} is not a finite number: no verdict against it")
     if not usable:
         return "not cleared", f"no usable margin: {status}"
     vals = {"gm_db": gm_db, "gm_lower_db": gm_lower_db, "pm_deg": pm_deg}

@@ -17,7 +17,7 @@ import os
 import shutil
 from pathlib import Path
 
-from ..errors import OutputError
+from ..errors import EXIT_USAGE, OutputError
 
 
 def check_output_dir(out_dir: Path) -> None:
@@ -26,10 +26,15 @@ def check_output_dir(out_dir: Path) -> None:
     probe = p
     while not probe.exists() and probe != probe.parent:
         probe = probe.parent
+    why = None
     if probe.exists() and not probe.is_dir():
-        raise OutputError(f"{probe}: output directory is a file, not a directory", file=probe)
-    if not os.access(probe, os.W_OK | os.X_OK):
-        raise OutputError(f"{probe}: output directory is not writable", file=probe)
+        why = f"{probe}: output directory is a file, not a directory"
+    elif not os.access(probe, os.W_OK | os.X_OK):
+        why = f"{probe}: output directory is not writable (give a directory you can write to with --out)"
+    if why:
+        err = OutputError(why, file=probe)
+        err.exit_code = EXIT_USAGE  # the --out given: a usage error (exit 2), before any work
+        raise err
 
 
 def _output_error(exc: OSError, where: Path) -> OutputError:
@@ -42,6 +47,7 @@ def _output_error(exc: OSError, where: Path) -> OutputError:
 def staged(final: Path):
     """Yield a staging directory to write into; :func:`publish` it, or it is removed on leaving."""
     final = Path(final)
+    _not_in_the_way(final)
     staging = final.with_name(f".{final.name}.tmp-{os.getpid()}")
     try:
         shutil.rmtree(staging, ignore_errors=True)
@@ -56,9 +62,20 @@ def staged(final: Path):
         shutil.rmtree(staging, ignore_errors=True)
 
 
+def _not_in_the_way(final: Path) -> None:
+    """Refuse to replace anything but a directory of results: a file (or a link) where a flight's results
+    directory goes is the user's, not ours, and was moved aside silently."""
+    if final.is_symlink() or (final.exists() and not final.is_dir()):
+        err = OutputError(f"{final}: is a file, not a flight's results directory: nothing was replaced (move it, or "
+                          "give another --out)", file=final)
+        err.exit_code = EXIT_USAGE  # the command line's --out has it in the way: a usage error (exit 2)
+        raise err
+
+
 def publish(staging: Path, final: Path) -> None:
     """Replace ``final`` (if any) by ``staging``: two renames, the old directory then removed."""
     final = Path(final)
+    _not_in_the_way(final)
     old = final.with_name(f".{final.name}.old-{os.getpid()}")
     try:
         if final.exists():

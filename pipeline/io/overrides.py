@@ -13,10 +13,10 @@ The overrides are applied, and their segment names checked against the detection
 from __future__ import annotations
 
 import math
-import tomllib
 from pathlib import Path
 
 from ..errors import SegmentOverrideError
+from .toml import read_toml
 
 #: Keys allowed in each table of the file.
 _ADD_KEYS = {"start_s", "end_s", "win_start_s", "win_end_s", "reason", "name"}
@@ -47,13 +47,9 @@ def override_path(flight: int, overrides_dir="configs/segments") -> Path:
 
 
 def _read(path: Path) -> dict:
-    """The TOML of ``path``; :class:`SegmentOverrideError` if unreadable or invalid."""
-    try:
-        return tomllib.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError) as exc:
-        raise SegmentOverrideError(f"{path}: cannot read segment override file: {exc}") from exc
-    except tomllib.TOMLDecodeError as exc:
-        raise SegmentOverrideError(f"{path}: not valid TOML: {exc}") from exc
+    """The TOML of ``path``; :class:`SegmentOverrideError` if unreadable or invalid (the one rule of every
+    TOML this tool reads: :func:`pipeline.io.toml.read_toml`)."""
+    return read_toml(path, SegmentOverrideError, "segment override file")
 
 
 def _check_top_level(raw: dict, path: Path, flight: int | None) -> None:

@@ -43,11 +43,16 @@ def read_toml(path: Path, error: type[ConfigError], what: str) -> dict:
     if not p.is_file():
         raise error(f"{p}: {what} not found", file=p)
     try:
-        return tomllib.loads(p.read_text(encoding="utf-8"))
+        # utf-8-sig: a byte-order mark (as some Windows editors write one) is not part of the TOML
+        return tomllib.loads(p.read_text(encoding="utf-8-sig"))
     except (OSError, UnicodeDecodeError) as exc:
         raise error(f"{p}: cannot read {what}: {exc}", file=p) from exc
     except tomllib.TOMLDecodeError as exc:
         raise error(f"{p}: not valid TOML: {exc}", file=p) from exc
+    except RecursionError:  # tables or arrays nested thousands deep: no configuration of this tool is
+        raise error(f"{p}: not valid TOML here: nested too deeply", file=p) from None
+    except ValueError as exc:  # e.g. an integer of thousands of digits (Python's int limit)
+        raise error(f"{p}: not valid TOML here: {exc}", file=p) from None
 
 
 def _model_at(model: type[BaseModel], loc: tuple) -> type[BaseModel] | None:

@@ -18,7 +18,7 @@ from typing import BinaryIO, Iterator
 
 import pyarrow as pa
 
-from ..errors import MarginsError
+from ..errors import MarginsError, UsageError
 from ..io.flightlog import BOOL_CHANNELS, FLOAT_CHANNELS
 
 
@@ -125,7 +125,13 @@ def open_source(source: str, *, idle_timeout_s: float | None = None) -> BinaryIO
     p = Path(source)
     if not p.exists():
         raise StreamError(f"{source}: no such telemetry stream", file=p)
-    return io.BufferedReader(FollowFile(p, idle_timeout_s=idle_timeout_s))
+    if p.is_dir():
+        raise UsageError(f"{source}: is a directory, not a telemetry stream (give the file the recorder writes, "
+                         "or '-' for standard input)", file=p)
+    try:
+        return io.BufferedReader(FollowFile(p, idle_timeout_s=idle_timeout_s))
+    except OSError as exc:
+        raise StreamError(f"{source}: cannot read the telemetry stream: {exc.strerror or exc}", file=p) from None
 
 
 def read_batches(fh: BinaryIO, *, name: str) -> tuple[pa.Schema, Iterator[pa.RecordBatch]]:
