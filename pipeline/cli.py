@@ -9,23 +9,13 @@ from __future__ import annotations
 
 import argparse
 import logging
-import re
 import sys
 import traceback
 from pathlib import Path
 
 from . import __version__
 from .errors import EXIT_FAILED, EXIT_OK, EXIT_USAGE, MarginsError, UsageError, debug_enabled, exit_code
-
-
-def flight_number(text: str) -> int:
-    """A flight number as the command line takes it: ASCII digits only, 0 to 999999 (``int`` alone also took
-    ``+1_0`` and Arabic-Indic digits as 10, naming a log the user did not write)."""
-    import argparse
-
-    if not re.fullmatch(r"[0-9]{1,6}", text):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a flight number (digits 0-9 only, at most 6)")
-    return int(text)
+from .record import flight_number
 
 
 log = logging.getLogger("pipeline")

@@ -5,6 +5,7 @@ hash and skip up-to-date flights without importing the numerical stages.
 """
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,9 +26,19 @@ class FlightRecord:
     out_dir: str | None = None
 
 
+def flight_number(text: str) -> int:
+    """A flight number as the command line takes it: ASCII digits only, 0 to 999999 (``int`` alone also took
+    ``+1_0`` and Arabic-Indic digits as 10, naming a log the user did not write)."""
+    import argparse
+
+    if not re.fullmatch(r"[0-9]{1,6}", text):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a flight number (digits 0-9 only, at most 6)")
+    return int(text)
+
+
 def flight_log_path(data_dir: Path, flight_no: int) -> Path:
     """``<data_dir>/flight_<NNN>.parquet``."""
     return Path(data_dir) / f"flight_{int(flight_no):03d}.parquet"
 
 
-__all__ = ["FlightRecord", "flight_log_path"]
+__all__ = ["FlightRecord", "flight_log_path", "flight_number"]

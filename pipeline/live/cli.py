@@ -6,6 +6,8 @@ import logging
 import sys
 from pathlib import Path
 
+from ..record import flight_number
+
 log = logging.getLogger("pipeline.cli")
 
 
@@ -38,7 +40,7 @@ def add_live_options(s: argparse.ArgumentParser) -> None:
     g = s.add_argument_group("live telemetry (margins watch)")
     g.add_argument("--live", action="store_true",
                    help="play one simulated flight as a telemetry stream instead of writing log files")
-    g.add_argument("--flight", type=_flight_number, default=None, metavar="N", help="with --live: the campaign's flight N")
+    g.add_argument("--flight", type=flight_number, default=None, metavar="N", help="with --live: the campaign's flight N")
     g.add_argument("--speed", type=float, default=1.0, metavar="X",
                    help="with --live: X times real time (default 1; 0: as fast as the reader takes it)")
     g.add_argument("--stream", default="-", metavar="FILE",
@@ -97,9 +99,3 @@ def simulate_live(args) -> int:
 
 
 __all__ = ["add_watch_parser", "add_live_options", "watch_command", "simulate_live"]
-
-
-def _flight_number(text: str) -> int:
-    from ..cli import flight_number
-
-    return flight_number(text)
