@@ -38,6 +38,11 @@ BENCH_ADIR = ROOT / "benchmarks" / "aircraft"
 #: the JSBSim airframes flown: name -> (JSBSim model, CG shift flown (in aft), the estimator's aircraft file,
 #: whose tables were built at the stock CG: not the airframe flown)
 AIRFRAMES = {"f16": ("f16", 9.0, ADIR / "f16.toml"), "f15": ("f15", 42.0, BENCH_ADIR / "f15.toml")}
+#: what a reader of an airframe's numbers must know (benchmarks/ESTIMATORS.md, "Off the design table")
+CAVEATS = {"f15": "CAVEAT: this airframe's truth (JSBSim's FGLinearization) is rejected by its own flight data (the "
+                  "whitened cost of the data at the truth loop is about 3x that at IV's fit, against 1.05x on the "
+                  "F-16; the F-15 model has alpha-rate coefficients): its errors and wrong clearances below are "
+                  "measured against a truth that is not the airframe flown."}
 CONDITIONS = ((0.45, 6000.0), (0.55, 10000.0), (0.6, 15000.0))
 MARGINS = (("gm_db", "dB"), ("pm_deg", "deg"), ("gm_lower_db", "dB"))
 METHODS = ("III", "IV")
@@ -237,6 +242,8 @@ def _airframe_section(af: str, rows: list[dict], seeds: int, nl_seeds: int) -> t
          f"The estimator's tables built at the stock CG. {len(CONDITIONS)} conditions x {seeds} seeds x turbulence "
          "on / off (one test point each); flight data; errors = estimate - truth (exact loop of JSBSim's "
          "linearisation at the mean condition of the analysis window).", ""]
+    if af in CAVEATS:
+        L += [f"**{CAVEATS[af]}**", ""]
     table, checks = _condition_table(nominal)
     L += table
     L += ["", *_trim_table(nominal)]
@@ -289,7 +296,7 @@ def run_jsbsim(results_dir: Path, *, seeds: int = 10, workers: int = 2) -> str:
          "(statically unstable); the estimator's aircraft files built at the stock CG (`margins aircraft "
          "from-jsbsim`): their design tables are not the airframes flown.", "",
          "## Verdicts against the truth (Method IV, default `[requirement]`)", "",
-         *_verdict_table(rows, Settings().requirement), ""]
+         *_verdict_table(rows, Settings().requirement), "", *[f"- {af}: {c}" for af, c in CAVEATS.items()], ""]
     checks = []
     for af in AIRFRAMES:
         sec, c = _airframe_section(af, [r for r in rows if r["airframe"] == af], seeds, nl_seeds)
