@@ -19,7 +19,8 @@ import numpy as np
 from .errors import SegmentError
 from .estimate.margins import loop_margins
 from .estimate.methods import METHODS, SegmentSignals, run_methods, segment_spectra
-from .estimate.qualify import extrapolation, identified_band, model_response, table_edge, too_short
+from .estimate.qualify import (extrapolation, identified_band, model_response, sign_band_min_hz, table_edge,
+                               too_short)
 from .estimate.timing import timed
 from .estimate.quality import SegmentQuality, grade_segment
 from .estimate.robust import robust_margins
@@ -164,7 +165,8 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, setting
         return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.TOO_SHORT, short)), failed=short)
     implausible = check_window(t=w["time_s"], p1=w["p1"], p2=w["p2"], q=w["q"], nz=w["nz"], stick=w["stick"],
                                config=settings.data, path=None, dtypes=flight.stored_dtypes,
-                               model=model_response(w, lin_loop, aircraft.stick_filter, dt=1.0 / aircraft.sample_rate_hz))
+                               model=model_response(w, lin_loop, aircraft.stick_filter, dt=1.0 / aircraft.sample_rate_hz,
+                                                    f_min_hz=sign_band_min_hz(lin_sp)))
     if implausible:  # frozen sensors, q in rad/s, an Nz trim far from 1 g: this segment cannot be trusted
         why = "; ".join(implausible)
         return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.BAD_DATA, why)), failed=why)

@@ -115,10 +115,22 @@ class ModelResponse:
     p1_corr: float  #: correlation of the measured P1 with the stick filter's P1 from the measured stick (-1 to 1)
 
 
-def model_response(w: dict, loop, stick_filter, *, dt: float, f_max_hz: float = 5.0) -> ModelResponse:
+def sign_band_min_hz(sp) -> float:
+    """The lowest frequency of the q and Nz sign check for the design airframe ``sp``: twice its short-period
+    frequency ``sqrt(|b| + (a/2)^2)``.  Well above the short period the response to P2 has the sign of the
+    control power (``K_q``, the Nz numerator's), the plant class; below it, the sign of the static stability
+    (``b``), which flight test is there to measure: an airframe unstable where its table is stable (the JSBSim
+    F-15 flown 42 in aft of its table's CG) reads a negative correlation of q over the whole band, -0.29, and was
+    refused as "reversed"."""
+    return 2.0 * math.sqrt(abs(sp.b) + (0.5 * sp.a) ** 2) / (2.0 * math.pi)
+
+
+def model_response(w: dict, loop, stick_filter, *, dt: float, f_max_hz: float = 5.0,
+                   f_min_hz: float = 0.0) -> ModelResponse:
     """:class:`ModelResponse` of the analysis window ``w`` (:func:`pipeline.analyse.window`'s arrays) against the
     design model ``loop`` (a :class:`pipeline.model.loop.BrokenLoop`) and the aircraft's ``stick_filter``
-    (frame time ``dt``), over the FFT bins up to ``f_max_hz``.  The q ratio is ``sqrt(sum |H_q|^2 |P2|^2 / sum
+    (frame time ``dt``), over the FFT bins up to ``f_max_hz`` (the q and Nz correlations from ``f_min_hz``:
+    :func:`sign_band_min_hz`).  The q ratio is ``sqrt(sum |H_q|^2 |P2|^2 / sum
     |P2|^2)``; a correlation is ``Re sum Y conj(M) / sqrt(sum |Y|^2 sum |M|^2)`` for the measured spectrum
     ``Y`` and the model's ``M``: about +1 for a healthy channel, about -1 for one logged with its sign reversed."""
     nan = ModelResponse(math.nan, math.nan, math.nan, math.nan)
@@ -130,12 +142,15 @@ def model_response(w: dict, loop, stick_filter, *, dt: float, f_max_hz: float = 
     h_q, h_nz = loop.plant_freqresp(f)
     q_ratio = float(np.sqrt(np.sum(np.abs(h_q) ** 2 * p) / p.sum())) if p.sum() > 0.0 else math.nan
     corr = {}
+    hi = f >= f_min_hz  # the sign check's band (sign_band_min_hz); the whole band when it leaves too few bins
+    hi = hi if hi.sum() >= 4 else np.ones_like(hi)
     for key, h in (("q", h_q), ("nz", h_nz)):
         y = _spectrum(w["time_s"], w[key], f_max_hz)
-        corr[key] = _corr(y[1], h * P2) if y is not None else math.nan
+        corr[key] = _corr(y[1][hi], (h * P2)[hi]) if y is not None else math.nan
     s, p1 = _spectrum(w["time_s"], w["stick"], f_max_hz), _spectrum(w["time_s"], w["p1"], f_max_hz)
     p1_corr = _corr(p1[1], stick_filter.freqresp(f, dt) * s[1]) if s is not None and p1 is not None else math.nan
     return ModelResponse(q_ratio, corr["q"], corr["nz"], p1_corr)
 
 
-__all__ = ["identified_band", "extrapolation", "table_edge", "too_short", "ModelResponse", "model_response"]
+__all__ = ["identified_band", "extrapolation", "table_edge", "too_short", "ModelResponse", "model_response",
+           "sign_band_min_hz"]

@@ -70,13 +70,14 @@ class PlausibilityConfig(Section):
     spectrum.  q logged in rad/s is 1/57.3 = 0.017 of it and a dead q about 0; an airframe whose pitch-rate gain
     is off its table by a factor of up to 5 still passes."""
     sign_min_corr: float = Field(-0.2, ge=-1.0, le=1.0)
-    """Signs: the correlation of q and of Nz with the design model's response to the window's P2, and of P1 with
-    the stick through the aircraft's stick filter, must be at least this (-1 to 1): the response has the model's
-    sign.  Measured: 1.00 for every channel of the default campaign; the JSBSim F-16 flown 9 in aft of the CG its
-    table was made at: q 0.57-0.61, Nz 0.39-0.40, P1 1.00; the same channels reversed: the negatives.  A
-    correlation near zero says nothing about the sign: the JSBSim F-15, whose elevon barely moves Nz directly, reads
-    Nz -0.14 to +0.1 in turbulence (refused as reversed at a threshold of 0, 50 of its 270 benchmark flights);
-    hence -0.2."""
+    """Signs: the correlation of q and of Nz with the design model's response to the window's P2 (above twice the
+    design airframe's short-period frequency, where the sign is the control power's, not the static stability's:
+    :func:`pipeline.estimate.qualify.sign_band_min_hz`), and of P1 with the stick through the aircraft's stick
+    filter, must be at least this (-1 to 1): the response has the model's sign.  Measured on the default campaign:
+    q 1.00, Nz 0.86-0.97, P1 1.00; the same channels reversed: the negatives.  A correlation near zero says
+    nothing about the sign: the JSBSim F-15 (its elevon barely moves Nz directly; flown 42 in aft of its table's
+    CG) read Nz -0.14 to +0.1 in turbulence over the whole band, and was refused as reversed in 50 of its 270
+    benchmark flights at a threshold of 0; hence -0.2 and the band."""
     nz_trim_min_g: float = 0.5
     """Nz trim: the window mean of nz_g (total, 1 g trim included) must be at least this, g; a level test point is
     flown at 1 g, so a mean far from it is Nz logged without its trim, in m/s², or the wrong channel."""

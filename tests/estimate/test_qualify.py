@@ -112,3 +112,16 @@ def test_a_segment_too_short_fails_and_the_report_still_renders(campaign_dir, tm
     html = (tmp_path / "o" / "flight_010" / "report.html").read_text()
     assert "too short: the 3-2-1-1 lasts 0.70 s" in html
     assert Settings().run.table_edge == "flag"
+
+
+def test_the_sign_band_is_above_the_short_period():
+    """The q and Nz sign check reads the bins above twice the design airframe's short-period frequency, where an
+    airframe unstable where its table is stable (b of the other sign) still has its control power's sign."""
+    import math
+
+    from pipeline.estimate.qualify import sign_band_min_hz
+    from pipeline.model.aircraft import ShortPeriod
+
+    sp = ShortPeriod(K_q=5.0, z_th2=1.0, a=2.0, b=-3.0, K_nz=0.1, z_h2=-20.0, z_h3=1.0)
+    assert sign_band_min_hz(sp) == pytest.approx(2 * math.sqrt(3.0 + 1.0) / (2 * math.pi))
+    assert sign_band_min_hz(ShortPeriod(5.0, 1.0, 2.0, 3.0, 0.1, -20.0, 1.0)) == sign_band_min_hz(sp)
