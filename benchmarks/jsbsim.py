@@ -41,8 +41,9 @@ AIRFRAMES = {"f16": ("f16", 9.0, ADIR / "f16.toml"), "f15": ("f15", 42.0, BENCH_
 #: what a reader of an airframe's numbers must know (benchmarks/ESTIMATORS.md, "Off the design table")
 CAVEATS = {"f15": "CAVEAT: this airframe's truth (JSBSim's FGLinearization) is rejected by its own flight data (the "
                   "whitened cost of the data at the truth loop is about 3x that at IV's fit, against 1.05x on the "
-                  "F-16; the F-15 model has alpha-rate coefficients): its errors and wrong clearances below are "
-                  "measured against a truth that is not the airframe flown."}
+                  "F-16; the F-15 model has alpha-rate coefficients), and the loop flown, measured noise-free at "
+                  "Mach 0.45, 6000 ft, has PM 51.6 deg where this truth says 43.75 (IV: 51.8): its errors and wrong "
+                  "clearances below are measured against a truth that is not the airframe flown."}
 CONDITIONS = ((0.45, 6000.0), (0.55, 10000.0), (0.6, 15000.0))
 MARGINS = (("gm_db", "dB"), ("pm_deg", "deg"), ("gm_lower_db", "dB"))
 METHODS = ("III", "IV")
