@@ -132,6 +132,19 @@ def _margin_panel(ax, points: Sequence[PointRow], x: np.ndarray, margin: str, le
     ax.axhline(level, color=C_III, ls=":", lw=1.1, label="requirement")
 
 
+def _figure_legend(fig: Figure, axs) -> None:
+    """One legend above the panels: every label of every panel once, in the order first drawn."""
+    handles, labels = [], []
+    for ax in axs.flat:
+        for h, lab in zip(*ax.get_legend_handles_labels()):
+            if lab not in labels:
+                handles.append(h)
+                labels.append(lab)
+    if handles:
+        fig.legend(handles, labels, loc="upper center", ncols=min(4, len(handles)), fontsize=6.8,
+                   bbox_to_anchor=(0.5, 0.995), frameon=False)
+
+
 @styled
 def fig_margins_vs_condition(points: Sequence[PointRow], requirement: RequirementConfig, *,
                              headline_method: str = HEADLINE_METHOD) -> Figure:
@@ -150,15 +163,7 @@ def fig_margins_vs_condition(points: Sequence[PointRow], requirement: Requiremen
                 ax.set_ylabel(ylabel)
     if not points:
         note(axs[1, 1], "no test point")
-    handles, labels = axs[0, 0].get_legend_handles_labels()
-    for ax in axs.flat[1:]:
-        for h, lab in zip(*ax.get_legend_handles_labels()):
-            if lab not in labels:
-                handles.append(h)
-                labels.append(lab)
-    if handles:
-        fig.legend(handles, labels, loc="upper center", ncols=min(4, len(handles)), fontsize=6.8,
-                   bbox_to_anchor=(0.5, 0.995), frameon=False)
+    _figure_legend(fig, axs)
     fig.suptitle("Margins against the flight condition", y=0.945, fontsize=8.5, fontweight="bold")
     return fig
 
@@ -201,15 +206,7 @@ def fig_identified_vs_condition(points: Sequence[PointRow], *, headline_method: 
                 ax.set_ylabel(ylabel)
     if not any(p.identified for p in points):
         note(axs[1, 1], "no identified model")
-    handles, labels = [], []
-    for ax in axs.flat:
-        for h, lab in zip(*ax.get_legend_handles_labels()):
-            if lab not in labels:
-                handles.append(h)
-                labels.append(lab)
-    if handles:
-        fig.legend(handles, labels, loc="upper center", ncols=min(4, len(handles)), fontsize=6.8,
-                   bbox_to_anchor=(0.5, 0.995), frameon=False)
+    _figure_legend(fig, axs)
     fig.suptitle("The identified model against the design table", y=0.93, fontsize=8.5, fontweight="bold")
     return fig
 
