@@ -199,6 +199,21 @@ def interval(m: Margins, grads: dict[str, np.ndarray | None], cov: np.ndarray | 
     return Interval(level, method, ends[0], ends[1], ends[2], tuple(sds), tuple(prior))
 
 
+def widened(iv: Interval, m: Margins, factor: float) -> Interval:
+    """``iv`` with every margin's standard deviation and half-width times ``factor`` (about the same margins
+    ``m``): the interval of an estimate whose residuals show a misfit the noise model does not hold (its prior
+    standard deviations unchanged)."""
+    if factor == 1.0:
+        return iv
+    ends = []
+    for name, _, _ in MARGINS:
+        v, (lo, hi) = getattr(m, name), getattr(iv, name)
+        ends.append((v - factor * (v - lo), v + factor * (hi - v)) if math.isfinite(lo) and math.isfinite(hi)
+                    else (lo, hi))
+    return Interval(iv.level, iv.method + f"; widened x{factor:.2f} by the residuals' correlation across bins",
+                    ends[0], ends[1], ends[2], tuple(factor * x for x in iv.sd), iv.prior_sd)
+
+
 def model_interval(loop_of: Callable[[np.ndarray], BrokenLoop], x: np.ndarray, m: Margins, cov: np.ndarray | None,
                    *, width: np.ndarray, nyquist_hz: float, level: float, method: str,
                    dof: float | None = None, prior_cov: np.ndarray | None = None) -> Interval:
@@ -272,5 +287,5 @@ def loop_maker(aircraft, gear_down: bool, mach: float, alt_ft: float) -> Callabl
     return LoopFactory(aircraft, gear_down, mach=mach, alt_ft=alt_ft)
 
 
-__all__ = ["Interval", "z_of", "smoothed_power", "running_mean", "margin_gradients", "interval", "model_interval",
+__all__ = ["Interval", "z_of", "smoothed_power", "running_mean", "widened", "margin_gradients", "interval", "model_interval",
            "gauss_newton_cov", "sandwich_cov", "loop_maker", "MARGINS"]

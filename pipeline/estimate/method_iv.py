@@ -61,13 +61,13 @@ from ..model.loop import LoopFactory
 from ..model.modal import ModalPlant
 from .config import EstimatorConfig, MethodConfig
 from .fitting import StackedResiduals
-from .intervals import gauss_newton_cov, model_interval
+from .intervals import gauss_newton_cov, model_interval, widened
 from .prior import (RELEASED, Conflict, PriorForm, general_bounds, identified_model, physical_bounds, prior_conflict,
                     prior_form)
 from .margins import Margins, loop_margins
 from .robust import robust_margins
 from .status import Issue, Status
-from .structure import fit_whiteness_note
+from .structure import fit_whiteness
 from .timing import timed
 from .weights import whitener
 
@@ -371,8 +371,11 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
     with timed("intervals"):
         iv = _interval(loop_of, sol, m, cov, st, nyq, config)
     on_bound = tuple(n for n, v, a, b in zip(st.names, sol.x, lo, hi) if min(v - a, b - v) <= 1e-3 * (b - a))
+    wh = fit_whiteness((sp.Q, sp.NZ), model(sol.x), sol.fun, n_data, config.iv)
+    if wh is not None and not wh.white:  # the interval carries the misfit the residuals show, not the noise only
+        iv = widened(iv, m, math.sqrt(wh.variance_inflation()))
     notes = ((Issue(Status.ON_BOUND, ", ".join(on_bound)),) if on_bound else ()) + tuple(
-        i for i in [st.note, fit_whiteness_note((sp.Q, sp.NZ), model(sol.x), sol.fun, n_data, config.iv), off] if i is not None)
+        i for i in [st.note, None if wh is None else wh.issue(), off] if i is not None)
     m = dataclasses.replace(m, issues=m.issues + notes)
     hq, hn = model.plant(sol.x, sp.f_hz)
     kind = NzQuadratic if st.form == "coefficients" else ShortPeriod

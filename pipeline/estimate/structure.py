@@ -54,6 +54,17 @@ class Whiteness:
     n_bins: int  #: bins tested
     alpha: float  #: family-wise false-alarm probability of the test (both channels)
 
+    def variance_inflation(self) -> float:
+        """How much the residuals' correlation across bins inflates an estimate's variance: ``1 + 2 L r`` with
+        ``r = sqrt(max(Q - 2L, 0) / (2 n L))`` the rms lag correlation of the worst channel beyond its expectation
+        (``Q = 2 n sum |r_k|^2`` over ``L`` lags; a sum over ``n`` bins correlated by ``r`` at each of ``L`` lags
+        has ``1 + 2 L r`` times the variance of one over white bins).  1 for white residuals."""
+        if self.white or not self.n_bins:
+            return 1.0
+        q = max((x for x in self.q_stat if math.isfinite(x)), default=0.0)
+        r = math.sqrt(max(q - 2 * self.lags, 0.0) / (2.0 * self.n_bins * self.lags))
+        return 1.0 + 2.0 * self.lags * min(r, 1.0)
+
     @property
     def white(self) -> bool:
         """True when no channel rejects whiteness at ``alpha / 2``."""
@@ -68,8 +79,8 @@ class Whiteness:
         return Issue(Status.UNMODELLED,
                      "residual not white in " + ", ".join(bad) + ": the model does not hold all of the data "
                      "(unmodelled dynamics, a nonlinear response, a gust burst, a record not at rest at its ends); "
-                     "the margins may be biased "
-                     "and the interval too narrow")
+                     f"the interval is widened x{math.sqrt(self.variance_inflation()):.2f} by the residuals' "
+                     "correlation across bins, and the margins may still be biased")
 
 
 def portmanteau(w: np.ndarray, lags: int) -> float:
@@ -106,6 +117,20 @@ def whiteness(channels: tuple[np.ndarray, ...], *, lags: int = 6, alpha: float =
 NEGLIGIBLE_MISFIT = 1e-4
 
 
+def fit_whiteness(data: tuple[np.ndarray, np.ndarray], predicted: tuple[np.ndarray, np.ndarray],
+                  fun: np.ndarray, n_data: int, c) -> Whiteness | None:
+    """:func:`whiteness` of Method IV's final whitened residuals, or None where not tested
+    (:func:`fit_whiteness_note`)."""
+    if c.iterations == 0:
+        return None
+    rel = max(float(np.linalg.norm(d - p) / (np.linalg.norm(d) or 1.0)) for d, p in zip(data, predicted))
+    if rel < NEGLIGIBLE_MISFIT:
+        return None
+    n = n_data // 4
+    w = (fun[:n] + 1j * fun[n:2 * n], fun[2 * n:3 * n] + 1j * fun[3 * n:4 * n])
+    return whiteness(w, lags=c.whiteness_lags, alpha=c.whiteness_alpha)
+
+
 def fit_whiteness_note(data: tuple[np.ndarray, np.ndarray], predicted: tuple[np.ndarray, np.ndarray],
                        fun: np.ndarray, n_data: int, c) -> Issue | None:
     """The ``unmodelled`` note of Method IV's final whitened residuals ``fun`` (``[Re w_q, Im w_q, Re w_nz,
@@ -114,14 +139,8 @@ def fit_whiteness_note(data: tuple[np.ndarray, np.ndarray], predicted: tuple[np.
     ``data``, ``predicted``: the (Q, NZ) spectra and the fit's prediction of them; ``c``: the ``[methods.iv]``
     settings.  Only after a reweighting pass are the residuals whitened by the noise measured in each bin,
     and only a misfit above :data:`NEGLIGIBLE_MISFIT` of the response is tested."""
-    if c.iterations == 0:
-        return None
-    rel = max(float(np.linalg.norm(d - p) / (np.linalg.norm(d) or 1.0)) for d, p in zip(data, predicted))
-    if rel < NEGLIGIBLE_MISFIT:
-        return None
-    n = n_data // 4
-    w = (fun[:n] + 1j * fun[n:2 * n], fun[2 * n:3 * n] + 1j * fun[3 * n:4 * n])
-    return whiteness(w, lags=c.whiteness_lags, alpha=c.whiteness_alpha).issue()
+    wh = fit_whiteness(data, predicted, fun, n_data, c)
+    return None if wh is None else wh.issue()
 
 
-__all__ = ["Whiteness", "whiteness", "portmanteau", "fit_whiteness_note", "NEGLIGIBLE_MISFIT", "CHANNELS"]
+__all__ = ["Whiteness", "whiteness", "portmanteau", "fit_whiteness", "fit_whiteness_note", "NEGLIGIBLE_MISFIT", "CHANNELS"]

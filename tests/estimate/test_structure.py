@@ -53,3 +53,24 @@ def test_the_note_keeps_the_status_usable_and_starting_with_ok():
     bad = status_text([note, Issue(Status.NOISY, "15 crossings")])
     assert bad.startswith("noisy") and not usable_status(bad)
     assert status_text([]) == "ok"
+
+
+def test_the_variance_inflation_of_correlated_residuals():
+    """White residuals: 1.  Residuals correlated across bins (a smooth misfit): 1 + 2 L r with r the rms lag
+    correlation beyond its expectation, the variance a sum over such bins has against white ones."""
+    import math
+
+    import numpy as np
+
+    from pipeline.estimate.structure import whiteness
+
+    rng = np.random.default_rng(3)
+    n = 400
+    white = (rng.standard_normal(n) + 1j * rng.standard_normal(n)) / math.sqrt(2)
+    assert whiteness((white, white), lags=6, alpha=1e-4).variance_inflation() == 1.0
+    smooth = np.convolve(white, np.ones(8) / math.sqrt(8), "same")  # neighbouring bins share 7/8 of their terms
+    wh = whiteness((smooth, white), lags=6, alpha=1e-4)
+    assert not wh.white
+    k = wh.variance_inflation()
+    # the exact variance ratio of a sum over this moving average against white bins is 8 (its kernel's length)
+    assert 3.0 < k < 13.0, k
