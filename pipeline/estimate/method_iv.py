@@ -314,6 +314,20 @@ def _interval(loop_of: LoopFactory, sol, m: Margins, cov: np.ndarray | None, st:
                           prior_cov=prior_cov)
 
 
+def _qualified(sp, st: _Structure, m: Margins, iv, off: Issue | None, config: MethodConfig):
+    """``(parameters on a bound, the notes, the interval)`` of the kept fit: ``on bound``, ``structure``, the
+    whiteness test's ``unmodelled`` (whose misfit widens the interval: it is not the noise only) and ``off
+    table``."""
+    sol, n_data = st.sol, 4 * len(sp.f_hz)
+    on_bound = tuple(n for n, v, a, b in zip(st.names, sol.x, st.lo, st.hi) if min(v - a, b - v) <= 1e-3 * (b - a))
+    wh = fit_whiteness((sp.Q, sp.NZ), st.model(sol.x), sol.fun, n_data, config.iv)
+    if wh is not None and not wh.white:
+        iv = widened(iv, m, math.sqrt(wh.variance_inflation()))
+    notes = ((Issue(Status.ON_BOUND, ", ".join(on_bound)),) if on_bound else ()) + tuple(
+        i for i in [st.note, None if wh is None else wh.issue(), off] if i is not None)
+    return on_bound, notes, iv
+
+
 def _bound_beta(loop_of: LoopFactory, x: np.ndarray, f_hz: np.ndarray) -> np.ndarray:
     """beta of the loop at a bound vector ``x``; NaN where that corner has no physical realisation (a corner of
     the physical bounds need not be an airframe)."""
@@ -370,12 +384,7 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
     cov = gauss_newton_cov(sol.jac, sol.fun, n_data)
     with timed("intervals"):
         iv = _interval(loop_of, sol, m, cov, st, nyq, config)
-    on_bound = tuple(n for n, v, a, b in zip(st.names, sol.x, lo, hi) if min(v - a, b - v) <= 1e-3 * (b - a))
-    wh = fit_whiteness((sp.Q, sp.NZ), model(sol.x), sol.fun, n_data, config.iv)
-    if wh is not None and not wh.white:  # the interval carries the misfit the residuals show, not the noise only
-        iv = widened(iv, m, math.sqrt(wh.variance_inflation()))
-    notes = ((Issue(Status.ON_BOUND, ", ".join(on_bound)),) if on_bound else ()) + tuple(
-        i for i in [st.note, None if wh is None else wh.issue(), off] if i is not None)
+    on_bound, notes, iv = _qualified(sp, st, m, iv, off, config)
     m = dataclasses.replace(m, issues=m.issues + notes)
     hq, hn = model.plant(sol.x, sp.f_hz)
     kind = NzQuadratic if st.form == "coefficients" else ShortPeriod
