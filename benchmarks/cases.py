@@ -139,8 +139,15 @@ def reference(case: Case, source: str) -> dict:
     return case.truth["true_margins"] if source == "flight" else case.truth["linear_margins"]
 
 
+def truth_passes(gm_db: float, gm_lower_db: float, pm_deg: float, requirement) -> bool:
+    """The truth's verdict on the margins (NaN ``gm_lower_db``: no lower gain margin; the exclusion zone is not
+    in the truth sidecars, so not judged): both estimator benchmarks count wrong clearances against it."""
+    r = requirement
+    return bool(gm_db >= r.gm_db_min and pm_deg >= r.pm_deg_min and not gm_lower_db > r.gm_lower_db_max)
+
+
 def with_world(case: Case, world: str) -> Case:
     return replace(case, world=world)
 
 
-__all__ = ["Case", "WORLDS", "collect", "reference", "sim_config"]
+__all__ = ["Case", "WORLDS", "collect", "reference", "sim_config", "truth_passes"]

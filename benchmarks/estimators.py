@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from .bound import bound_table
-from .cases import WORLDS, cached_cases, case_spectra, reference
+from .cases import WORLDS, cached_cases, case_spectra, reference, truth_passes
 
 MARGINS = (("gm_db", "dB"), ("gm_lower_db", "dB"), ("pm_deg", "deg"))
 SOURCES = ("flight", "replay")
@@ -68,9 +68,7 @@ def _estimate(case, source: str, settings) -> dict:
                                                                 "pm_deg": "pm_flag"}[n] in flags)
     req = s.requirement
     t = {k: row[f"true_{k}"] for k, _ in MARGINS}
-    # the truth's verdict on the margins (the exclusion zone is not in the truth sidecar: not judged here)
-    row["true_passes"] = bool(t["gm_db"] >= req.gm_db_min and t["pm_deg"] >= req.pm_deg_min
-                              and not t["gm_lower_db"] > req.gm_lower_db_max)
+    row["true_passes"] = truth_passes(t["gm_db"], t["gm_lower_db"], t["pm_deg"], req)
     for r in (iii, method_iv(sp, ac, **cond)):
         row[f"{r.method}_usable"] = r.usable
         row[f"{r.method}_unmodelled"] = any(i.code is Status.UNMODELLED for i in r.issues)

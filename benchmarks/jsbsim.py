@@ -32,6 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .cases import truth_passes
+
 ROOT = Path(__file__).resolve().parents[1]
 ADIR = ROOT / "configs" / "aircraft"
 BENCH_ADIR = ROOT / "benchmarks" / "aircraft"
@@ -220,19 +222,14 @@ def _verdict_table(rows: list[dict], requirement) -> list[str]:
                 if not sel:
                     continue
                 found = [r for r in sel if r["found"] and math.isfinite(r["true_pm_deg"])]  # a truth to judge by
-                fails = [not _truth_passes(r, requirement) for r in found]
+                fails = [not truth_passes(r["true_gm_db"], r["true_gm_lower_db"], r["true_pm_deg"], requirement)
+                         for r in found]  # the truth at the window's mean condition
                 v = [r.get("IV_verdict", "not cleared") for r in found]
                 wrong = sum(1 for r, f in zip(found, fails) if f and r.get("IV_verdict") == "cleared")
                 L.append(f"| {af} | x{amp:g} | {'on' if turb else 'off'} | {len(sel)} | {len(found)} | "
                          f"{sum(bool(r.get('IV_usable')) for r in found)} | {sum(fails)} | {v.count('cleared')} | "
                          f"{wrong} | {v.count('inconclusive')} | {v.count('not cleared')} |")
     return L
-
-
-def _truth_passes(r: dict, req) -> bool:
-    """The truth (the window's mean condition) against the requirement's margins (the zone is not judged)."""
-    return bool(r["true_gm_db"] >= req.gm_db_min and r["true_pm_deg"] >= req.pm_deg_min
-                and not r["true_gm_lower_db"] > req.gm_lower_db_max)
 
 
 def _airframe_section(af: str, rows: list[dict], seeds: int, nl_seeds: int) -> tuple[list[str], list]:

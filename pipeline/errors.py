@@ -111,6 +111,13 @@ class OutputError(MarginsError):
     kind = "output error"
 
 
+class OutputUsageError(OutputError):
+    """An output the command line's ``--out`` cannot take: a file where a directory goes, no write permission
+    (a usage error: nothing was written or replaced)."""
+
+    exit_code = EXIT_USAGE
+
+
 class ResultsFileError(MarginsError):
     """A results file that cannot be read back (another schema version, not a results file)."""
 
@@ -149,4 +156,4 @@ def debug_enabled(flag: bool = False) -> bool:
 
 __all__ = ["EXIT_OK", "EXIT_FAILED", "EXIT_USAGE", "MarginsError", "UsageError", "ConfigError", "SettingsError",
            "AircraftConfigError", "SegmentOverrideError", "CampaignConfigError", "FlightLogError", "ReportError",
-           "OutputError", "ResultsFileError", "SegmentError", "InternalError", "exit_code", "debug_enabled"]
+           "OutputError", "OutputUsageError", "ResultsFileError", "SegmentError", "InternalError", "exit_code", "debug_enabled"]

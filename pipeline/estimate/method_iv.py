@@ -244,7 +244,7 @@ def _release(sp, st: _Structure, c: EstimatorConfig) -> tuple[_Structure, Confli
         return st, None, None
     n_data = 4 * len(sp.f_hz)
     k = len(st.x0)
-    cf = prior_conflict(st.sol.jac, st.sol.fun, n_data, st.sol.x, st.x0, st.prior_sd, np.ones(k, bool))
+    cf = prior_conflict(st.sol.jac, st.sol.fun, n_data, st.sol.x, st.x0, st.prior_sd)
     if not (cf.p < c.prior_alpha) or not cf.dof:
         return st, cf, None
     zc = NormalDist().inv_cdf(1.0 - 0.5 * c.prior_alpha / cf.dof)

@@ -86,13 +86,12 @@ class Conflict:
     dof: int  #: its degrees of freedom (informed directions)
     p: float  #: its tail probability
     z: np.ndarray  #: each parameter's displacement over its own sd under the table, NaN where uninformed
-    tested: np.ndarray  #: the parameters whose prior was still in force (bool)
 
 
 def prior_conflict(jac: np.ndarray, fun: np.ndarray, n_data: int, x: np.ndarray, x0: np.ndarray,
-                   prior_sd: np.ndarray, tested: np.ndarray) -> Conflict:
-    """:class:`Conflict` of the fit (``jac``, ``fun``: the stacked whitened data and prior rows of :func:`_fit`)
-    over the parameters ``tested`` (bool)."""
+                   prior_sd: np.ndarray) -> Conflict:
+    """:class:`Conflict` of the fit (``jac``, ``fun``: the stacked whitened data and prior rows of Method IV's
+    fit)."""
     from scipy.stats import chi2 as chi2_dist
 
     k = len(x)
@@ -101,20 +100,17 @@ def prior_conflict(jac: np.ndarray, fun: np.ndarray, n_data: int, x: np.ndarray,
     try:
         S = s2 * np.linalg.inv(jac.T @ jac)
     except np.linalg.LinAlgError:
-        return Conflict(math.nan, 0, math.nan, z, tested)
-    idx = np.flatnonzero(tested)
-    if not idx.size:
-        return Conflict(0.0, 0, 1.0, z, tested)
-    sd = math.sqrt(s2) * prior_sd[idx]  # the prior as the fit weighs it (its rows beside data rows of variance s2)
-    C = (np.diag(sd ** 2) - S[np.ix_(idx, idx)]) / np.outer(sd, sd)  # I - P^-1/2 S P^-1/2
+        return Conflict(math.nan, 0, math.nan, z)
+    sd = math.sqrt(s2) * prior_sd  # the prior as the fit weighs it (its rows beside data rows of variance s2)
+    C = (np.diag(sd ** 2) - S) / np.outer(sd, sd)  # I - P^-1/2 S P^-1/2
     lam, U = np.linalg.eigh(0.5 * (C + C.T))
     keep = lam > INFORMED
-    y = U.T @ ((x[idx] - x0[idx]) / sd)
+    y = U.T @ ((x - x0) / sd)
     chi2 = float(np.sum(y[keep] ** 2 / lam[keep]))
     dof = int(keep.sum())
     c_ii = np.diag(C)
-    z[idx] = np.where(c_ii > INFORMED, (x[idx] - x0[idx]) / (sd * np.sqrt(np.maximum(c_ii, 1e-300))), math.nan)
-    return Conflict(chi2, dof, float(chi2_dist.sf(chi2, dof)) if dof else 1.0, z, tested)
+    z = np.where(c_ii > INFORMED, (x - x0) / (sd * np.sqrt(np.maximum(c_ii, 1e-300))), math.nan)
+    return Conflict(chi2, dof, float(chi2_dist.sf(chi2, dof)) if dof else 1.0, z)
 
 
 def identified_model(names, x: np.ndarray, x0: np.ndarray, table_sd: np.ndarray, released: np.ndarray,

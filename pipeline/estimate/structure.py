@@ -119,8 +119,12 @@ NEGLIGIBLE_MISFIT = 1e-4
 
 def fit_whiteness(data: tuple[np.ndarray, np.ndarray], predicted: tuple[np.ndarray, np.ndarray],
                   fun: np.ndarray, n_data: int, c) -> Whiteness | None:
-    """:func:`whiteness` of Method IV's final whitened residuals, or None where not tested
-    (:func:`fit_whiteness_note`)."""
+    """:func:`whiteness` of Method IV's final whitened residuals ``fun`` (``[Re w_q, Im w_q, Re w_nz, Im w_nz,
+    prior rows]``), or None where not tested.
+
+    ``data``, ``predicted``: the (Q, NZ) spectra and the fit's prediction of them; ``c``: the ``[methods.iv]``
+    settings.  Only after a reweighting pass are the residuals whitened by the noise measured in each bin,
+    and only a misfit above :data:`NEGLIGIBLE_MISFIT` of the response is tested."""
     if c.iterations == 0:
         return None
     rel = max(float(np.linalg.norm(d - p) / (np.linalg.norm(d) or 1.0)) for d, p in zip(data, predicted))
@@ -131,16 +135,4 @@ def fit_whiteness(data: tuple[np.ndarray, np.ndarray], predicted: tuple[np.ndarr
     return whiteness(w, lags=c.whiteness_lags, alpha=c.whiteness_alpha)
 
 
-def fit_whiteness_note(data: tuple[np.ndarray, np.ndarray], predicted: tuple[np.ndarray, np.ndarray],
-                       fun: np.ndarray, n_data: int, c) -> Issue | None:
-    """The ``unmodelled`` note of Method IV's final whitened residuals ``fun`` (``[Re w_q, Im w_q, Re w_nz,
-    Im w_nz, prior rows]``), or None.
-
-    ``data``, ``predicted``: the (Q, NZ) spectra and the fit's prediction of them; ``c``: the ``[methods.iv]``
-    settings.  Only after a reweighting pass are the residuals whitened by the noise measured in each bin,
-    and only a misfit above :data:`NEGLIGIBLE_MISFIT` of the response is tested."""
-    wh = fit_whiteness(data, predicted, fun, n_data, c)
-    return None if wh is None else wh.issue()
-
-
-__all__ = ["Whiteness", "whiteness", "portmanteau", "fit_whiteness", "fit_whiteness_note", "NEGLIGIBLE_MISFIT", "CHANNELS"]
+__all__ = ["Whiteness", "whiteness", "portmanteau", "fit_whiteness", "NEGLIGIBLE_MISFIT", "CHANNELS"]

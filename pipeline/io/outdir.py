@@ -17,7 +17,7 @@ import os
 import shutil
 from pathlib import Path
 
-from ..errors import EXIT_USAGE, OutputError
+from ..errors import OutputError, OutputUsageError
 
 
 def check_output_dir(out_dir: Path) -> None:
@@ -32,9 +32,7 @@ def check_output_dir(out_dir: Path) -> None:
     elif not os.access(probe, os.W_OK | os.X_OK):
         why = f"{probe}: output directory is not writable (give a directory you can write to with --out)"
     if why:
-        err = OutputError(why, file=probe)
-        err.exit_code = EXIT_USAGE  # the --out given: a usage error (exit 2), before any work
-        raise err
+        raise OutputUsageError(why, file=probe)
 
 
 def _output_error(exc: OSError, where: Path) -> OutputError:
@@ -66,10 +64,8 @@ def _not_in_the_way(final: Path) -> None:
     """Refuse to replace anything but a directory of results: a file (or a link) where a flight's results
     directory goes is the user's, not ours, and was moved aside silently."""
     if final.is_symlink() or (final.exists() and not final.is_dir()):
-        err = OutputError(f"{final}: is a file, not a flight's results directory: nothing was replaced (move it, or "
-                          "give another --out)", file=final)
-        err.exit_code = EXIT_USAGE  # the command line's --out has it in the way: a usage error (exit 2)
-        raise err
+        raise OutputUsageError(f"{final}: is a file, not a flight's results directory: nothing was replaced (move it, "
+                               "or give another --out)", file=final)
 
 
 def publish(staging: Path, final: Path) -> None:

@@ -121,6 +121,8 @@ class Watcher:
         self._largest = 0.0  # the largest stick input of the flight so far (the detection's thresholds)
         self._done: dict[float, str] = {}  # start_s -> name of the segments given a verdict
         self._pending: dict[float, tuple[str, float]] = {}  # detected, window not over: start -> (name, win end)
+        self._final_seen: set[float] | None = None  # the inputs the end-of-stream detection still finds
+        self._buffer_start = -np.inf  # the buffer's first time at that detection, s
         self._unwritten: list[pa.Table] = []  # batches received, not yet in the log file (one row group per flush)
         self.row_group_s = 30.0  #: seconds of data per row group of the recorded log
 
@@ -197,8 +199,7 @@ class Watcher:
         self._largest = max(self._largest, largest_input(fl, config=self.settings.segments))
         t_buf0 = float(fl.data["time_s"].iloc[0])
         if final:
-            self._buffer_start = t_buf0
-            self._final_seen: set[float] = set()
+            self._buffer_start, self._final_seen = t_buf0, set()
         for seg in segs:
             # the same input as one seen before: its start within 2 s (the detector refines it as data arrive)
             key = next((k for k in (*self._done, *self._pending) if abs(k - seg.start_s) < 2.0), seg.start_s)
@@ -226,7 +227,7 @@ class Watcher:
         if self._buf:
             self._last_detect = None
             self._detect(None, final=True)
-        seen, t0 = getattr(self, "_final_seen", None), getattr(self, "_buffer_start", -np.inf)
+        seen, t0 = self._final_seen, self._buffer_start
         for key, (name, win_end) in sorted(self._pending.items()):
             if key in self._done:
                 continue

@@ -234,7 +234,7 @@ def test_prior_conflict_is_chi_squared_under_the_prior_and_rejects_a_wrong_table
         J = np.vstack([A, np.diag(1.0 / sd)])
         x = np.linalg.lstsq(J, np.r_[y, x0 / sd], rcond=None)[0]
         fun = np.r_[A @ x - y, (x - x0) / sd]
-        return prior_conflict(J, fun, n, x, x0, sd, np.ones(k, bool))
+        return prior_conflict(J, fun, n, x, x0, sd)
 
     draws = [stat(rng.normal(size=k) * sd) for _ in range(1500)]
     rate = np.mean([c.p < 0.05 for c in draws])
