@@ -89,10 +89,13 @@ class FlightOutcome:
                 f"{t:.1f} s -> {self.out_dir}{note}")
 
 
-def _ref(path: Path | None, sha: str | None = None) -> FileRef | None:
-    if path is None:
-        return None
-    return FileRef(path=str(path), sha256=sha or sha256_file(path))
+def _ref(path: Path | FileRef | None, sha: str | None = None) -> FileRef | None:
+    # the file's name, not where it lies: a relative and an absolute path, or another working directory, give
+    # the same results and report (the SHA-256 says which file it is); a FileRef is taken as it is (the
+    # evidence pack's run records its settings copy under the original file's name)
+    if path is None or isinstance(path, FileRef):
+        return path
+    return FileRef(path=Path(path).name, sha256=sha or sha256_file(path))
 
 
 def _overrides_file(flight_no: int, settings: Settings) -> Path | None:

@@ -1,11 +1,17 @@
 """What traces a result to its inputs: the settings hash and the input hash of a flight's run.
 
 * **settings hash**: SHA-256 of the settings *used* (their canonical JSON, the file's
-  comments and layout aside), so two runs with the same effective settings share it.
-* **input hash**: SHA-256 over everything a flight's results are derived from: the
-  flight log, the aircraft TOML, the settings used, the segment override file (or its
-  absence) and the software version.  It names the flight's evidence pack
-  (``flight_<NNN>_<first 12 hex digits>.zip``) and stands in the report's title block.
+  comments and layout aside), so two runs with the same effective settings share it.  The
+  one setting that is a place, not a value, ``[run] overrides_dir``, is left out: where the
+  override file lies is no input (``margins evidence`` runs from a copy in ``inputs/overrides``,
+  a relative and an absolute path name the same directory); the override file itself is, by
+  its content, in the input hash.
+* **input hash**: SHA-256 over everything a flight's results are derived from, by content:
+  the flight log, the aircraft TOML, the settings used, the segment override file (or its
+  absence) and the software version.  No path and no working directory enters it, so
+  ``margins run`` and ``margins evidence`` on the same inputs compute the same hash, wherever
+  the files lie.  It names the flight's evidence pack (``flight_<NNN>_<first 12 hex digits>.zip``)
+  and the report (its document identifier, ``SM-F<NNN>-<first 12 hex digits>``).
 
 Both are computed from a :class:`~pipeline.results.model.FlightResults` alone (its
 provenance holds the files' SHA-256), so a reader of ``results.json`` can re-derive them.
@@ -16,11 +22,14 @@ import hashlib
 
 #: Hex digits of the input hash in names (evidence pack file names, the report's document identifier).
 SHORT = 12
+#: The settings that say where a file lies, not how to compute: never hashed (pydantic's ``exclude``).
+PLACES = {"run": {"overrides_dir"}}
 
 
 def settings_hash(settings) -> str:
-    """SHA-256 (hex) of the canonical JSON of the settings used (a :class:`pipeline.settings.Settings`)."""
-    return hashlib.sha256(settings.model_dump_json().encode("utf-8")).hexdigest()
+    """SHA-256 (hex) of the canonical JSON of the settings used (a :class:`pipeline.settings.Settings`),
+    without ``[run] overrides_dir`` (a location: see the module's docstring)."""
+    return hashlib.sha256(settings.model_dump_json(exclude=PLACES).encode("utf-8")).hexdigest()
 
 
 def input_hash(results) -> str:
@@ -36,4 +45,4 @@ def input_hash(results) -> str:
     return hashlib.sha256("".join(x + "\n" for x in lines).encode("utf-8")).hexdigest()
 
 
-__all__ = ["settings_hash", "input_hash", "SHORT"]
+__all__ = ["settings_hash", "input_hash", "SHORT", "PLACES"]

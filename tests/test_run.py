@@ -13,6 +13,7 @@ import pytest
 
 from pipeline.cli import main
 from pipeline.run import run_flight
+from pipeline.settings import sha256_file
 
 ROOT = Path(__file__).resolve().parents[1]
 ADIR = ROOT / "configs" / "aircraft"
@@ -160,7 +161,7 @@ def test_settings_file_is_used(campaign_dir, tmp_path):
     assert {r["source"] for r in rows} == {"flight"}
     res = json.loads((tmp_path / "flight_010" / "results.json").read_text())
     assert res["settings"]["methods"]["zone"] == {"gain_db": 12.0, "phase_deg": 45.0, "shape": "rectangle"}
-    assert res["provenance"]["settings_file"]["path"] == str(cfg)
+    assert res["provenance"]["settings_file"] == {"path": "m.toml", "sha256": sha256_file(cfg)}  # its name, no path
     bad = tmp_path / "bad.toml"
     bad.write_text("[methods]\nq_cutof_db = 1\n")
     assert main(["run", "--flight", "10", "--data", str(campaign_dir), "--out", str(tmp_path), "--config", str(bad)]) == 2

@@ -139,7 +139,8 @@ def build_pack(flight: int, *, data_dir: Path, out_dir: Path, aircraft_dir: Path
         root = Path(tmp)
         _copy_inputs(inp, root)
         try:
-            outcome = stage.run_inside(root, flight, "run", report=report, debug=debug)
+            outcome = stage.run_inside(root, flight, "run", report=report, debug=debug,
+                                       settings_name=inp.settings.name)
         except MarginsError as exc:  # its message names the staged copy: say what it is a copy of
             exc.args = (f"{exc} [the pack's run reads copies of {inp.log}, {inp.aircraft}, {inp.settings}"
                         f"{', ' + str(inp.overrides) if inp.overrides else ''} under inputs/]",)

@@ -29,7 +29,10 @@ years later. Unpack it with `unzip -d DIR PACK.zip` (the files stand at the top 
 
 The run that made these results read the files under `inputs/` with paths relative to the pack
 (`inputs/flight_<NNN>.parquet`, `inputs/aircraft/`, `inputs/settings.toml`,
-`inputs/overrides/`): `results.json` records those paths and their SHA-256.
+`inputs/overrides/`): `results.json` names each by its file name (the settings by the name of
+the file `inputs/settings.toml` is a copy of) with its SHA-256. No path enters the input hash,
+so this pack's name, the report's document identifier and the report that `margins run` wrote
+from the same inputs all carry the same hash.
 
 ## How to verify it
 

@@ -8,11 +8,14 @@ The pack is built, and ``margins verify`` re-runs it, the same way: the inputs l
     inputs/overrides/flight_<NNN>.toml  the segment override file (when there is one)
 
 and the flight run from that directory (the current directory for the time of the run) into
-``<out>/flight_<NNN>/``, so that every path the results record (``results.json``'s provenance,
-the settings' ``[run] overrides_dir``) is relative to the pack and the same on every machine.
-The settings' ``overrides_dir`` is always ``inputs/overrides`` there, whatever the settings file
-says: the override file used is the packed one.  ``SOURCE_DATE_EPOCH`` is set (to 1980-01-01)
-for the run when it is not set already, so that dated outputs (the PDF) are reproducible.
+``<out>/flight_<NNN>/``, so that the settings' ``[run] overrides_dir`` the results record is
+relative to the pack and the same on every machine.  The settings' ``overrides_dir`` is always
+``inputs/overrides`` there, whatever the settings file says: the override file used is the
+packed one.  The results name each input file by its name alone (the settings file by the name
+of the file it is a copy of), and the input hash holds no path (:mod:`pipeline.trace`): the
+pack's run has the input hash, the document identifier and the report of a ``margins run`` of
+the same inputs, so the pack is the one that report names, and its report that report, byte for
+byte (the environment's ``SOURCE_DATE_EPOCH`` is left alone, as it is for ``margins run``).
 """
 from __future__ import annotations
 
@@ -43,20 +46,18 @@ def overrides_name(flight: int) -> str:
 
 @contextlib.contextmanager
 def inside(root: Path):
-    """The current directory is ``root`` (and ``SOURCE_DATE_EPOCH`` set) for the ``with`` block."""
-    here = os.getcwd()
-    had = "SOURCE_DATE_EPOCH" in os.environ
-    if not had:
-        from .zipio import EPOCH_1980
+    """The current directory is ``root`` for the ``with`` block.
 
-        os.environ["SOURCE_DATE_EPOCH"] = str(EPOCH_1980)
+    ``SOURCE_DATE_EPOCH`` is left as the caller has it: the PDF is reproducible without it
+    (:func:`pipeline.report.pdf.fixed_clock`), and setting it would date the pack's report (its
+    ``dcterms`` dates) where the report of ``margins run`` of the same inputs has none.
+    """
+    here = os.getcwd()
     os.chdir(root)
     try:
         yield
     finally:
         os.chdir(here)
-        if not had:
-            os.environ.pop("SOURCE_DATE_EPOCH", None)
 
 
 def aircraft_name(log: Path) -> str | None:
@@ -96,14 +97,23 @@ def staged_settings():
     return s.model_copy(update={"run": s.run.model_copy(update={"overrides_dir": Path(OVERRIDES_DIR)})})
 
 
-def run_inside(root: Path, flight: int, out: str, *, report: bool, debug: bool = False):
-    """Run ``flight`` from the inputs laid out in ``root`` into ``root/<out>/flight_<NNN>/``; the outcome."""
+def run_inside(root: Path, flight: int, out: str, *, report: bool, debug: bool = False,
+               settings_name: str | None = None):
+    """Run ``flight`` from the inputs laid out in ``root`` into ``root/<out>/flight_<NNN>/``; the outcome.
+
+    ``settings_name``: the name of the settings file that ``inputs/settings.toml`` is a copy of, which the
+    results record (as a run outside the pack does), so that the pack's report is the one ``margins run``
+    renders from the same inputs; None: ``settings.toml``.
+    """
+    from ..results.model import FileRef
     from ..run import run_flight
+    from ..settings import sha256_file
 
     with inside(root):
         settings = staged_settings()
+        ref = FileRef(path=settings_name or Path(SETTINGS).name, sha256=sha256_file(Path(SETTINGS)))
         return run_flight(flight, data_dir=Path(INPUTS), out_dir=Path(out), aircraft_dir=Path(AIRCRAFT_DIR),
-                          settings=settings, settings_file=Path(SETTINGS), report=report, debug=debug)
+                          settings=settings, settings_file=ref, report=report, debug=debug)
 
 
 __all__ = ["inside", "aircraft_file", "aircraft_name", "staged_settings", "run_inside", "log_name", "log_ref_name",

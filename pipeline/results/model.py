@@ -301,7 +301,7 @@ class FileRef(Record):
     """An input file and its hash."""
 
     path: str
-    """Path as given to the run."""
+    """The file's name, without its directory (where it lay is no input: its SHA-256 identifies it)."""
     sha256: str
     """SHA-256 of the file's bytes, hex."""
 

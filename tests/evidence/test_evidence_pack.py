@@ -53,8 +53,9 @@ def test_pack_layout_and_manifest(pack, tmp_path):
     assert pack.path.name == f"flight_010_{input_hash(res)[:SHORT]}.zip"
     assert man["input_hash"] == input_hash(res)
     p = res.provenance
+    # files by their names (the settings by the name of the file packed as inputs/settings.toml): no path
     assert (p.input.path, p.aircraft_file.path, p.settings_file.path) == (
-        "inputs/flight_010.parquet", "inputs/aircraft/lca-like.toml", "inputs/settings.toml")
+        "flight_010.parquet", "lca-like.toml", "methods.toml")
     assert str(res.settings.run.overrides_dir) == "inputs/overrides"
     for n, t in text.items():  # no absolute path: neither the staging directory nor the data's
         assert "/tmp" not in t and str(ROOT) not in t, n
