@@ -114,10 +114,11 @@ def _results(flight: Flight, aircraft: Aircraft, outcomes: list[SegmentOutcome],
                       aircraft_file=_ref(aircraft.path), settings_file=_ref(inputs.get("settings")),
                       overrides_file=_ref(inputs.get("overrides")))
     from .batch.fusion_results import flight_fused
+    from .trace import recorded
 
     segments = [o.result for o in outcomes]
     return FlightResults(flight=flight.flight, aircraft=aircraft.name, sample_rate_hz=flight.sample_rate_hz,
-                         provenance=prov, settings=settings, warnings=list(flight.warnings),
+                         provenance=prov, settings=recorded(settings), warnings=list(flight.warnings),
                          segments=segments, ranking=ranking,
                          fused=flight_fused(segments, flight=flight.flight, settings=settings))
 

@@ -32,6 +32,13 @@ def settings_hash(settings) -> str:
     return hashlib.sha256(settings.model_dump_json(exclude=PLACES).encode("utf-8")).hexdigest()
 
 
+def recorded(settings):
+    """``settings`` as the results record them: without ``[run] overrides_dir`` (None), a place on the machine
+    that ran (the override file used is in the provenance, by name and SHA-256), so that ``results.json``, and
+    the PDF that carries it, are the same from every directory, and from the evidence pack's run."""
+    return settings.model_copy(update={"run": settings.run.model_copy(update={"overrides_dir": None})})
+
+
 def input_hash(results) -> str:
     """SHA-256 (hex) over log, aircraft file, settings, overrides and software version of ``results``.
 
@@ -45,4 +52,4 @@ def input_hash(results) -> str:
     return hashlib.sha256("".join(x + "\n" for x in lines).encode("utf-8")).hexdigest()
 
 
-__all__ = ["settings_hash", "input_hash", "SHORT", "PLACES"]
+__all__ = ["settings_hash", "input_hash", "recorded", "SHORT", "PLACES"]

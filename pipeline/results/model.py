@@ -339,7 +339,7 @@ class FlightResults(Record):
     provenance: Provenance
     """Software and input files, with hashes."""
     settings: Settings
-    """Every run setting used."""
+    """Every run setting used, but where the override file lies: ``run.overrides_dir`` is null (``provenance.overrides_file`` names the file used)."""
     warnings: list[str] = []
     """Defects of the log outside the segments (NaN runs, gaps), in words."""
     segments: list[SegmentResult] = []

@@ -56,7 +56,7 @@ def test_pack_layout_and_manifest(pack, tmp_path):
     # files by their names (the settings by the name of the file packed as inputs/settings.toml): no path
     assert (p.input.path, p.aircraft_file.path, p.settings_file.path) == (
         "flight_010.parquet", "lca-like.toml", "methods.toml")
-    assert str(res.settings.run.overrides_dir) == "inputs/overrides"
+    assert res.settings.run.overrides_dir is None  # a place, not recorded (the override file is, by name)
     for n, t in text.items():  # no absolute path: neither the staging directory nor the data's
         assert "/tmp" not in t and str(ROOT) not in t, n
 
