@@ -71,6 +71,21 @@ _RULES = (("gm_db", "upper gain margin", " dB", "gm_db_min", True),
           ("pm_deg", "phase margin", "°", "pm_deg_min", True))
 
 
+def margin_met(key: str, value, interval=None, *, requirement: RequirementConfig) -> str | None:
+    """One margin (``gm_db``, ``gm_lower_db`` or ``pm_deg``) against its own requirement, by itself:
+    ``"straddles"`` when its interval ``(lo, hi)`` holds the requirement (as :func:`verdict` reads it), else
+    ``"met"`` or ``"missed"`` by its value; None without a value.  The test point's verdict weighs more (the
+    other margins, the exclusion zone, the qualifiers): this is what the overview colours one margin by."""
+    if value is None or not math.isfinite(value):
+        return None
+    req_key, is_min = next((q, m) for k, _, _, q, m in _RULES if k == key)
+    req = getattr(requirement, req_key)
+    lo, hi = interval if interval else (None, None)
+    if lo is not None and hi is not None and lo < req < hi:
+        return "straddles"
+    return "met" if (value >= req if is_min else value <= req) else "missed"
+
+
 def _straddles(values: dict, interval: dict | None, r: RequirementConfig) -> list[str]:
     """Clauses of the margins whose confidence interval straddles the requirement (both ends finite)."""
     if not interval:
@@ -153,4 +168,4 @@ def verdict(*, usable: bool, status: str, gm_db, gm_lower_db, pm_deg, zone_passe
                        f"phase margin {pm_deg:.2f}° ≥ {r.pm_deg_min:.2f}°, {zone}{read}")
 
 
-__all__ = ["RequirementConfig", "verdict", "qualifier_clauses", "BARRING", "NAMED", "HEADLINE_METHOD", "Verdict"]
+__all__ = ["RequirementConfig", "verdict", "margin_met", "qualifier_clauses", "BARRING", "NAMED", "HEADLINE_METHOD", "Verdict"]

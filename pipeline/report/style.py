@@ -8,8 +8,14 @@ warnings filter is installed (:func:`legend` draws a legend only when there is
 something to put in it, so matplotlib has nothing to warn about).
 
 The helpers convert units only: model arrays (``None`` for a missing value) to
-float arrays (NaN), phases wrapped into the Nichols chart's [-360, 0) deg,
-magnitudes to dB re a reference.  The reasons written on a figure that cannot
+float arrays (NaN), phases wrapped into the Nichols chart's [-360, 0) deg or made
+continuous on one display branch (:func:`branch`), magnitudes to dB re a reference.
+
+Text sizes are those of print: each figure is scaled to its width in the PDF
+(:data:`PRINT_MM`, the widths ``templates/report.css`` gives each kind of
+figure), so its text is set at :func:`min_pt` or larger, the size that prints at
+:data:`MIN_PRINT_PT` (7 pt) once scaled; :func:`printed` applies it while a figure
+is laid out and drawn.  The reasons written on a figure that cannot
 be drawn come from the results model (:attr:`SegmentResult.failed`, the
 estimate's status words), never from parsing them.
 """
@@ -35,6 +41,19 @@ RC = {"font.size": 8, "axes.titlesize": 8.5, "axes.labelsize": 8, "legend.fontsi
       # titles at a fixed height (no top tick labels to avoid): placing them automatically measures
       # every tick label of the axes at each draw, a sixth of the drawing time
       "axes.titley": 1.0}
+
+#: the smallest size of text in the PDF, pt (after the figure is scaled to its printed width)
+MIN_PRINT_PT = 7.0
+#: the printed width (mm) of each class of ``<figure>`` in the PDF, as ``templates/report.css`` sets it:
+#: A4 (210 x 297 mm) less the @page margins (12 mm left and right): 186 mm across a portrait page, 273 mm
+#: across the overview's landscape pages; ``figure.wide`` is 80 % of it, ``figure.wide.short`` 74 %
+PRINT_MM = {"wide": 0.80 * 186.0, "wide short": 0.74 * 186.0, "nichols": 92.0, "envelope": 105.0,
+            "campaign-envelope": 150.0, "campaign-margins": 160.0}
+#: the class each figure is printed with (flight report: ``render.FIGURES`` and the envelope; overview: the rest)
+PRINTED_AS = {"input": "wide short", "methods": "wide short", "spectra": "wide", "freqresp": "wide",
+              "nichols_replay": "nichols", "nichols_flight": "nichols", "envelope": "envelope",
+              "campaign_envelope": "campaign-envelope", "campaign_margins": "campaign-margins",
+              "campaign_identified": "campaign-margins"}
 
 C_FLIGHT, C_REPLAY, C_LIN, C_III, C_LB, C_UB, C_ZONE = ("#1f5fa8", "#d9730d", "#222222", "#c0392b",
                                                        "#2e8b57", "#8e44ad", "#f5b7b1")
@@ -97,6 +116,35 @@ class Reusable:
         return self.fig
 
 
+def min_pt(cls: str, width_in: float) -> float:
+    """The smallest font size (pt, in the figure) that prints at :data:`MIN_PRINT_PT` or more when a figure
+    ``width_in`` inches wide is scaled to the width of its ``<figure>`` class in the PDF (:data:`PRINT_MM`)."""
+    return float(np.ceil(10.0 * MIN_PRINT_PT * width_in * 25.4 / PRINT_MM[cls])) / 10.0
+
+
+def print_rc(cls: str, width_in: float) -> dict:
+    """rc font sizes for a figure ``width_in`` wide printed as ``cls``: every text at :func:`min_pt` or larger."""
+    m = min_pt(cls, width_in)
+    return {"font.size": m, "axes.labelsize": m, "legend.fontsize": m, "xtick.labelsize": m, "ytick.labelsize": m,
+            "axes.titlesize": m + 0.5, "figure.titlesize": m + 1.0, "legend.title_fontsize": m}
+
+
+def printed(cls: str, width_in: float):
+    """Decorator: lay out or draw a figure under :func:`print_rc` (on top of the report's rc settings).
+
+    Both the ``layout_*`` and the ``fill_*`` function of a figure carry it: tick labels take their size
+    when the axes are made, titles, legends and annotations when they are drawn."""
+    rc = print_rc(cls, width_in)
+
+    def deco(fn):
+        @functools.wraps(fn)
+        def wrapper(*args, **kwargs):
+            with matplotlib.rc_context(rc):
+                return fn(*args, **kwargs)
+        return wrapper
+    return deco
+
+
 def report_style():
     """A context in which matplotlib uses the report's rc settings (restored on exit)."""
     return matplotlib.rc_context(RC)
@@ -117,11 +165,11 @@ def note(ax, text: str, *, loc: str = "center") -> None:
     text = "\n".join(textwrap.wrap(text, 60))
     box = dict(boxstyle="round", fc="white", ec=C_NOTE, alpha=0.9)
     if loc == "center":
-        ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", color=C_NOTE, fontsize=8,
-                bbox=box)
+        ax.text(0.5, 0.5, text, transform=ax.transAxes, ha="center", va="center", color=C_NOTE, bbox=box,
+                zorder=20)
     else:
-        ax.text(0.02, 0.02, text, transform=ax.transAxes, ha="left", va="bottom", color=C_NOTE, fontsize=7,
-                bbox=box)
+        ax.text(0.02, 0.02, text, transform=ax.transAxes, ha="left", va="bottom", color=C_NOTE, bbox=box,
+                zorder=20)
 
 
 def legend(ax, handles=None, labels=None, **kw) -> None:
@@ -167,6 +215,57 @@ def fresp(r: FreqResponse | None, f_max: float | None = None) -> tuple[np.ndarra
 def wrap_phase(ph) -> np.ndarray:
     """Phase in degrees wrapped into [-360, 0) (the Nichols chart's axis)."""
     return np.mod(arr(ph), 360.0) - 360.0
+
+
+def branch(ph, gain_db) -> np.ndarray:
+    """A curve's phase (deg) made continuous (``np.unwrap``, period 360) and moved by whole turns so that
+    its point nearest the critical point (-180 deg, 0 dB; phase in units of 45 deg, gain of 6 dB) lies in
+    [-360, 0): the curve is drawn in one piece, around -180 deg where it matters, even where it leaves
+    [-360, 0) elsewhere (the chart then widens, :func:`phase_span`).  ``ph`` and ``gain_db`` finite."""
+    p, g = arr(ph), arr(gain_db)
+    if not p.size:
+        return p
+    p = np.unwrap(p, period=360.0)
+    i = int(np.argmin(np.hypot((np.mod(p, 360.0) - 180.0) / 45.0, g / 6.0)))
+    return p - 360.0 * (np.floor(p[i] / 360.0) + 1.0)
+
+
+def on_branch(ph: float, gain_db: float, x: np.ndarray, y: np.ndarray) -> float:
+    """A point's phase ``ph`` (deg) moved by whole turns onto the drawn curve (x, y) where it passes nearest
+    (so that a crossing or a frequency mark sits on its curve); wrapped into [-360, 0) without a curve."""
+    x, y = arr(x), arr(y)
+    if not x.size:
+        return float(wrap_phase([ph])[0])
+    d = np.hypot((np.mod(x - ph + 180.0, 360.0) - 180.0) / 45.0, (y - gain_db) / 6.0)
+    i = int(np.argmin(d))
+    return float(ph + 360.0 * np.round((x[i] - ph) / 360.0))
+
+
+def follow(f, ph, f_ref, ph_ref) -> np.ndarray:
+    """Measured phases ``ph`` (deg) at ``f`` moved by whole turns to within 180 deg of a drawn reference curve
+    (``ph_ref`` at ``f_ref``, read at the same frequency): scattered points sit on the branch of the line they
+    scatter about.  Wrapped into [-360, 0) where there is no reference."""
+    f, ph, f_ref, ph_ref = arr(f), arr(ph), arr(f_ref), arr(ph_ref)
+    if f_ref.size < 2:
+        return wrap_phase(ph)
+    k = np.argsort(f_ref, kind="stable")
+    ref = np.interp(f, f_ref[k], ph_ref[k])
+    return ref + np.mod(ph - ref + 180.0, 360.0) - 180.0
+
+
+def phase_span(xs, ys, lim=(-360.0, 0.0), gain_lim=(-np.inf, np.inf), step: float = 45.0) \
+        -> tuple[tuple[float, float], np.ndarray]:
+    """The phase axis (limits, ticks) that shows the curves (x, y) inside ``gain_lim`` whole: ``lim``, widened
+    to whole multiples of ``step`` deg where a curve leaves it; ticks every ``step`` deg (twice that beyond 1.5
+    turns)."""
+    lo, hi = lim
+    for x, y in zip(xs, ys):
+        x, y = arr(x), arr(y)
+        k = np.isfinite(x) & (y >= gain_lim[0]) & (y <= gain_lim[1])
+        if k.any():
+            lo, hi = min(lo, step * np.floor(x[k].min() / step)), max(hi, step * np.ceil(x[k].max() / step))
+    step = step if hi - lo <= 540.0 else 2.0 * step
+    return (lo, hi), np.arange(lo, hi + 1.0, step)
 
 
 def broken(x, y, jump: float = 180.0) -> tuple[np.ndarray, np.ndarray]:
@@ -218,7 +317,8 @@ def has_curve(e: Estimate | None) -> bool:
     return bool((np.isfinite(g) & np.isfinite(p)).any())
 
 
-__all__ = ["DPI", "RC", "C_FLIGHT", "C_REPLAY", "C_LIN", "C_III", "C_LB", "C_UB", "C_ZONE", "C_UNUSED",
+__all__ = ["DPI", "RC", "MIN_PRINT_PT", "PRINT_MM", "PRINTED_AS", "min_pt", "print_rc", "printed", "branch",
+           "on_branch", "follow", "phase_span", "C_FLIGHT", "C_REPLAY", "C_LIN", "C_III", "C_LB", "C_UB", "C_ZONE", "C_UNUSED",
            "NICHOLS_F_MAX_HZ", "RESPONSE_F_MAX_HZ", "GAIN_LIM_DB", "PHASE_LIM_DEG", "PHASE_TICKS_DEG",
            "new_figure", "Reusable", "report_style", "styled", "note", "legend", "freq_axis_max", "arr", "num", "fresp",
            "wrap_phase", "broken", "db", "peak", "unavailable", "method_unavailable", "has_curve"]

@@ -178,8 +178,8 @@ def test_figure_dpi_from_the_settings(results8, tmp_path):
     res = with_segments(results8.model_copy(update={"settings": results8.settings.model_copy(
         update={"report": report})}), results8.segments[:1])
     out = figures.render_all(res, tmp_path)
-    assert Image.open(out["F8_envelope"][0]).size == (round(5.6 * 60), round(3.3 * 60))
-    assert Image.open(out["F8_seg1_spectra"][0]).size == (round(7.2 * 60), round(4.0 * 60))
+    assert Image.open(out["F8_envelope"][0]).size == (round(5.6 * 60), round(3.6 * 60))
+    assert Image.open(out["F8_seg1_spectra"][0]).size == (round(7.2 * 60), round(5.0 * 60))
 
 
 def test_drawing_warns_nothing_forks_nothing_and_restores_rc(results8, tmp_path, monkeypatch):
@@ -220,3 +220,140 @@ def test_importing_the_figures_changes_nothing(tmp_path):
                        timeout=120)
     assert r.returncode == 0, r.stderr
     assert r.stdout.strip().lower() == "svg"
+
+
+# --------------------------------------------------------------------------- readable figures (issue 25)
+
+def _drawn(fig: Figure) -> Figure:
+    fig.canvas.draw()  # tick labels and legend positions exist once drawn
+    return fig
+
+
+def _segment_figures(res, seg) -> dict[str, Figure]:
+    return {kind: _drawn(render.draw(kind, seg, res.settings)) for kind in figures.FIGURES}
+
+
+@pytest.fixture(scope="module")
+def drawn8(results8):
+    """Every figure of F8_seg2 (its XUB curve leaves [-360, 0) deg) and F8_seg4, and Fig. 1, drawn."""
+    segs = {s.segment.name: s for s in results8.segments}
+    out = {f"{n}_{k}": f for n in ("F8_seg2", "F8_seg4") for k, f in _segment_figures(results8, segs[n]).items()}
+    out["envelope"] = _drawn(figures.fig_envelope(results8))
+    return out
+
+
+def _kind(name: str) -> str:
+    return "envelope" if name == "envelope" else name.split("_", 2)[2]
+
+
+def test_legends_stand_outside_the_axes_and_inside_the_figure(drawn8):
+    """The Nichols chart's legend used to cover the curves and a crossing marker: every legend is now beside
+    the axes (no overlap with any axes of its figure) and whole on the figure."""
+    n = 0
+    for name, fig in drawn8.items():
+        r = fig.canvas.get_renderer()
+        for lg in [ax.get_legend() for ax in fig.axes if ax.get_legend() is not None] + list(fig.legends):
+            box = lg.get_window_extent(r)
+            for ax in fig.axes:
+                if ax.get_visible():
+                    assert not box.overlaps(ax.get_window_extent(r)), (name, "legend over the axes")
+            assert box.x0 >= 0 and box.y0 >= 0 and box.x1 <= fig.bbox.x1 and box.y1 <= fig.bbox.y1, (name, box)
+            n += 1
+    assert n >= len(drawn8)
+
+
+def test_methods_iii_and_iv_differ_in_colour_line_style_and_marker(drawn8):
+    for name in ("F8_seg4_nichols_flight", "F8_seg2_nichols_replay"):
+        ax = drawn8[name].axes[0]
+        iii, iv = (next(ln for ln in ax.lines if ln.get_gid() == f"loop:{m}") for m in ("III", "IV"))
+        assert iii.get_color() != iv.get_color()
+        assert iii.get_linestyle() != iv.get_linestyle()
+        assert iii.get_marker() != iv.get_marker() and "None" not in (iii.get_marker(), iv.get_marker())
+        labels = [t.get_text() for t in ax.get_legend().get_texts()]
+        assert "Method III" in labels and "Method IV" in labels
+
+
+def test_interval_bars_drawn_above_every_marker(drawn8):
+    for name in ("F8_seg4_nichols_flight", "F8_seg2_nichols_replay"):
+        ax = drawn8[name].axes[0]
+        bars = [ln for ln in ax.lines if ln.get_gid() == "interval"]
+        marks = [ln for ln in ax.lines if ln.get_gid() != "interval" and ln.get_marker() not in (None, "None", "")]
+        assert len(bars) >= 4 and marks
+        assert min(b.get_zorder() for b in bars) > max(m.get_zorder() for m in marks), name
+
+
+def _phase_lines(fig: Figure, kind: str):
+    """(name, phase data) of each line drawn with a line style: x of the Nichols charts, y of Fig. 8's phase."""
+    axes = fig.axes[2:] if kind == "freqresp" else fig.axes if kind in ("methods", "nichols_flight",
+                                                                          "nichols_replay") else []
+    for ax in axes:
+        for ln in ax.lines:
+            data = ln.get_ydata() if kind == "freqresp" else ln.get_xdata()
+            if ln.get_linestyle() not in ("None", "none", "", " ") and len(data) > 2 and ln.get_gid() != "interval":
+                yield ax, ln, np.asarray(data, dtype=float)
+
+
+def test_phase_curves_are_one_piece(drawn8):
+    """The XUB curve used to be cut where its phase wrapped at -360/0 deg: every line of phase is continuous
+    (no NaN breaks, no step over 180 deg between neighbouring points) and the axis shows it whole."""
+    n = 0
+    for name, fig in drawn8.items():
+        for ax, ln, p in _phase_lines(fig, _kind(name)):
+            assert np.isfinite(p).all(), (name, ln.get_label())
+            assert np.abs(np.diff(p)).max() <= 180.0, (name, ln.get_label())
+            if _kind(name).startswith("nichols"):
+                g = np.asarray(ln.get_ydata(), dtype=float)
+                lo, hi = ax.get_xlim()
+                inside = (g >= -30) & (g <= 25)
+                assert (p[inside] >= lo).all() and (p[inside] <= hi).all(), (name, ln.get_label())
+            n += 1
+    assert n > 20
+    xub = next(ln for ln in drawn8["F8_seg2_nichols_replay"].axes[0].lines if ln.get_label().startswith("XUB"))
+    assert np.ptp(xub.get_xdata()) > 300.0  # the curve that used to be cut in two
+
+
+def test_branch_makes_a_wrapped_curve_one_piece_around_the_critical_point():
+    from pipeline.report.style import branch, on_branch
+
+    p = np.linspace(100.0, -300.0, 81)  # wrapped into (-180, 180]: a jump of 360 deg
+    wrapped = np.mod(p + 180.0, 360.0) - 180.0
+    g = np.linspace(10.0, -20.0, 81)
+    x = branch(wrapped, g)
+    assert np.abs(np.diff(x)).max() < 10.0
+    i = np.argmin(np.hypot((np.mod(x, 360.0) - 180.0) / 45.0, g / 6.0))
+    assert -360.0 <= x[i] < 0.0 and np.isclose(np.mod(x[i] - p[i], 360.0), 0.0)
+    assert on_branch(x[40] + 720.0, g[40], x, g) == pytest.approx(x[40])
+
+
+def test_text_prints_at_7_pt_or_more(drawn8):
+    """Every text of every figure (titles, labels, ticks, legends, frequency marks, notes) is at least 7 pt
+    once the figure is scaled to its width in the PDF (the widths of templates/report.css)."""
+    from pipeline.report.style import MIN_PRINT_PT, PRINT_MM, PRINTED_AS
+
+    for name, fig in drawn8.items():
+        scale = PRINT_MM[PRINTED_AS[_kind(name)]] / (fig.get_figwidth() * 25.4)
+        for t in fig.findobj(Text):
+            if t.get_visible() and t.get_text().strip():
+                assert t.get_fontsize() * scale >= MIN_PRINT_PT - 1e-9, (name, t.get_text(), t.get_fontsize() * scale)
+
+
+def test_print_widths_are_those_of_the_stylesheet():
+    """PRINT_MM restates templates/report.css: the page, its margins and each figure class's printed width.
+    When the stylesheet changes a width, this fails: update PRINT_MM (and the text sizes follow)."""
+    import re
+
+    from pipeline.report.style import PRINT_MM
+
+    css = re.sub(r"\s+", " ", open(os.path.join(ROOT, "templates", "report.css"), encoding="utf-8").read())
+    assert "@page { size: A4; margin: 16mm 12mm 15mm 12mm;" in css
+    for rule, mm in (("figure.wide { max-width: none; width: 80%;", PRINT_MM["wide"] / 0.80 * 0.80),
+                     ("figure.wide.short { width: 74%; }", PRINT_MM["wide short"]),
+                     (".pair.nichols figure.nichols img { width: 92mm; }", PRINT_MM["nichols"]),
+                     ("figure.envelope { width: 105mm; }", PRINT_MM["envelope"]),
+                     ("figure.campaign-envelope { width: 150mm;", PRINT_MM["campaign-envelope"]),
+                     ("figure.campaign-margins { width: 160mm;", PRINT_MM["campaign-margins"])):
+        assert rule in css, rule
+        assert mm > 0
+    assert PRINT_MM["wide"] == pytest.approx(0.80 * 186.0) and PRINT_MM["wide short"] == pytest.approx(0.74 * 186.0)
+    assert (PRINT_MM["nichols"], PRINT_MM["envelope"]) == (92.0, 105.0)
+    assert (PRINT_MM["campaign-envelope"], PRINT_MM["campaign-margins"]) == (150.0, 160.0)
