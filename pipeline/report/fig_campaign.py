@@ -77,9 +77,9 @@ def _limits(ax, x: np.ndarray, y: np.ndarray, xlim: tuple[float, float], ylim: t
 @printed(PRINTED_AS["campaign_envelope"], W_ENVELOPE)
 def fig_campaign_envelope(points: Sequence[PointRow], *, headline_method: str = HEADLINE_METHOD) -> Figure:
     """The campaign's test points in the envelope, coloured by their normalised margin, marked pass / fail."""
-    fig = new_figure(W_ENVELOPE, 3.9, left=0.09, right=0.9, bottom=0.12, top=0.92)
+    fig = new_figure(W_ENVELOPE, 3.9, left=0.1, right=0.855, bottom=0.12, top=0.92)
     ax = fig.add_subplot()
-    cax = fig.add_axes((0.915, 0.12, 0.02, 0.8))
+    cax = fig.add_axes((0.87, 0.12, 0.02, 0.8))
     norm, cmap = _norm(points), colormaps[_CMAP]
     placed = [p for p in points if p.mach is not None and p.alt_ft is not None]
     seen = set()

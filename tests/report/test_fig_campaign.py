@@ -131,5 +131,11 @@ def test_text_of_the_overview_figures_prints_at_7_pt_or_more(fig):
                     ("campaign_identified", fig_identified_vs_condition(ident))):
         f.canvas.draw()
         scale = PRINT_MM[PRINTED_AS[kind]] / (f.get_figwidth() * 25.4)
-        sizes = [t.get_fontsize() * scale for t in f.findobj(Text) if t.get_visible() and t.get_text().strip()]
-        assert sizes and min(sizes) >= MIN_PRINT_PT - 1e-9, kind
+        texts = [t for t in f.findobj(Text) if t.get_visible() and t.get_text().strip()]
+        assert texts and min(t.get_fontsize() for t in texts) * scale >= MIN_PRINT_PT - 1e-9, kind
+        r = f.canvas.get_renderer()
+        ticks = {lab for ax in f.axes for a in (ax.xaxis, ax.yaxis) for t in a.get_major_ticks()
+                 for lab in (t.label1, t.label2)}
+        for t in (t for t in texts if t not in ticks):  # whole on the figure (tick labels: placed by matplotlib)
+            b = t.get_window_extent(r)
+            assert b.x0 >= -1 and b.y0 >= -1 and b.x1 <= f.bbox.x1 + 1 and b.y1 <= f.bbox.y1 + 1, (kind, t.get_text())

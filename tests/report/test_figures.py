@@ -242,6 +242,12 @@ def drawn8(results8):
     return out
 
 
+def _tick_labels(fig: Figure) -> set:
+    """The tick labels of a figure (those outside the view are kept but not drawn)."""
+    return {lab for ax in fig.axes for a in (ax.xaxis, ax.yaxis) for t in a.get_major_ticks() + a.get_minor_ticks()
+            for lab in (t.label1, t.label2)}
+
+
 def _kind(name: str) -> str:
     return "envelope" if name == "envelope" else name.split("_", 2)[2]
 
@@ -327,14 +333,20 @@ def test_branch_makes_a_wrapped_curve_one_piece_around_the_critical_point():
 
 def test_text_prints_at_7_pt_or_more(drawn8):
     """Every text of every figure (titles, labels, ticks, legends, frequency marks, notes) is at least 7 pt
-    once the figure is scaled to its width in the PDF (the widths of templates/report.css)."""
+    once the figure is scaled to its width in the PDF (the widths of templates/report.css), and inside it."""
     from pipeline.report.style import MIN_PRINT_PT, PRINT_MM, PRINTED_AS
 
     for name, fig in drawn8.items():
         scale = PRINT_MM[PRINTED_AS[_kind(name)]] / (fig.get_figwidth() * 25.4)
+        r, ticks = fig.canvas.get_renderer(), _tick_labels(fig)
         for t in fig.findobj(Text):
             if t.get_visible() and t.get_text().strip():
                 assert t.get_fontsize() * scale >= MIN_PRINT_PT - 1e-9, (name, t.get_text(), t.get_fontsize() * scale)
+                if t in ticks:
+                    continue
+                box = t.get_window_extent(r)  # and whole on the figure (larger text must not run off it)
+                assert box.x0 >= -1 and box.y0 >= -1 and box.x1 <= fig.bbox.x1 + 1 and box.y1 <= fig.bbox.y1 + 1, \
+                    (name, t.get_text())
 
 
 def test_print_widths_are_those_of_the_stylesheet():
