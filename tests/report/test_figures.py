@@ -235,9 +235,10 @@ def _segment_figures(res, seg) -> dict[str, Figure]:
 
 @pytest.fixture(scope="module")
 def drawn8(results8):
-    """Every figure of F8_seg2 (its XUB curve leaves [-360, 0) deg) and F8_seg4, and Fig. 1, drawn."""
+    """Every figure of F8_seg2 (its XUB curve leaves [-360, 0) deg), F8_seg4's Fig. 10 and Fig. 1, drawn."""
     segs = {s.segment.name: s for s in results8.segments}
-    out = {f"{n}_{k}": f for n in ("F8_seg2", "F8_seg4") for k, f in _segment_figures(results8, segs[n]).items()}
+    out = {f"F8_seg2_{k}": f for k, f in _segment_figures(results8, segs["F8_seg2"]).items()}
+    out["F8_seg4_nichols_flight"] = _drawn(render.draw("nichols_flight", segs["F8_seg4"], results8.settings))
     out["envelope"] = _drawn(figures.fig_envelope(results8))
     return out
 
