@@ -15,7 +15,7 @@ from pathlib import Path
 
 from . import __version__
 from .errors import EXIT_FAILED, EXIT_OK, EXIT_USAGE, MarginsError, UsageError, debug_enabled, exit_code
-from .record import flight_number
+from .record import flight_log_path, flight_number
 
 
 log = logging.getLogger("pipeline")
@@ -27,6 +27,9 @@ EXIT_TEXT = """exit codes:
   2  usage or configuration error: the command line, the settings file, the aircraft file or the
      segment overrides ('campaign': only its own command line or settings file, before any flight
      runs; a flight that fails for any reason is recorded and gives 1)
+A verdict is a result, not a failure: 'run' and 'campaign' end with the test points not cleared and a
+line 'CLEARED | NOT CLEARED | INCONCLUSIVE: k of n test points cleared, ... -> report.html (index.html)'
+whatever the exit code (not with --quiet); a NOT CLEARED verdict alone exits 0.
 
 Configuration is never read from the current directory unless named: without --config the packaged
 settings (the paper's) are used, without --aircraft-dir the packaged aircraft, and segment overrides
@@ -72,7 +75,8 @@ def parser() -> argparse.ArgumentParser:
         prog="margins", allow_abbrev=False, parents=[_common(False)], epilog=EXIT_TEXT,
         formatter_class=argparse.RawDescriptionHelpFormatter,
         description="Stability margins of an unstable fly-by-wire aircraft from piloted 3-2-1-1 inputs "
-                    "(Methods I-III of Patel, Deodhare & Chetty, AIAA 2002-5820).")
+                    "(Methods I–IV: I–III of Patel, Deodhare & Chetty, AIAA 2002-5820, and IV, this tool's noise-weighted "
+                    "estimator, the headline).")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
     kw = dict(parents=[_common(argparse.SUPPRESS)], allow_abbrev=False, epilog=EXIT_TEXT, formatter_class=argparse.RawDescriptionHelpFormatter)
     s = sub.add_parser("simulate", help="write the default synthetic campaign (flight logs + truth sidecars)",
@@ -101,12 +105,20 @@ def parser() -> argparse.ArgumentParser:
 
     add_engine_options(s)
     add_aircraft_parser(sub, kw)
-    r = sub.add_parser("run", help="one flight: segments, quality, Methods I-IV, margins, replay, report",
+    r = sub.add_parser("run", help="one flight: segments, quality, Methods I–IV, margins, replay, report",
                        description="Process one flight log: label the 3-2-1-1 segments, grade the inputs, run "
-                                   "Methods I-IV on the flight data and on a replay, and write margins.csv, "
+                                   "Methods I–IV on the flight data and on a replay, and write margins.csv, "
                                    "results.json and the HTML/PDF report into OUT/flight_<NNN>/.", **kw)
     r.add_argument("--flight", type=flight_number, required=True, metavar="N", help="flight number N (reads flight_<NNN>.parquet)")
     _inputs(r)
+    _campaign_parser(sub, kw)
+    _evidence_parsers(sub, kw)
+    add_watch_parser(sub, kw)
+    return p
+
+
+def _campaign_parser(sub, kw: dict) -> None:
+    """``margins campaign``."""
     c = sub.add_parser("campaign", help="every flight in DIR, incrementally",
                        description="Process every flight_<NNN>.parquet of DIR whose results are out of date (its "
                                    "log, aircraft file, settings, segment overrides or the software changed); a "
@@ -120,9 +132,9 @@ def parser() -> argparse.ArgumentParser:
                    help="dask scheduler address, e.g. tcp://head:8786 (with --executor dask; default: a "
                         "LocalCluster of --workers processes); DIR and OUT must be on storage every worker reaches")
     c.add_argument("--force", action="store_true", help="recompute every flight, changed or not")
-    _evidence_parsers(sub, kw)
-    add_watch_parser(sub, kw)
-    return p
+    c.add_argument("--retry-failed", action="store_true",
+                   help="also run again the flights that failed (or had a failed segment) from unchanged inputs "
+                        "(default: such a flight is run again only when its inputs or the software change)")
 
 
 def _evidence_parsers(sub, kw: dict) -> None:
@@ -196,41 +208,12 @@ def _simulate(args) -> int:
     if args.live:
         from .live.cli import simulate_live
 
-        return simulate_live(args)
+        return simulate_live(args, say=lambda t: _say(args, t))
     if args.flight is not None:
         raise UsageError("--flight, --speed and --stream go with --live")
-    from .resources import default_aircraft_dir, default_campaign_path
-    from .sim import load_campaign, write_campaign
-    from .threads import single_blas_thread
+    from .sim.cli import simulate_command
 
-    camp = args.campaign or default_campaign_path()
-    adir = args.aircraft_dir or default_aircraft_dir()
-    log.info("campaign: %s; aircraft: %s", camp, adir)
-    plan = None
-    if args.n_flights is None:
-        if args.segments_per_flight is not None or args.write_campaign is not None:
-            raise UsageError("--segments-per-flight and --write-campaign need --n-flights")
-    else:
-        from .sim.plan import (SEGMENTS_PER_FLIGHT, envelope_regions, parse_count_range, plan_campaign, plan_header,
-                               write_campaign_file)
-        try:
-            spf = parse_count_range(args.segments_per_flight) if args.segments_per_flight else SEGMENTS_PER_FLIGHT
-        except ValueError as exc:
-            raise UsageError(f"--segments-per-flight: {exc}") from None
-        if not 1 <= args.n_flights <= 999:
-            raise UsageError(f"--n-flights must be 1..999 (flight_<NNN>), got {args.n_flights}")
-        plan = plan_campaign(args.n_flights, seed=args.seed, segments_per_flight=spf, base=camp)
-        log.info("generated: %d flights, %d test points", args.n_flights, len(plan["segment"]))
-        if args.write_campaign is not None:
-            head = plan_header(args.n_flights, seed=args.seed, segments_per_flight=spf, base_name=Path(camp).name,
-                               regions=envelope_regions(load_campaign(camp)["segment"]))
-            _say(args, str(write_campaign_file(args.write_campaign, plan, header=head)))
-            return EXIT_OK
-    with single_blas_thread():  # tiny matrices: one BLAS thread (pipeline.threads)
-        paths = write_campaign(args.out, seed=args.seed, campaign_path=camp, aircraft_dir=adir, campaign=plan)
-    for p in paths:
-        _say(args, str(p))
-    return EXIT_OK
+    return simulate_command(args, say=lambda t: _say(args, t))
 
 
 def _settings(args):
@@ -245,24 +228,25 @@ def _settings(args):
     return s, src
 
 
-def _run(args) -> int:
-    from .run import flight_log_path, run_flight
+def _missing_log(args) -> UsageError:
+    """``--flight N`` with no such log: the error lists the flights ``--data`` has."""
+    from .batch.campaign import flights_in
 
     path = flight_log_path(args.data, args.flight)
-    if not path.is_file():
-        raise UsageError(f"{path}: no such flight log", file=path)
+    have = flights_in(args.data) if Path(args.data).is_dir() else []
+    which = (f"the flights in {args.data} are {', '.join(map(str, have))}" if have else
+             f"{args.data} has no flight log flight_<NNN>.parquet" if Path(args.data).is_dir() else
+             f"{args.data} is not a directory")
+    return UsageError(f"{path}: no such flight log ({which})", file=path)
+
+
+def _run(args) -> int:
+    from .console import run_command
+
+    if not flight_log_path(args.data, args.flight).is_file():
+        raise _missing_log(args)
     settings, src = _settings(args)
-    o = run_flight(args.flight, data_dir=args.data, out_dir=args.out, aircraft_dir=args.aircraft_dir,
-                   settings=settings, settings_file=src, report=not args.no_report, debug=args.debug)
-    ov = o.inputs.get("overrides")
-    log.info("aircraft file: %s; overrides file: %s", o.inputs.get("aircraft"), ov or "none")
-    for w in o.warnings:
-        log.warning("%s", w)
-    for s in o.segments:
-        if s.failed:
-            log.error("%s: %s", s.segment.name, s.result.estimates[0].status if s.result.estimates else s.failed)
-    _say(args, o.log_row())
-    return EXIT_FAILED if o.n_failed else EXIT_OK
+    return run_command(args, settings=settings, settings_file=src, say=lambda t: _say(args, t))
 
 
 def _watch(args) -> int:
@@ -291,7 +275,8 @@ def _campaign(args) -> int:
         log.info("workers: %d (%s)", args.workers, "a Dask LocalCluster" if args.executor == "dask" else "local processes")
     return run_campaign(args.data, args.out, aircraft_dir=args.aircraft_dir, settings=settings, settings_file=src,
                         workers=args.workers, executor=args.executor, scheduler=args.scheduler,
-                        report=not args.no_report, debug=args.debug, quiet=args.quiet, force=args.force)
+                        report=not args.no_report, debug=args.debug, quiet=args.quiet, force=args.force,
+                        retry_failed=args.retry_failed)
 
 
 def _evidence(args) -> int:

@@ -77,6 +77,12 @@ class FlightOutcome:
         """Segments that failed, or ran with a method's internal error (:attr:`n_method_errors`)."""
         return sum(1 for s in self.segments if s.failed) + self.n_method_errors
 
+    def record(self, elapsed_s: float) -> FlightRecord:
+        """This run as the batch layer records it (``ok``, or ``partial`` when a segment failed)."""
+        return FlightRecord(self.flight, "partial" if self.n_failed else "ok", EXIT_FAILED if self.n_failed else EXIT_OK,
+                            self.log_row(), n_segments=len(self.segments), n_failed_segments=self.n_failed,
+                            elapsed_s=elapsed_s, out_dir=str(self.out_dir))
+
     def log_row(self) -> str:
         n = len(self.segments)
         rows = sum(len(s.result.estimates) for s in self.segments)
@@ -85,7 +91,8 @@ class FlightOutcome:
                 f"{self.flight:03d}.toml, see configs/segments/README.md)") if n == 0 else ""
         warn = f", {len(self.warnings)} log warnings" if self.warnings else ""
         errs = f" ({self.n_method_errors} with a method's internal error)" if self.n_method_errors else ""
-        return (f"flight {self.flight:3d}: {n} segments, {rows} margin rows, {self.n_failed} failed{errs}{warn}, "
+        seg_word, row_word = ("segment" if n == 1 else "segments"), ("margin row" if rows == 1 else "margin rows")
+        return (f"flight {self.flight:3d}: {n} {seg_word}, {rows} {row_word}, {self.n_failed} failed{errs}{warn}, "
                 f"{t:.1f} s -> {self.out_dir}{note}")
 
 
@@ -198,7 +205,11 @@ def run_flight(flight_no: int, *, data_dir: Path, out_dir: Path, aircraft_dir: P
         flight_dir = Path(out_dir) / f"flight_{flight_no:03d}"
         outcome = FlightOutcome(flight_no, flight_dir, results, outcomes, timer.seconds, inputs=inputs)
         stage = "results"
-        _write(outcome, aircraft, report, timer, t0)
+        try:
+            _write(outcome, aircraft, report, timer, t0)
+        except ReportError as exc:  # the rest was written: the caller may still say the verdict
+            exc.outcome = outcome
+            raise
         return outcome
     except MarginsError as exc:
         exc.stage = exc.stage or stage
@@ -237,6 +248,12 @@ def _write(outcome: FlightOutcome, aircraft: Aircraft, report: bool, timer: Time
         raise failure
 
 
+def failure_record(flight_no: int, exc: MarginsError, *, elapsed_s: float = 0.0) -> FlightRecord:
+    """The :class:`FlightRecord` of a flight that failed with ``exc`` (its row ``flight N: FAILED at <stage>: …``)."""
+    return FlightRecord(flight_no, "failed", EXIT_FAILED, f"flight {flight_no:3d}: FAILED at {exc.stage}: {exc}",
+                        stage=exc.stage, kind=exc.kind, elapsed_s=elapsed_s)
+
+
 def process_flight(flight_no: int, *, data_dir: Path, out_dir: Path, aircraft_dir: Path | None = None,
                    settings: Settings | None = None, settings_file: Path | None = None, report: bool = True,
                    debug: bool = False) -> FlightRecord:
@@ -248,12 +265,8 @@ def process_flight(flight_no: int, *, data_dir: Path, out_dir: Path, aircraft_di
     except MarginsError as exc:
         if debug and isinstance(exc, InternalError):
             traceback.print_exception(exc)
-        return FlightRecord(flight_no, "failed", EXIT_FAILED, f"flight {flight_no:3d}: FAILED at {exc.stage}: {exc}",
-                            stage=exc.stage, kind=exc.kind, elapsed_s=time.perf_counter() - t0)
-    code = EXIT_FAILED if o.n_failed else EXIT_OK
-    return FlightRecord(flight_no, "partial" if o.n_failed else "ok", code, o.log_row(),
-                        n_segments=len(o.segments), n_failed_segments=o.n_failed,
-                        elapsed_s=time.perf_counter() - t0, out_dir=str(o.out_dir))
+        return failure_record(flight_no, exc, elapsed_s=time.perf_counter() - t0)
+    return o.record(time.perf_counter() - t0)
 
 
-__all__ = ["STAGES", "run_flight", "segment_outcome", "process_flight", "FlightOutcome", "FlightRecord", "flight_log_path", "exit_code"]
+__all__ = ["STAGES", "run_flight", "segment_outcome", "process_flight", "failure_record", "FlightOutcome", "FlightRecord", "flight_log_path", "exit_code"]

@@ -96,7 +96,10 @@ def test_results_are_byte_identical(campaign_dir, tmp_path):
 def test_cli_exit_codes_and_clear_errors(campaign_dir, tmp_path, capsys):
     assert main(["run", "--help"]) == 0
     assert main(["run"]) == 2  # --flight missing
+    capsys.readouterr()
     assert main(["run", "--flight", "99", "--data", str(campaign_dir), "--out", str(tmp_path)]) == 2
+    assert f"no such flight log (the flights in {campaign_dir} are 6, 7, 8, 10)" in capsys.readouterr().err
+    assert main(["--help"]) == 0 and "Methods I–IV" in capsys.readouterr().out
     # a log whose q channel has a NaN run inside a segment: that segment fails, the rest is produced
     data = tmp_path / "data"
     data.mkdir()
@@ -132,12 +135,49 @@ def test_campaign_goes_on_past_a_bad_flight(campaign_dir, tmp_path, capsys):
     rc = main(["campaign", "--data", str(data), "--out", str(tmp_path / "o"), "--no-report"])
     out = capsys.readouterr().out
     assert rc == 1
-    assert "flight  10: 1 segments" in out and "flight  11: FAILED" in out
+    assert "flight  10: 1 segment," in out and "flight  11: FAILED" in out
     assert (tmp_path / "o" / "flight_010" / "margins.csv").is_file()
-    # incremental: a second run only redoes the failed flight
-    rc = main(["campaign", "--data", str(data), "--out", str(tmp_path / "o"), "--no-report"])
+    # incremental: nothing changed, nothing is redone; the failed flight is said again and still gives 1
+    args = ["campaign", "--data", str(data), "--out", str(tmp_path / "o"), "--no-report"]
+    rc = main(args)
     out = capsys.readouterr().out
     assert "flight  10: up to date" in out and rc == 1
+    assert "flight  11: FAILED at ingest" in out and "not run again" in out and "[1/" not in out
+    # --retry-failed runs it again; so does a change of its log
+    rc = main(args + ["--retry-failed"])
+    out = capsys.readouterr().out
+    assert rc == 1 and "[1/1] flight  11: FAILED" in out and "flight  10: up to date" in out
+    (data / "flight_011.parquet").write_bytes(b"still not a parquet file")
+    rc = main(args)
+    out = capsys.readouterr().out
+    assert rc == 1 and "[1/1] flight  11: FAILED" in out
+    runs = [json.loads(x) for x in (tmp_path / "o" / "runs.jsonl").read_text().splitlines()]
+    assert [r["flight"] for r in runs].count(11) == 3 and [r["flight"] for r in runs].count(10) == 1
+
+
+def test_run_writes_the_stamp_the_campaign_reads_and_ends_with_the_verdict(campaign_dir, tmp_path, capsys):
+    data, out = tmp_path / "data", tmp_path / "o"
+    data.mkdir()
+    shutil.copy(campaign_dir / "flight_010.parquet", data)
+    assert main(["run", "--flight", "10", "--data", str(data), "--out", str(out), "--no-report"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0].startswith("flight  10: 1 segment, 8 margin rows, 0 failed")
+    verdict = lines[-1]
+    assert verdict.startswith("flight 10: ") and verdict.endswith(f"-> {out / 'flight_010' / 'margins.csv'}")
+    word = verdict.split(": ")[1]
+    assert word in ("CLEARED", "NOT CLEARED", "INCONCLUSIVE") and "of 1 test point cleared" in verdict
+    rows = list(csv.DictReader(open(out / "flight_010" / "margins.csv")))
+    head = next(r for r in rows if r["source"] == "flight" and r["method"] == "IV")
+    if head["verdict"] != "cleared":  # one line per test point not cleared, in margins.csv's words
+        assert lines[-2] == f"  F10_seg1  {head['verdict'].upper()} — {head['verdict_reason']}"
+    assert (out / "flight_010" / "stamp.json").is_file()
+    before = (out / "flight_010" / "margins.csv").stat().st_mtime_ns
+    # the campaign right after: flight 10 is up to date, nothing of it rewritten; the verdict names campaign.csv
+    assert main(["campaign", "--data", str(data), "--out", str(out), "--no-report"]) == 0
+    text = capsys.readouterr().out
+    assert "flight  10: up to date" in text and "[1/" not in text
+    assert text.splitlines()[-1].startswith(f"campaign: {word}: ") and text.endswith(f"-> {out / 'campaign.csv'}\n")
+    assert (out / "flight_010" / "margins.csv").stat().st_mtime_ns == before
 
 
 def test_missing_pango_is_a_message_not_a_traceback(campaign_dir, tmp_path, capsys, monkeypatch):

@@ -84,13 +84,37 @@ def flight_stamp(flight: int, *, data: Path, aircraft_dir: Path | None, settings
         if p is not None and Path(p).is_file():
             h.update(str(Path(p).resolve()).encode())
             h.update(Path(p).read_bytes())
-    h.update(settings.model_dump_json().encode())  # the settings used (--overrides-dir included)
+    od = settings.run.overrides_dir  # as a full path: `run --overrides-dir d` and `campaign --overrides-dir $PWD/d` agree
+    used = settings if od is None else settings.model_copy(
+        update={"run": settings.run.model_copy(update={"overrides_dir": Path(od).resolve()})})
+    h.update(used.model_dump_json().encode())  # the settings used (--overrides-dir included)
     h.update(f"report={report}".encode())
     return h.hexdigest()
 
 
 def _stamp_file(out: Path, flight: int) -> Path:
     return Path(out) / f"flight_{flight:03d}" / "stamp.json"
+
+
+def current_stamp(flight: int, *, data: Path, aircraft_dir: Path | None, settings: Settings,
+                  settings_file: Path | None, report: bool) -> str:
+    """:func:`flight_stamp` with this software's hash: what ``margins run`` and the campaign both record."""
+    return flight_stamp(flight, data=data, aircraft_dir=aircraft_dir, settings=settings, settings_file=settings_file,
+                        report=report, software=software_hash())
+
+
+def record_flight(out: Path, rec: FlightRecord, *, stamp: str, run_id: str | None = None) -> None:
+    """What a flight's run leaves for the next campaign: ``stamp.json`` beside its results when it is complete
+    (``margins run`` and the campaign alike), and its record in ``OUT/runs.jsonl`` whatever its status (a failed
+    flight's stamp is there: it is not run again until its inputs or the software change)."""
+    if rec.exit_code == EXIT_OK:
+        atomic_write(_stamp_file(out, rec.flight), (json.dumps({"stamp": stamp}) + "\n").encode())
+    append_run(out, rec, stamp=stamp, run_id=run_id)
+
+
+def new_run_id() -> str:
+    """The id of one run in ``runs.jsonl``: UTC time and PID."""
+    return f"{dt.datetime.now(dt.timezone.utc):%Y%m%dT%H%M%SZ}-{os.getpid()}"
 
 
 def _up_to_date(out: Path, flight: int, stamp: str) -> bool:
@@ -108,36 +132,50 @@ class Plan:
     stamps: dict[int, str]
     change: dict[int, str]  #: "added" | "changed" | "retried" | "forced" | "unchanged"
     todo: list[int] = field(default_factory=list)
+    #: flights not run because they failed (or partly) last time from the same stamp: their last runs.jsonl record
+    failed_before: dict[int, dict] = field(default_factory=dict)
 
 
-def _change(out: Path, n: int, stamp: str, last: dict | None, force: bool) -> str:
-    if _up_to_date(out, n, stamp) and not force:
-        return "unchanged"
+#: faults of the machine, not of the flight's inputs: tried again by every campaign (a worker killed, a full
+#: disk, no Pango for the PDF); any other failure is tried again only when its stamp changes, or with --retry-failed
+TRANSIENT_KINDS = ("worker lost", "output error", "report error")
+
+
+def _change(out: Path, n: int, stamp: str, last: dict | None, *, force: bool, retry_failed: bool) -> str:
     if force:
         return "forced"
+    if _up_to_date(out, n, stamp):
+        return "unchanged"
     if last is None and not (Path(out) / f"flight_{n:03d}").exists():
         return "added"
     if last is not None and last.get("stamp") == stamp and last.get("status") != "ok":
-        return "retried"  # nothing changed; it failed (or partly) last time and is tried again
+        # nothing changed since it failed (or partly): the same inputs and software fail the same way
+        return "retried" if retry_failed or last.get("kind") in TRANSIENT_KINDS else "failed before"
     return "changed"
 
 
-def plan(flights, *, data, out, aircraft_dir, settings, settings_file, report, force) -> Plan:
-    """The stamps of every flight and the flights to run (changed, failed before, or all with ``force``)."""
+def plan(flights, *, data, out, aircraft_dir, settings, settings_file, report, force, retry_failed=False) -> Plan:
+    """The stamps of every flight and the flights to run: changed, failed before from other inputs (or from the
+    same with ``retry_failed``, or by a fault of the machine), or all with ``force``."""
     software = software_hash()
     last = last_runs(out)
     p = Plan(list(flights), {}, {})
     for n in flights:
         p.stamps[n] = flight_stamp(n, data=data, aircraft_dir=aircraft_dir, settings=settings,
                                    settings_file=settings_file, report=report, software=software)
-        p.change[n] = _change(out, n, p.stamps[n], last.get(n), force)
-        if p.change[n] != "unchanged":
+        change = _change(out, n, p.stamps[n], last.get(n), force=force, retry_failed=retry_failed)
+        if change == "failed before":
+            p.failed_before[n] = last[n]
+            change = "unchanged"
+        p.change[n] = change
+        if change != "unchanged":
             p.todo.append(n)
     return p
 
 
 def _states(out: Path, p: Plan, records: dict[int, FlightRecord], data: Path) -> list:
-    """Every flight's :class:`~pipeline.batch.overview.FlightState` in this run."""
+    """Every flight's :class:`~pipeline.batch.overview.FlightState` in this run (``records``: those run now and
+    those not run again because nothing changed since they failed, :func:`_known`)."""
     from .overview import FlightState
 
     last = last_runs(out)
@@ -154,16 +192,35 @@ def _states(out: Path, p: Plan, records: dict[int, FlightRecord], data: Path) ->
     return states
 
 
-def write_campaign_overview(out: Path, p: Plan, records: dict[int, FlightRecord], *, settings: Settings,
-                            data: Path) -> bool:
-    """``OUT/index.html`` and ``OUT/index.pdf``; False (the error logged) if they could not be written."""
+def _known(p: Plan, records: dict[int, FlightRecord]) -> dict[int, FlightRecord]:
+    """The records of this run, and those of the flights not run again since they failed (from runs.jsonl)."""
+    prior = {n: FlightRecord(n, r.get("status") or "failed", EXIT_FAILED, r.get("message") or f"flight {n:3d}: failed",
+                             stage=r.get("stage"), kind=r.get("kind")) for n, r in p.failed_before.items()}
+    return {**prior, **records}
+
+
+def _build_overview(out: Path, p: Plan, known: dict[int, FlightRecord], *, settings: Settings, data: Path):
+    """The :class:`~pipeline.batch.overview.CampaignOverview` of this run; None (the error logged) if it failed."""
     from ..errors import MarginsError
-    from ..report.overview import write_overview
     from .overview import build_overview
 
     try:
-        write_overview(out, build_overview(out, _states(out, p, records, data), requirement=settings.requirement,
-                                           fusion=settings.fusion))
+        return build_overview(out, _states(out, p, known, data), requirement=settings.requirement,
+                              fusion=settings.fusion)
+    except MarginsError as exc:
+        log.error("%s: campaign overview: %s", out, exc)
+    except Exception as exc:  # a bug in the overview: the flights' outputs stand; said, exit code 1
+        log.error("%s: campaign overview: internal error: %s: %s", out, type(exc).__name__, exc)
+    return None
+
+
+def write_campaign_overview(out: Path, overview) -> bool:
+    """``OUT/index.html`` and ``OUT/index.pdf``; False (the error logged) if they could not be written."""
+    from ..errors import MarginsError
+    from ..report.overview import write_overview
+
+    try:
+        write_overview(out, overview)
     except MarginsError as exc:
         log.error("%s: campaign overview: %s", out, exc)
         return False
@@ -182,46 +239,66 @@ def _overview_stamp(p: Plan, records: dict[int, FlightRecord], report: bool) -> 
 
 
 def _publish_overview(out: Path, p: Plan, records: dict[int, FlightRecord], *, settings: Settings,
-                      report: bool, data: Path) -> bool:
-    """``campaign.csv`` / ``.parquet`` and the overview, when anything changed; False if the overview failed."""
+                      report: bool, data: Path):
+    """``campaign.csv`` / ``.parquet`` and the overview, when anything changed (``records``: the flights run now).
+
+    Returns ``(ok, overview)``: False if the overview failed; the overview (None if it could not be built) is
+    built in any case, for the console's verdict.
+    """
     out = Path(out)
+    known = _known(p, records)
     stamp_file = out / ".overview.stamp"
-    stamp = _overview_stamp(p, records, report)
+    stamp = _overview_stamp(p, known, report)
     wanted = [out / "campaign.csv"] + ([out / "index.html"] if report else [])
     try:
-        if not records and all(w.is_file() for w in wanted) and stamp_file.read_text().strip() == stamp:
-            return True  # nothing changed: nothing rewritten
+        unchanged = not records and all(w.is_file() for w in wanted) and stamp_file.read_text().strip() == stamp
     except OSError:
-        pass
-    # a flight that failed now has no current results: its previous ones stay in its directory, not in the table
-    write_campaign_table(out, [n for n in p.flights if n not in records or records[n].status != "failed"],
-                         fusion=settings.fusion, requirement=settings.requirement)
-    ok = True
-    if report:
-        ok = write_campaign_overview(out, p, records, settings=settings, data=data)
-    atomic_write(stamp_file, (stamp + "\n").encode())
-    return ok
+        unchanged = False
+    if not unchanged:  # else nothing is rewritten
+        # a flight that failed has no current results: its previous ones stay in its directory, not in the table
+        write_campaign_table(out, [n for n in p.flights if n not in known or known[n].status != "failed"],
+                             fusion=settings.fusion, requirement=settings.requirement)
+    overview = _build_overview(out, p, known, settings=settings, data=data)
+    ok = overview is not None or not report
+    if report and not unchanged and overview is not None:
+        ok = write_campaign_overview(out, overview)
+    if not unchanged:
+        atomic_write(stamp_file, (stamp + "\n").encode())
+    return ok, overview
+
+
+def _say_skipped(p: Plan, *, quiet: bool) -> None:
+    """``up to date``, or the failure of a flight not run again, for each flight that is not run."""
+    for n in p.flights:
+        if n in p.failed_before:
+            msg = (f"{p.failed_before[n].get('message') or f'flight {n:3d}: failed'} (not run again: nothing "
+                   "changed since; --retry-failed runs it)")
+            if quiet:
+                log.error("%s", msg)
+            else:
+                print(msg, flush=True)
+        elif p.change[n] == "unchanged" and not quiet:
+            print(f"flight {n:3d}: up to date", flush=True)
 
 
 def run_campaign(data: Path, out: Path, *, aircraft_dir: Path | None, settings: Settings, settings_file: Path | None,
                  workers: int = 1, executor: str = "local", scheduler: str | None = None, report: bool = True,
-                 debug: bool = False, quiet: bool = False, force: bool = False) -> int:
-    """Run every flight of ``data`` that changed (all with ``force``); one log row per flight; the exit code."""
+                 debug: bool = False, quiet: bool = False, force: bool = False, retry_failed: bool = False) -> int:
+    """Run every flight of ``data`` that changed (all with ``force``; also those that failed from the same inputs
+    with ``retry_failed``); one log row per flight, the campaign's verdict; the exit code."""
     flights = flights_in(data)
     if not flights:
         raise UsageError(f"{data}: no flight_<NNN>.parquet in this directory", file=data)
     run = executors.executor(executor, workers, scheduler)
+    given = Path(out)
     data, out = Path(data).absolute(), Path(out).absolute()  # absolute: remote (Dask) workers
     with campaign_lock(out):
         for what in recover(out):
             log.warning("%s: %s", out, what)
         p = plan(flights, data=data, out=out, aircraft_dir=aircraft_dir, settings=settings,
-                 settings_file=settings_file, report=report, force=force)
-        if not quiet:
-            for n in p.flights:
-                if p.change[n] == "unchanged":
-                    print(f"flight {n:3d}: up to date", flush=True)
-        run_id = f"{dt.datetime.now(dt.timezone.utc):%Y%m%dT%H%M%SZ}-{os.getpid()}"
+                 settings_file=settings_file, report=report, force=force, retry_failed=retry_failed)
+        _say_skipped(p, quiet=quiet)
+        run_id = new_run_id()
         kws = [dict(flight_no=n, data_dir=data, out_dir=out, aircraft_dir=aircraft_dir, settings=settings,
                     settings_file=settings_file, report=report, debug=debug) for n in p.todo]
         records: dict[int, FlightRecord] = {}
@@ -229,16 +306,19 @@ def run_campaign(data: Path, out: Path, *, aircraft_dir: Path | None, settings: 
         try:
             for rec in run(kws):
                 records[rec.flight] = rec
-                if rec.exit_code == EXIT_OK:  # the stamp of a flight as soon as it is complete
-                    atomic_write(_stamp_file(out, rec.flight),
-                                 (json.dumps({"stamp": p.stamps[rec.flight]}) + "\n").encode())
-                append_run(out, rec, stamp=p.stamps[rec.flight], run_id=run_id)
+                record_flight(out, rec, stamp=p.stamps[rec.flight], run_id=run_id)  # as soon as it is done
                 progress.done(rec)
         finally:
             progress.close()
-        ok = _publish_overview(out, p, records, settings=settings, report=report, data=data)
-    failed = any(r.exit_code != EXIT_OK for r in records.values())
+        ok, overview = _publish_overview(out, p, records, settings=settings, report=report, data=data)
+    if overview is not None and not quiet:
+        from ..console import campaign_verdict_lines
+
+        for line in campaign_verdict_lines(overview, where=given / ("index.html" if report else "campaign.csv")):
+            print(line, flush=True)
+    failed = p.failed_before or any(r.exit_code != EXIT_OK for r in records.values())
     return EXIT_FAILED if failed or not ok else EXIT_OK
 
 
-__all__ = ["run_campaign", "plan", "Plan", "flights_in", "flight_stamp", "software_hash"]
+__all__ = ["run_campaign", "plan", "Plan", "flights_in", "flight_stamp", "software_hash", "current_stamp",
+           "record_flight", "new_run_id", "TRANSIENT_KINDS"]

@@ -8,6 +8,7 @@ still reach the log as errors.
 """
 from __future__ import annotations
 
+import io
 import logging
 import sys
 
@@ -28,8 +29,11 @@ class Progress:
         if not quiet and self.todo and _isatty(stream):
             from tqdm import tqdm
 
-            self.bar = tqdm(total=len(self.todo), unit="flight", file=stream, dynamic_ncols=True, desc="campaign",
-                            leave=True)
+            # a terminal that reports no width (a pty of `script`, an IDE's console, some CI runners) has 0 columns,
+            # (and 0 rows), in which tqdm draws nothing at all: then a fixed 80 x 24
+            cols = _columns(stream)
+            self.bar = tqdm(total=len(self.todo), unit="flight", file=stream, desc="campaign", leave=True,
+                            dynamic_ncols=cols > 0, ncols=None if cols > 0 else 80, nrows=None if cols > 0 else 24)
             self._postfix()
 
     def _postfix(self) -> None:
@@ -56,6 +60,16 @@ class Progress:
     def close(self) -> None:
         if self.bar is not None:
             self.bar.close()
+
+
+def _columns(stream) -> int:
+    """The width of the terminal ``stream`` is, 0 when it does not say."""
+    import os
+
+    try:
+        return os.get_terminal_size(stream.fileno()).columns
+    except (AttributeError, ValueError, OSError, io.UnsupportedOperation):
+        return 0
 
 
 def _isatty(stream) -> bool:

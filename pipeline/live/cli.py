@@ -67,7 +67,9 @@ def watch_command(args, settings, settings_file) -> int:
     return EXIT_FAILED if bad else EXIT_OK
 
 
-def simulate_live(args) -> int:
+def simulate_live(args, *, say=print) -> int:
+    """``margins simulate --live``: flight N as an Arrow IPC stream on stdout or into ``--stream FILE``; the last
+    line says what was written (``say``, on stdout, for a file; on stderr for a stream on stdout)."""
     from ..errors import EXIT_OK, UsageError
     from ..io.aircraft_file import load_aircraft
     from ..resources import default_aircraft_dir, default_campaign_path
@@ -82,7 +84,8 @@ def simulate_live(args) -> int:
     camp = load_campaign(args.campaign or default_campaign_path())
     ac = load_aircraft(camp["aircraft"], args.aircraft_dir or default_aircraft_dir())
     if not any(int(s["flight"]) == args.flight for s in camp["segment"]):
-        raise UsageError(f"the campaign has no flight {args.flight}")
+        have = sorted({int(s["flight"]) for s in camp["segment"]})
+        raise UsageError(f"the campaign has no flight {args.flight} (its flights are {', '.join(map(str, have))})")
     with single_blas_thread():
         df, _ = simulate_flight(ac, args.flight, camp["segment"], config=sim_config_from(camp.get("simulator", {})),
                                 seed=args.seed)
@@ -95,6 +98,11 @@ def simulate_live(args) -> int:
     finally:
         if sink is not sys.stdout.buffer:
             sink.close()
+    what = f"flight {args.flight}: {len(df)} samples ({df['time_s'].iloc[-1] - df['time_s'].iloc[0]:.1f} s) streamed"
+    if args.stream == "-":
+        logging.getLogger(__name__).info("%s to standard output", what)
+    else:
+        say(f"{args.stream} ({what})")
     return EXIT_OK
 
 

@@ -24,7 +24,7 @@ def test_only_the_flight_whose_inputs_changed_is_redone(campaign_dir, tmp_path, 
         shutil.copy(campaign_dir / f"flight_{n:03d}.parquet", data)
     shutil.copy(ADIR / "lca-like.toml", adir)
     rc, o = _campaign(data, out, ov, adir, capsys)
-    assert rc == 0 and "flight   6: 2 segments" in o and "flight  10: 1 segments" in o
+    assert rc == 0 and "flight   6: 2 segments" in o and "flight  10: 1 segment," in o
     rc, o = _campaign(data, out, ov, adir, capsys)
     assert rc == 0 and "flight   6: up to date" in o and "flight  10: up to date" in o
     # an override file in the configured (non-default) overrides directory: only its flight is redone
@@ -81,7 +81,7 @@ def test_run_log_campaign_table_force_and_lock(campaign_dir, tmp_path, capsys):
     args = ["campaign", "--data", str(data), "--out", str(out), "--no-report"]
     assert main(args) == 0
     assert main(args) == 0 and "flight  10: up to date" in capsys.readouterr().out
-    assert main(args + ["--force"]) == 0 and "flight  10: 1 segments" in capsys.readouterr().out
+    assert main(args + ["--force"]) == 0 and "flight  10: 1 segment," in capsys.readouterr().out
     runs = [json.loads(x) for x in (out / "runs.jsonl").read_text().splitlines()]
     assert sorted(r["flight"] for r in runs) == [6, 6, 10, 10] and {r["status"] for r in runs} == {"ok"}
     table = pd.read_parquet(out / "campaign.parquet")

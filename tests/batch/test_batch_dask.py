@@ -23,7 +23,7 @@ def test_dask_local_cluster_gives_the_same_margins_as_local_processes(campaign_d
     base = ["campaign", "--data", str(data), "--aircraft-dir", str(ADIR), "--no-report", "--workers", "2"]
     assert main(base + ["--out", str(tmp_path / "local")]) == 0
     assert main(base + ["--out", str(tmp_path / "dask"), "--executor", "dask"]) == 0
-    assert "flight  10: 1 segments" in capsys.readouterr().out
+    assert "flight  10: 1 segment," in capsys.readouterr().out
     for n in (6, 10):
         rel = Path(f"flight_{n:03d}") / "margins.csv"
         assert (tmp_path / "dask" / rel).read_bytes() == (tmp_path / "local" / rel).read_bytes()

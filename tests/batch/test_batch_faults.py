@@ -56,12 +56,15 @@ def test_bad_logs_are_recorded_the_rest_completes_and_a_rerun_touches_nothing(ca
                       ("flight_015.parquet", "no-such-jet")):
         assert name in index and why in index, name
     assert (out / "index.pdf").read_bytes()[:4] == b"%PDF"
-    # a rerun: the good flights' outputs are not touched (the bad ones are tried again and fail again)
-    before = {n: _tree(out / f"flight_{n:03d}") for n in GOOD}
+    # a rerun: nothing is run again, nothing rewritten (the bad logs did not change: said again, still exit 1)
+    before = _tree(out)
     assert main(args) == 1
     text = capsys.readouterr().out
-    assert "flight  10: up to date" in text
-    assert {n: _tree(out / f"flight_{n:03d}") for n in GOOD} == before
+    assert "flight  10: up to date" in text and "[1/" not in text
+    for n in (11, 12, 13, 14, 15):
+        assert f"flight  {n}: FAILED at ingest" in text and "not run again" in text
+    assert text.splitlines()[-1].startswith("campaign: NOT CLEARED: ") and "5 flights failed" in text
+    assert _tree(out) == before
 
 
 def test_a_no_change_rerun_rewrites_nothing(campaign_dir, tmp_path, capsys):

@@ -49,3 +49,30 @@ def test_quiet_prints_only_failures_as_errors(capsys, caplog):
         logger.removeHandler(caplog.handler)
     assert capsys.readouterr().out == ""
     assert {r.getMessage() for r in caplog.records} == {"flight   7: failed"}
+
+
+def test_a_bar_on_a_real_terminal_that_reports_no_size(capsys):
+    # a pty whose size was never set (0 x 0, as under `script -qc` or some CI consoles): tqdm alone drew nothing
+    import os
+    import pty
+    import select
+
+    master, slave = pty.openpty()
+    try:
+        with os.fdopen(slave, "w", closefd=False) as tty:
+            p = Progress([6, 7], workers=1, stream=tty)
+            assert p.bar is not None
+            p.done(_rec(6))
+            p.close()
+            tty.flush()
+        got = b""
+        while b"1/2" not in got and len(got) < 65536:  # the bar is in the pty already: never a blocking wait
+            ready, _, _ = select.select([master], [], [], 10)
+            if not ready:
+                break
+            got += os.read(master, 4096)
+    finally:
+        os.close(slave)
+        os.close(master)
+    assert b"campaign:" in got and b"1/2" in got
+    assert "[1/2] flight   6: ok" in capsys.readouterr().out

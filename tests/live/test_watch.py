@@ -149,7 +149,7 @@ def test_cli_simulate_live_into_watch(tmp_path):
     first = w.stdout.splitlines()[0]
     assert first.startswith("F10_seg1  M 0.3") and (" CLEARED — " in first or " NOT CLEARED — " in first
                                                     or " INCONCLUSIVE — " in first)
-    assert "flight  10: 1 segments" in w.stdout
+    assert "flight  10: 1 segment," in w.stdout
     assert fmt.number(0.0, "gm_db") == "0.00"  # the console prints numbers as margins.csv does
     bad = subprocess.run(exe + ["simulate", "--flight", "10"], capture_output=True, text=True)
     assert bad.returncode == 2 and "--flight, --speed and --stream go with --live" in bad.stderr
