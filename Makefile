@@ -56,15 +56,28 @@ evidence: $(LOGS) check-pango
 	$(VENV)/bin/margins evidence --flight $(FLIGHT) --data $(DATA) --out $(EVIDENCE) $(CONFIGS) $(if $(KEY),--sign $(KEY))
 
 # the same campaign on a Dask cluster started here for a try: a scheduler and two single-threaded
-# workers on this machine, as on a real cluster (README, "A campaign on a Dask cluster")
+# workers on this machine, as on a real cluster (README, "A campaign on a Dask cluster").  The cluster is
+# shut down through a client (scheduler and workers close in order, no CommClosedError), then waited for;
+# its logs go to a temporary directory, removed when all went well, kept (and named) otherwise.
 DASK_PORT ?= 8786
+DASK_CTL   = $(PY) -c 'import sys; from distributed import Client; c = Client(sys.argv[1], timeout=30); what = sys.argv[2]; \
+             c.wait_for_workers(2, timeout=60) if what == "up" else c.retire_workers(list(c.scheduler_info()["workers"]), \
+             close_workers=True, remove=True) if what == "retire" else c.shutdown()'
 campaign-dask: $(LOGS) check-pango
-	@set -e; logs=$$(mktemp -d); addr=tcp://127.0.0.1:$(DASK_PORT); \
+	@logs=$$(mktemp -d); addr=tcp://127.0.0.1:$(DASK_PORT); \
 	$(VENV)/bin/dask scheduler --host 127.0.0.1 --port $(DASK_PORT) --no-dashboard >$$logs/scheduler.log 2>&1 & s=$$!; \
 	$(VENV)/bin/dask worker $$addr --nworkers 2 --nthreads 1 --no-dashboard >$$logs/workers.log 2>&1 & w=$$!; \
-	trap 'kill $$w $$s 2>/dev/null || true; wait 2>/dev/null || true; echo "dask logs: $$logs"' EXIT; \
-	echo "dask scheduler $$addr, 2 workers (logs in $$logs)"; sleep 2; \
-	$(VENV)/bin/margins campaign --data $(DATA) --out $(OUT) $(CONFIGS) --executor dask --scheduler $$addr
+	gone() { for i in $$(seq 100); do kill -0 $$1 2>/dev/null || return 0; sleep 0.1; done; kill $$1 2>/dev/null; wait $$1; }; \
+	stop() { $(DASK_CTL) $$addr retire >>$$logs/shutdown.log 2>&1; gone $$w; \
+	  $(DASK_CTL) $$addr down >>$$logs/shutdown.log 2>&1; gone $$s; wait 2>/dev/null; }; \
+	trap 'stop; echo "interrupted; dask logs kept in $$logs"; exit 1' INT TERM; \
+	echo "dask scheduler $$addr, 2 workers"; \
+	if $(DASK_CTL) $$addr up >$$logs/start.log 2>&1; then \
+	  $(VENV)/bin/margins campaign --data $(DATA) --out $(OUT) $(CONFIGS) --executor dask --scheduler $$addr; rc=$$?; \
+	else echo "the dask cluster did not start (see $$logs)"; rc=1; fi; \
+	stop; trap - INT TERM; \
+	if [ $$rc -eq 0 ]; then rm -rf $$logs; echo "dask cluster stopped"; \
+	else echo "dask cluster stopped; its logs are kept in $$logs"; fi; exit $$rc
 
 # everything, slow tests included (wheel install, PDFs): what CI runs; on both cores like test-fast, the 15
 # slowest tests listed so that growth shows early (the times measured are in the README)

@@ -142,6 +142,8 @@ def test_cli_simulate_live_into_watch(tmp_path):
     sim = subprocess.run(exe + ["simulate", "--live", "--flight", "10", "--speed", "0", "--stream",
                                 str(tmp_path / "s.arrows"), "--aircraft-dir", str(ADIR)], capture_output=True)
     assert sim.returncode == 0, sim.stderr
+    said = sim.stdout.decode().strip().splitlines()  # every command says what it wrote
+    assert said[-1].startswith(f"{tmp_path / 's.arrows'} (flight 10: ") and "streamed" in said[-1]
     w = subprocess.run(exe + ["watch", "--stream", str(tmp_path / "s.arrows"), "--out", str(tmp_path / "o"),
                               "--aircraft-dir", str(ADIR), "--no-report", "--idle-timeout", "60"],
                        capture_output=True, text=True)
@@ -153,6 +155,8 @@ def test_cli_simulate_live_into_watch(tmp_path):
     assert fmt.number(0.0, "gm_db") == "0.00"  # the console prints numbers as margins.csv does
     bad = subprocess.run(exe + ["simulate", "--flight", "10"], capture_output=True, text=True)
     assert bad.returncode == 2 and "--flight, --speed and --stream go with --live" in bad.stderr
+    bad = subprocess.run(exe + ["simulate", "--live", "--flight", "9"], capture_output=True, text=True)
+    assert bad.returncode == 2 and "no flight 9 (its flights are 6, 7, 8, 10)" in bad.stderr
     _ = time  # noqa: F841
 
 
