@@ -178,6 +178,14 @@ def test_run_writes_the_stamp_the_campaign_reads_and_ends_with_the_verdict(campa
     assert "flight  10: up to date" in text and "[1/" not in text
     assert text.splitlines()[-1].startswith(f"campaign: {word}: ") and text.endswith(f"-> {out / 'campaign.csv'}\n")
     assert (out / "flight_010" / "margins.csv").stat().st_mtime_ns == before
+    # a test point not cleared is a result, not a failure: said in margins.csv's words, exit 0
+    strict = tmp_path / "strict.toml"
+    strict.write_text("[requirement]\ngm_db_min = 40.0\n")
+    assert main(["run", "--flight", "10", "--data", str(data), "--out", str(tmp_path / "s"), "--no-report",
+                 "--config", str(strict)]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[-1].startswith("flight 10: NOT CLEARED: 0 of 1 test point cleared, 1 not cleared -> ")
+    assert lines[-2].startswith("  F10_seg1  NOT CLEARED — ") and "40.00 dB" in lines[-2]
 
 
 def test_missing_pango_is_a_message_not_a_traceback(campaign_dir, tmp_path, capsys, monkeypatch):
@@ -185,8 +193,11 @@ def test_missing_pango_is_a_message_not_a_traceback(campaign_dir, tmp_path, caps
 
     monkeypatch.setattr(pdf, "weasyprint_available", lambda: (False, "cannot load library 'libpango-1.0-0'"))
     rc = main(["run", "--flight", "10", "--data", str(campaign_dir), "--out", str(tmp_path)])
-    err = capsys.readouterr().err
+    said = capsys.readouterr()
+    err = said.err
     assert rc == 1 and "Pango" in err and "apt-get install libpango" in err and "Traceback" not in err
+    # the rest was written: the verdict is still said, pointing at margins.csv (the report is not complete)
+    assert said.out.splitlines()[-1].endswith(f"-> {tmp_path / 'flight_010' / 'margins.csv'}")
     d = tmp_path / "flight_010"
     assert (d / "report.html").is_file() and (d / "margins.csv").is_file() and not (d / "report.pdf").exists()
 

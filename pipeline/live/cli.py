@@ -62,7 +62,14 @@ def watch_command(args, settings, settings_file) -> int:
         print(f"margins watch: {r.error}", file=sys.stderr)
         return EXIT_FAILED
     if r.outcome is not None and not args.quiet:
+        from ..console import flight_verdict_lines
+
         print(r.outcome.log_row(), flush=True)
+        page = f"; live page: {Path(args.out) / 'live.html'}" if not args.no_page else ""
+        print(f"recorded log: {r.log_path}{page}", flush=True)
+        where = r.outcome.out_dir / ("margins.csv" if args.no_report else "report.html")
+        for line in flight_verdict_lines(r.outcome.results, where=where):  # the batch run's verdict, as `run`'s
+            print(line, flush=True)
     bad = r.refused or any(v.verdict is None for v in r.verdicts) or (r.outcome is not None and r.outcome.n_failed)
     return EXIT_FAILED if bad else EXIT_OK
 

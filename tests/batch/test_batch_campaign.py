@@ -96,3 +96,30 @@ def test_run_log_campaign_table_force_and_lock(campaign_dir, tmp_path, capsys):
     lock.write_text(json.dumps({"pid": 2 ** 22 + 12345, "host": socket.gethostname(), "started": "long ago"}))
     assert main(args) == 0 and not lock.exists()
     assert "stale lock" in capsys.readouterr().err
+
+
+def test_a_failed_flight_is_retried_only_when_its_stamp_changes_or_the_machine_failed(campaign_dir, tmp_path):
+    import json
+
+    from pipeline.batch.campaign import plan
+
+    out = tmp_path / "out"
+    out.mkdir()
+    kw = dict(data=campaign_dir, out=out, aircraft_dir=ADIR, settings=Settings(), settings_file=None, report=False,
+              force=False)
+    stamp = plan([10], **kw).stamps[10]
+
+    def last(**row):
+        (out / "runs.jsonl").write_text(json.dumps({"flight": 10, "stamp": stamp, **row}) + "\n")
+
+    last(status="failed", kind="flight-log error", stage="ingest", message="flight  10: FAILED at ingest: x")
+    p = plan([10], **kw)
+    assert p.todo == [] and p.change[10] == "unchanged" and p.failed_before[10]["kind"] == "flight-log error"
+    assert plan([10], retry_failed=True, **kw).change[10] == "retried"
+    last(status="partial", kind=None)  # a failed segment: the same
+    assert plan([10], **kw).todo == [] and plan([10], retry_failed=True, **kw).todo == [10]
+    for kind in ("worker lost", "output error", "report error"):  # the machine's fault, not the inputs'
+        last(status="failed", kind=kind)
+        assert plan([10], **kw).change[10] == "retried"
+    last(status="failed", kind="flight-log error", stamp="another")  # its inputs or the software changed
+    assert plan([10], **kw).change[10] == "changed"

@@ -152,6 +152,9 @@ def test_cli_simulate_live_into_watch(tmp_path):
     assert first.startswith("F10_seg1  M 0.3") and (" CLEARED — " in first or " NOT CLEARED — " in first
                                                     or " INCONCLUSIVE — " in first)
     assert "flight  10: 1 segment," in w.stdout
+    assert f"recorded log: {tmp_path / 'o' / 'flight_010.parquet'}; live page: {tmp_path / 'o' / 'live.html'}" in w.stdout
+    last = w.stdout.splitlines()[-1]  # the batch run's verdict, as `margins run` ends
+    assert last.startswith("flight 10: ") and last.endswith(f"-> {tmp_path / 'o' / 'flight_010' / 'margins.csv'}")
     assert fmt.number(0.0, "gm_db") == "0.00"  # the console prints numbers as margins.csv does
     bad = subprocess.run(exe + ["simulate", "--flight", "10"], capture_output=True, text=True)
     assert bad.returncode == 2 and "--flight, --speed and --stream go with --live" in bad.stderr
