@@ -99,7 +99,7 @@ def run_command(args, *, settings, settings_file, say) -> int:
     import logging
     import time
 
-    from .errors import EXIT_FAILED, EXIT_OK, MarginsError
+    from .errors import EXIT_FAILED, EXIT_OK, EXIT_USAGE, MarginsError, exit_code
     from .run import failure_record, run_flight
 
     log = logging.getLogger(__name__)
@@ -108,8 +108,9 @@ def run_command(args, *, settings, settings_file, say) -> int:
         o = run_flight(args.flight, data_dir=args.data, out_dir=args.out, aircraft_dir=args.aircraft_dir,
                        settings=settings, settings_file=settings_file, report=not args.no_report, debug=args.debug)
     except MarginsError as exc:
-        _record(args, settings=settings, settings_file=settings_file,
-                rec=failure_record(args.flight, exc, elapsed_s=time.perf_counter() - t0))
+        if exit_code(exc) != EXIT_USAGE:  # the flight failed (a usage or configuration error leaves nothing)
+            _record(args, settings=settings, settings_file=settings_file,
+                    rec=failure_record(args.flight, exc, elapsed_s=time.perf_counter() - t0))
         outcome = getattr(exc, "outcome", None)  # a report that could not be completed: the rest was written
         if outcome is not None:
             for line in flight_verdict_lines(outcome.results, where=outcome.out_dir / "margins.csv"):
