@@ -283,6 +283,8 @@ def _evidence(args) -> int:
     from .batch.campaign import flights_in
     from .evidence.pack import build_pack
 
+    if not args.all and not flight_log_path(args.data, args.flight).is_file():
+        raise _missing_log(args)
     _settings(args)  # a bad settings file or signing key is a usage error, before any flight runs
     if args.sign is not None:
         from .evidence.signing import load_private_key

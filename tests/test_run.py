@@ -99,6 +99,10 @@ def test_cli_exit_codes_and_clear_errors(campaign_dir, tmp_path, capsys):
     capsys.readouterr()
     assert main(["run", "--flight", "99", "--data", str(campaign_dir), "--out", str(tmp_path)]) == 2
     assert f"no such flight log (the flights in {campaign_dir} are 6, 7, 8, 10)" in capsys.readouterr().err
+    assert main(["evidence", "--flight", "99", "--data", str(campaign_dir), "--out", str(tmp_path / "ev")]) == 2
+    assert f"no such flight log (the flights in {campaign_dir} are 6, 7, 8, 10)" in capsys.readouterr().err
+    assert main(["run", "--flight", "99", "--data", str(tmp_path / "nowhere")]) == 2
+    assert "no such flight log (" in capsys.readouterr().err
     assert main(["--help"]) == 0 and "Methods I–IV" in capsys.readouterr().out
     # a log whose q channel has a NaN run inside a segment: that segment fails, the rest is produced
     data = tmp_path / "data"
