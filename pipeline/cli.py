@@ -26,7 +26,8 @@ EXIT_TEXT = """exit codes:
      the report (e.g. no PDF without Pango), an output, an internal error
   2  usage or configuration error: the command line, the settings file, the aircraft file or the
      segment overrides ('campaign': only its own command line or settings file, before any flight
-     runs; a flight that fails for any reason is recorded and gives 1)
+     runs; a flight that fails for any reason is recorded and gives 1, also on a later campaign that
+     does not run it again because nothing changed)
 A verdict is a result, not a failure: 'run' and 'campaign' end with the test points not cleared and a
 line 'CLEARED | NOT CLEARED | INCONCLUSIVE: k of n test points cleared, ... -> report.html (index.html)'
 whatever the exit code (not with --quiet); a NOT CLEARED verdict alone exits 0.
@@ -108,7 +109,9 @@ def parser() -> argparse.ArgumentParser:
     r = sub.add_parser("run", help="one flight: segments, quality, Methods I–IV, margins, replay, report",
                        description="Process one flight log: label the 3-2-1-1 segments, grade the inputs, run "
                                    "Methods I–IV on the flight data and on a replay, and write margins.csv, "
-                                   "results.json and the HTML/PDF report into OUT/flight_<NNN>/.", **kw)
+                                   "results.json and the HTML/PDF report into OUT/flight_<NNN>/ (and the stamp "
+                                   "'margins campaign' reads). Ends with each test point not cleared and the "
+                                   "flight's verdict, with the report's path.", **kw)
     r.add_argument("--flight", type=flight_number, required=True, metavar="N", help="flight number N (reads flight_<NNN>.parquet)")
     _inputs(r)
     _campaign_parser(sub, kw)
@@ -121,8 +124,11 @@ def _campaign_parser(sub, kw: dict) -> None:
     """``margins campaign``."""
     c = sub.add_parser("campaign", help="every flight in DIR, incrementally",
                        description="Process every flight_<NNN>.parquet of DIR whose results are out of date (its "
-                                   "log, aircraft file, settings, segment overrides or the software changed); a "
-                                   "flight that fails is recorded and the others go on.", **kw)
+                                   "log, aircraft file, settings, segment overrides or the software changed; a "
+                                   "'margins run' of a flight leaves the same stamp); a flight that fails is "
+                                   "recorded and the others go on, and it is run again only when its inputs or the "
+                                   "software change (or with --retry-failed). Ends with the campaign's verdict and "
+                                   "the path of the overview (OUT/index.html).", **kw)
     _inputs(c)
     c.add_argument("--workers", type=int, default=None, metavar="N",
                    help="flights run in parallel, one BLAS thread each (default: the number of cores)")
