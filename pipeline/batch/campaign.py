@@ -184,7 +184,8 @@ def _states(out: Path, p: Plan, records: dict[int, FlightRecord], data: Path) ->
         r = records.get(n)
         link = f"flight_{n:03d}/report.html" if (out / f"flight_{n:03d}" / "report.html").is_file() else None
         if r is None:  # up to date: its last complete run stands
-            msg = last.get(n, {}).get("message") or f"flight {n:3d}: up to date"
+            lr = last.get(n, {})  # (a failure since, from inputs changed back, is not this run's row)
+            msg = (lr.get("message") if lr.get("status") == "ok" else None) or f"flight {n:3d}: up to date"
             states.append(FlightState(n, flight_log_path(data, n).name, "unchanged", "ok", None, None, msg, link))
         else:
             states.append(FlightState(n, flight_log_path(data, n).name, p.change[n], r.status, r.stage, r.kind,
