@@ -24,7 +24,7 @@ def test_only_the_flight_whose_inputs_changed_is_redone(campaign_dir, tmp_path, 
         shutil.copy(campaign_dir / f"flight_{n:03d}.parquet", data)
     shutil.copy(ADIR / "lca-like.toml", adir)
     rc, o = _campaign(data, out, ov, adir, capsys)
-    assert rc == 0 and "flight   6: 2 segments" in o and "flight  10: 1 segments" in o
+    assert rc == 0 and "flight   6: 2 segments" in o and "flight  10: 1 segment," in o
     rc, o = _campaign(data, out, ov, adir, capsys)
     assert rc == 0 and "flight   6: up to date" in o and "flight  10: up to date" in o
     # an override file in the configured (non-default) overrides directory: only its flight is redone
@@ -81,7 +81,7 @@ def test_run_log_campaign_table_force_and_lock(campaign_dir, tmp_path, capsys):
     args = ["campaign", "--data", str(data), "--out", str(out), "--no-report"]
     assert main(args) == 0
     assert main(args) == 0 and "flight  10: up to date" in capsys.readouterr().out
-    assert main(args + ["--force"]) == 0 and "flight  10: 1 segments" in capsys.readouterr().out
+    assert main(args + ["--force"]) == 0 and "flight  10: 1 segment," in capsys.readouterr().out
     runs = [json.loads(x) for x in (out / "runs.jsonl").read_text().splitlines()]
     assert sorted(r["flight"] for r in runs) == [6, 6, 10, 10] and {r["status"] for r in runs} == {"ok"}
     table = pd.read_parquet(out / "campaign.parquet")
@@ -96,3 +96,30 @@ def test_run_log_campaign_table_force_and_lock(campaign_dir, tmp_path, capsys):
     lock.write_text(json.dumps({"pid": 2 ** 22 + 12345, "host": socket.gethostname(), "started": "long ago"}))
     assert main(args) == 0 and not lock.exists()
     assert "stale lock" in capsys.readouterr().err
+
+
+def test_a_failed_flight_is_retried_only_when_its_stamp_changes_or_the_machine_failed(campaign_dir, tmp_path):
+    import json
+
+    from pipeline.batch.campaign import plan
+
+    out = tmp_path / "out"
+    out.mkdir()
+    kw = dict(data=campaign_dir, out=out, aircraft_dir=ADIR, settings=Settings(), settings_file=None, report=False,
+              force=False)
+    stamp = plan([10], **kw).stamps[10]
+
+    def last(**row):
+        (out / "runs.jsonl").write_text(json.dumps({"flight": 10, "stamp": stamp, **row}) + "\n")
+
+    last(status="failed", kind="flight-log error", stage="ingest", message="flight  10: FAILED at ingest: x")
+    p = plan([10], **kw)
+    assert p.todo == [] and p.change[10] == "unchanged" and p.failed_before[10]["kind"] == "flight-log error"
+    assert plan([10], retry_failed=True, **kw).change[10] == "retried"
+    last(status="partial", kind=None)  # a failed segment: the same
+    assert plan([10], **kw).todo == [] and plan([10], retry_failed=True, **kw).todo == [10]
+    for kind in ("worker lost", "output error", "report error"):  # the machine's fault, not the inputs'
+        last(status="failed", kind=kind)
+        assert plan([10], **kw).change[10] == "retried"
+    last(status="failed", kind="flight-log error", stamp="another")  # its inputs or the software changed
+    assert plan([10], **kw).change[10] == "changed"
