@@ -80,6 +80,15 @@ def verdict_reasons(seg: SegmentResult, req: RequirementConfig | None = None) ->
     return [w for w in (seg.verdict_reason or "not cleared").split("; ") if w]
 
 
+def verdict_notes(seg: SegmentResult, e) -> list[str]:
+    """What a *cleared* test point must be read with: its headline estimate's qualifiers and notes
+    (``extrapolated: …``, ``unmodelled: …``), so that a cleared row never shows plain green over a note that
+    the results carry; empty for a row not cleared (its reasons say it) and for a clean estimate."""
+    if seg.verdict != "cleared" or e is None:
+        return []
+    return [f"{i.code.value}: {i.detail}" if i.detail else i.code.value for i in e.issues if i.code.qualifier]
+
+
 def verdict_rows(results: FlightResults) -> list[dict]:
     """The page-1 summary table: every test point, its headline margins with their intervals, Method III's
     beside them, the disk and delay margins, its verdict and why in words."""
@@ -98,7 +107,7 @@ def verdict_rows(results: FlightResults) -> list[dict]:
                     "iii": iii.margins if iii is not None and HEADLINE_METHOD != "III" else None,
                     "iii_verdict": iii.verdict if iii is not None else None,
                     "cleared": seg.verdict == "cleared", "verdict": seg.verdict,
-                    "reasons": verdict_reasons(seg, req)})
+                    "reasons": verdict_reasons(seg, req), "notes": verdict_notes(seg, e)})
     return out
 
 
@@ -125,5 +134,6 @@ def verdict_summary(results: FlightResults) -> dict:
             "headline": f"{word}: {', '.join(parts)} ({names})"}
 
 
-__all__ = ["HEADERS", "APPROVALS", "document_id", "revision", "title_block", "verdict_reasons", "verdict_rows",
+__all__ = ["HEADERS", "APPROVALS", "document_id", "revision", "title_block", "verdict_reasons", "verdict_notes",
+           "verdict_rows",
            "verdict_summary"]

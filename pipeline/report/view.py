@@ -325,7 +325,7 @@ def segment_view(seg: SegmentResult, rank: dict, figs: dict[str, str]) -> dict:
         "window_s": diff(g.win_end_s, g.win_start_s),
         "methods_rows": method_rows(seg), "coherence_rows": coherence_rows(seg),
         "tables": {s: margin_table(seg, s) for s in ("replay", "flight")},
-        "model_summary": model_summary(seg),
+        "models": {s: model_table(seg, s) for s in SOURCES},
         "params": {s: param_table(seg, s) for s in SOURCES},
         "identified": identified_table(seg),
         "fig": {k: figs.get(f"{name}_{k}") for k in ("input", "methods", "spectra", "freqresp",
@@ -334,14 +334,21 @@ def segment_view(seg: SegmentResult, rank: dict, figs: dict[str, str]) -> dict:
 
 
 def summary(results: FlightResults, source: str) -> list[dict]:
-    """Tables 3 / 5: Method III of every segment (its margins.csv row) with the differences."""
+    """Tables 3 / 5: per segment the headline Method IV (its margins.csv row) with Method III's margins beside
+    it and the differences to the linear model (Method IV's, the verdict's; Method III's where IV did not run)."""
     out = []
     for seg in results.segments:
-        e = seg.estimate(source, "III")
-        if e is not None:
-            r = csv_row(seg, e)
-            out.append(r | {"d_gm": diff(r["gm_db"], r["linear_gm_db"]), "d_pm": diff(r["pm_deg"], r["linear_pm_deg"]),
-                            "status_words": status_words(e), "flags": unsaid_flags(e)})
+        iv, iii = seg.estimate(source, HEADLINE_METHOD), seg.estimate(source, "III")
+        e = iv if iv is not None else iii
+        if e is None:
+            continue
+        r = csv_row(seg, e)
+        r3 = csv_row(seg, iii) if iii is not None else {}
+        out.append(r | {"method": e.method, "iii": {k: r3.get(k) for k in ("gm_db", "gm_lower_db", "pm_deg")},
+                        "d_gm": diff(r["gm_db"], r["linear_gm_db"]), "d_pm": diff(r["pm_deg"], r["linear_pm_deg"]),
+                        "status_words": status_words(e), "flags": unsaid_flags(e),
+                        "iii_status": status_words(iii) if iii is not None and iii is not e else None,
+                        "iii_flags": unsaid_flags(iii) if iii is not None and iii is not e else []})
     return out
 
 

@@ -128,13 +128,18 @@ def test_every_margins_csv_row_in_the_methods_tables(html_run, results8):
 
 
 def test_summary_rows_as_in_csv(html_run):
-    """Each Method III row of margins.csv is one row of Table 3 / 5, numbers in CSV order."""
+    """Each segment is one row of Table 3 / 5: its condition, then the upper gain margin of Method IV (the verdict's),
+    of Method III beside it and of the linear model, numbers as margins.csv prints them; its status first."""
     text = _html_text(html_run["html"])
-    for r in html_run["rows"]:
-        if r["method"] == "III":
-            seq = " ".join([r["segment"], r["mach"], r["alt_ft"], "DN" if r["gear_down"] == "true" else "UP",
-                            r["gm_db"], r["linear_gm_db"]])
-            assert seq in text, (r["segment"], r["source"])
+    summary = text[text.index("Table 5."):]
+    by = {(r["segment"], r["source"], r["method"]): r for r in html_run["rows"]}
+    for (seg, source, method), r in by.items():
+        if method == "IV":
+            iii = by[(seg, source, "III")]
+            seq = " ".join([r["mach"], r["alt_ft"], "down" if r["gear_down"] == "true" else "up",
+                            r["gm_db"], iii["gm_db"], r["linear_gm_db"]])
+            assert seq in summary, (seg, source)
+            assert summary.index(seg) < summary.index(seq)
 
 
 def test_html_self_contained(html_run):
@@ -165,9 +170,12 @@ def test_title_block_and_content(html_run, results8):
     for want in ("Table 1", "Fig. 1", "Fig. A1", "Figs. 4, 5", "Figs. 6, 7", "Fig. 8", "Fig. 9", "Fig. 10",
                  "Table 2", "Table 3", "Table 4", "Table 5", "exclusion zone", "-gm_db", "PASS"):
         assert want in text, want
-    # paper order: segments, quality, Methods I/II, spectra, responses, Nichols, summary
-    order = [text.index(w) for w in ("Table 1.", "Fig. A1.", "Figs. 4, 5.", "Figs. 6, 7.", "Fig. 8.", "Fig. 9.",
-                                     "Fig. 10.", "Table 3.")]
+    # the headline first: in each segment Method IV's table and Nichols chart on flight data (Fig. 10, Table 4a),
+    # Method III's beside them, the replay, then the diagnostics (quality, Methods I/II, spectra, responses); last,
+    # the summary
+    order = [text.index(w) for w in ("Table 1.", "Fig. 10.", "Table 4a.", "Table 4.", "Fig. 9.", "Table 2a.",
+                                     "Diagnostics", "Fig. A1.", "Figs. 4, 5.", "Figs. 6, 7.", "Fig. 8.", "Table 5.",
+                                     "Table 3.")]
     assert order == sorted(order)
     for seg in results8.segments:
         assert seg.segment.name in text

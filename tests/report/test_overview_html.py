@@ -130,13 +130,13 @@ def test_every_test_point_with_the_numbers_of_campaign_csv(page, campaign):
     assert len(head) == len(campaign["overview"].points) == 3
     for r in head:
         rp = replay[r["segment"]]
-        seq = " ".join([r["flight"], r["segment"], r["mach"], r["alt_ft"]])
+        # the verdict and why first (on a phone the table scrolls in its box: they stay in view), then the numbers
+        seq = " ".join([r["flight"], r["segment"], r["verdict"], r["verdict_reason"], r["mach"], r["alt_ft"]])
         assert seq in text, seq
         nums = " ".join([r["gm_db"], r["gm_lower_db"], r["pm_deg"], rp["gm_db"], rp["gm_lower_db"], rp["pm_deg"],
                          r["linear_gm_db"], r["linear_gm_lower_db"], r["linear_pm_deg"], r["disk_gm_db"],
-                         r["disk_pm_deg"], r["delay_margin_ms"], r["linear_delay_margin_ms"], r["verdict"]])
+                         r["disk_pm_deg"], r["delay_margin_ms"], r["linear_delay_margin_ms"]])
         assert nums in text, (r["segment"], nums)
-        assert r["verdict_reason"] in text
         link = f'flight_{int(r["flight"]):03d}/report.html#seg-{r["segment"]}'
         assert f'<a href="{link}">{r["segment"]}</a>' in page
     (p,) = campaign["overview"].not_cleared
