@@ -16,14 +16,16 @@ hash, the software version and commit, the evidence pack's name; :func:`pipeline
 the flight's verdict with every test point cleared / not cleared against the requirement
 and, for each one not cleared, why in words (:func:`pipeline.report.view.verdict_reasons`),
 the approval block (prepared / checked / approved, blank to sign) and the contents (a link
-to every segment's section ``#seg-<name>``).  Then, in the paper's order: flight, aircraft,
-the input files with their SHA-256, configuration and requirement; the flight's segments
-(Table 1) and envelope (Fig. 1), the input quality ranking, then per segment: input
-spectral quality (Fig. A1), Methods I and II (Figs. 4, 5), the Fourier transforms
-(Figs. 6, 7), the q and Nz responses (Fig. 8), the Nichols charts of replay and flight
-data (Figs. 9, 10) each beside its margin table (Tables 2, 4); last, the flight summary
-(Tables 3, 5).  Column headers are words with units (the margins.csv name in the
-header's ``title``).
+to every segment's section ``#seg-<name>``).  Then: flight, aircraft, the input files with
+their SHA-256, configuration and requirement; the flight's segments (Table 1) and envelope
+(Fig. 1), the input quality ranking, then per segment the headline first: the Nichols chart
+of flight data (Fig. 10) beside Table 4a (Method IV, the verdict's, Method III beside it,
+the linear model) and Table 4, the same for the replay (Fig. 9, Tables 2a, 2), Method IV's
+identified model (Table 4b), then the diagnostics: input spectral quality (Fig. A1),
+Methods I and II (Figs. 4, 5), the Fourier transforms (Figs. 6, 7), the coherence, the q
+and Nz responses (Fig. 8); last, the flight summary (Tables 5, 3: Methods IV and III beside
+the linear model; landscape pages in the PDF).  Column headers are words with units (the
+margins.csv name in the header's ``title``); every table fits its page (docs/report.md).
 
 Reproducible: the same results give the same HTML, figures and PDF bytes
 (:mod:`pipeline.report.pdf` for the PDF's dates and variant; the PNGs carry no

@@ -185,8 +185,9 @@ MODEL_ROWS = (("upper gain margin (dB)", "gm_db", True), ("lower gain margin (dB
 
 
 def model_table(seg: SegmentResult, source: str) -> dict | None:
-    """Methods III and IV beside the linear model: the classical margins with their confidence intervals,
-    the disk-based margins and the delay margin (:mod:`pipeline.estimate.robust`)."""
+    """Tables 2a / 4a: Methods IV and III beside the linear model on one source, the classical margins with their
+    confidence intervals, the disk-based margins and the delay margin (:mod:`pipeline.estimate.robust`), each
+    method's status and how its intervals were computed."""
     ests = {m: seg.estimate(source, m) for m in ("III", "IV")}
     if all(e is None for e in ests.values()):
         return None
@@ -207,25 +208,6 @@ def model_table(seg: SegmentResult, source: str) -> dict | None:
     status = {m: (e.status if e is not None else "not run") for m, e in ests.items()}
     return {"rows": rows, "level": lvl, "status": status,
             "method": {m: e.margins.interval.method for m, e in ests.items() if e is not None and e.margins.interval}}
-
-
-def model_summary(seg: SegmentResult) -> dict | None:
-    """:func:`model_table` of both sources in one table: per margin, Methods III and IV on the replay and on
-    the flight data, each with its interval, and the linear model."""
-    tabs = {s: model_table(seg, s) for s in ("replay", "flight")}
-    have = [s for s, t in tabs.items() if t is not None]
-    if not have:
-        return None
-    rows = []
-    for i, (label, key, _) in enumerate(MODEL_ROWS):
-        cells = [(s, m, tabs[s]["rows"][i][m]) for s in have for m in ("III", "IV")]
-        rows.append({"label": label, "name": key, "lin": tabs[have[0]]["rows"][i]["lin"], "cells": cells})
-    level = next((tabs[s]["level"] for s in have if tabs[s]["level"]), None)
-    method = {}
-    for s in have:
-        method.update(tabs[s]["method"])
-    return {"sources": have, "rows": rows, "level": level, "method": method,
-            "status": [(s, m, tabs[s]["status"][m]) for s in have for m in ("III", "IV")]}
 
 
 def param_table(seg: SegmentResult, source: str) -> list[dict]:
@@ -369,4 +351,4 @@ def context(results: FlightResults, aircraft, figs: dict[str, str]) -> dict:
 __all__ = ["SOURCES", "MARGIN_ROWS", "diff", "neg", "status_words", "margin_flags", "unsaid_flags",
            "stability_words",
            "requirement", "config_rows", "meta", "method_rows", "margin_table", "param_table", "quality_rows",
-           "segment_view", "coherence_rows", "identified_table", "model_table", "model_summary", "MODEL_ROWS", "summary", "context"]
+           "segment_view", "coherence_rows", "identified_table", "model_table", "MODEL_ROWS", "summary", "context"]

@@ -68,3 +68,26 @@ def small(results, n: int = 2, **report):
     s = results.settings
     res = with_segments(results, results.segments[:n])
     return res.model_copy(update={"settings": s.model_copy(update={"report": s.report.model_copy(update=report)})})
+
+
+#: a status detail as long as the real ones get (notes, a path without a space to break at), appended to every
+#: Method III and IV status by :func:`strict_long`
+LONG_STATUS = ("window cut: the log's start cut the analysis window short by 2.125 s, the settling before the input; "
+               "unmodelled: residual not white in Nz (Q = 58 on 12 dof, p = 5e-08), the model does not hold all "
+               "of the data; read from data/flight-test/campaign_2026_12/flight_008_rerun_after_the_actuator_change"
+               ".parquet")
+
+
+def strict_long(results):
+    """``results`` as the page-fit tests render them: every Method III and IV status lengthened by
+    :data:`LONG_STATUS` and a requirement no test point meets (each verdict ``not cleared``, its reason one clause
+    per margin missed), the verdicts re-made under it."""
+    req = results.settings.requirement.model_copy(update={"gm_db_min": 40.0, "gm_lower_db_max": -30.0,
+                                                          "pm_deg_min": 85.0})
+    settings = results.settings.model_copy(update={"requirement": req})
+    segs = []
+    for s in results.segments:
+        ests = [e.model_copy(update={"status": f"{e.status}; {LONG_STATUS}"}) if e.method in ("III", "IV") else e
+                for e in s.estimates]
+        segs.append(with_verdicts(s.model_copy(update={"estimates": ests}), req))
+    return results.model_copy(update={"settings": settings, "segments": segs})

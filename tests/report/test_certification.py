@@ -285,7 +285,7 @@ def test_joined_parts_identical_on_two_renders(request):
     toc = pages[0][pages[0].index("Contents"):]
     for s in res.segments:
         n = next(i for i, p in enumerate(pages, 1) if f"Segment {s.segment.name} — Mach" in p
-                 and re.search(rf"Segment {s.segment.name} — Mach [\d.]+, \d+ ft, undercarriage", p))
+                 and re.search(rf"Segment {s.segment.name} — Mach [\d.]+, \d+ ft, gear", p))
         assert re.search(rf"Segment {s.segment.name} — Mach [\d.]+, \d+ ft[. ]*{n}\b", toc), (s.segment.name, n, toc)
 
 

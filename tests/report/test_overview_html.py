@@ -235,7 +235,7 @@ def test_in_a_browser_offline_without_console_errors(page, campaign, browser):
     assert browser.text("#verdict h2") == [o.headline]
     rows = browser.driver.execute_script(
         "return Array.from(document.querySelectorAll('table.points tr.point')).map("
-        "r => [r.cells[1].textContent.trim(), r.cells[r.cells.length - 1].textContent.trim()]);")
+        "r => [r.cells[1].textContent.trim(), r.cells[2].textContent.trim()]);")  # the verdict beside the segment
     assert rows == [[p.segment, p.verdict] for p in o.points] and len(rows) == 3
     assert browser.images_loaded() == [True, True, True]
     toc = browser.driver.execute_script(
@@ -243,3 +243,13 @@ def test_in_a_browser_offline_without_console_errors(page, campaign, browser):
     assert toc and all(h.startswith("#") and browser.driver.execute_script(
         "return document.getElementById(arguments[0]) !== null;", h[1:]) for h in toc)
     assert browser.console_errors() == []
+
+
+@pytest.mark.slow  # a real browser (headless Chromium over WebDriver)
+def test_fits_a_phone_and_a_laptop(page, campaign, browser):
+    """At 390 px nothing is wider than the screen: the test-point tables scroll in their box, the verdict and why
+    first (issue 25: the table was 1142 px in a 377 px box, the verdict its last column)."""
+    from page_fit import assert_fits
+
+    for width in (390, 1366):
+        assert_fits(browser, campaign["out"] / "index.html", width)
