@@ -163,7 +163,7 @@ def legend_below(ax, *, ncols: int, y: float, handles=None, labels=None) -> None
 @printed(PRINTED_AS["methods"], W_METHODS)
 def layout_methods(zone: ExclusionZone | None = None) -> Figure:
     """The fixed part of Figs. 4, 5: two Nichols charts side by side (their legend below them)."""
-    fig = new_figure(W_METHODS, 3.9, left=0.085, right=0.975, bottom=0.24, top=0.86, wspace=0.1)
+    fig = new_figure(W_METHODS, 3.9, left=0.11, right=0.975, bottom=0.24, top=0.86, wspace=0.1)
     axs = fig.subplots(1, 2, sharey=True)
     for ax in axs:
         nichols_axes(ax, zone or ExclusionZone())

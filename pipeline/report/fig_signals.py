@@ -124,7 +124,7 @@ def _quality_spectra_panel(ax, q: Quality) -> None:
 @printed(PRINTED_AS["input"], W_WIDE)
 def layout_input_quality() -> Figure:
     """The fixed part of Fig. A1: stick and P1 against time (left), normalised spectra (right); legends below."""
-    fig = new_figure(W_WIDE, 3.4, left=0.095, right=0.985, bottom=0.3, top=0.91, wspace=0.5)
+    fig = new_figure(W_WIDE, 3.4, left=0.115, right=0.985, bottom=0.3, top=0.91, wspace=0.5)
     ax_t, ax_f = fig.subplots(1, 2, width_ratios=[1.15, 1])
     ax_f.set_title("Fig. A1  normalised spectra")
     ax_t.set_xlabel("time from window start (s)")
@@ -200,7 +200,7 @@ _SPECTRA_LEGEND_Y = (0.565, 0.085)
 def layout_spectra() -> Figure:
     """The fixed part of Figs. 6, 7: spectra, gain and phase of q/P2 (top row) and Nz/P2 (bottom row); each
     row's legend below it."""
-    fig = new_figure(W_WIDE, 5.0, left=0.085, right=0.985, bottom=0.19, top=0.94, wspace=0.42, hspace=0.62)
+    fig = new_figure(W_WIDE, 5.0, left=0.11, right=0.985, bottom=0.19, top=0.94, wspace=0.42, hspace=0.62)
     axs = fig.subplots(2, 3)
     for r, (_, lab, _, unit) in enumerate(_SPECTRA_ROWS):
         a_sp, a_g, a_p = axs[r]
@@ -305,7 +305,7 @@ _RESPONSES = (("H_q", "q/P2 (deg/s/deg)"), ("H_nz", "Nz/P2 (g/deg)"))
 def layout_freq_response() -> Figure:
     """The fixed part of Fig. 8: gain (top) and phase (bottom) of q/P2 (left) and Nz/P2 (right); the legend
     below."""
-    fig = new_figure(W_WIDE, 4.4, left=0.085, right=0.985, bottom=0.22, top=0.93, wspace=0.22, hspace=0.08)
+    fig = new_figure(W_WIDE, 4.4, left=0.11, right=0.985, bottom=0.22, top=0.93, wspace=0.22, hspace=0.08)
     axs = fig.subplots(2, 2, sharex=True)
     for c in range(2):
         a_g, a_p = axs[0, c], axs[1, c]
@@ -324,7 +324,7 @@ def fill_freq_response(fig: Figure, seg: SegmentResult, source: str = "flight") 
     (g_q, g_nz, p_q, p_nz) = fig.axes
     handles, labels = [], []
     for a_g, a_p, (key, lab) in ((g_q, p_q, _RESPONSES[0]), (g_nz, p_nz, _RESPONSES[1])):
-        a_g.set_title(f"Fig. 8  {lab}: {seg.segment.name} ({source})")
+        a_g.set_title(f"{lab}: {seg.segment.name} ({source})")  # the caption says "Fig. 8"
         _response_column(a_g, a_p, seg, source, key)
         for h, t in zip(*a_g.get_legend_handles_labels()):
             if t not in labels:

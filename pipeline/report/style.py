@@ -47,10 +47,10 @@ MIN_PRINT_PT = 7.0
 #: the printed width (mm) of each class of ``<figure>`` in the PDF, as ``templates/report.css`` sets it:
 #: A4 (210 x 297 mm) less the @page margins (12 mm left and right): 186 mm across a portrait page, 273 mm
 #: across the overview's landscape pages; ``figure.wide`` is 80 % of it, ``figure.wide.short`` 74 %
-PRINT_MM = {"wide": 0.80 * 186.0, "wide short": 0.74 * 186.0, "nichols": 92.0, "envelope": 105.0,
+PRINT_MM = {"wide": 0.74 * 186.0, "wide short": 0.64 * 186.0, "nichols": 92.0, "envelope": 105.0,
             "campaign-envelope": 150.0, "campaign-margins": 160.0}
 #: the class each figure is printed with (flight report: ``render.FIGURES`` and the envelope; overview: the rest)
-PRINTED_AS = {"input": "wide short", "methods": "wide short", "spectra": "wide", "freqresp": "wide",
+PRINTED_AS = {"input": "wide short", "methods": "wide short", "spectra": "wide short", "freqresp": "wide short",
               "nichols_replay": "nichols", "nichols_flight": "nichols", "envelope": "envelope",
               "campaign_envelope": "campaign-envelope", "campaign_margins": "campaign-margins",
               "campaign_identified": "campaign-margins"}

@@ -185,8 +185,9 @@ MODEL_ROWS = (("upper gain margin (dB)", "gm_db", True), ("lower gain margin (dB
 
 
 def model_table(seg: SegmentResult, source: str) -> dict | None:
-    """Methods III and IV beside the linear model: the classical margins with their confidence intervals,
-    the disk-based margins and the delay margin (:mod:`pipeline.estimate.robust`)."""
+    """Tables 2a / 4a: Methods IV and III beside the linear model on one source, the classical margins with their
+    confidence intervals, the disk-based margins and the delay margin (:mod:`pipeline.estimate.robust`), each
+    method's status and how its intervals were computed."""
     ests = {m: seg.estimate(source, m) for m in ("III", "IV")}
     if all(e is None for e in ests.values()):
         return None
@@ -207,25 +208,6 @@ def model_table(seg: SegmentResult, source: str) -> dict | None:
     status = {m: (e.status if e is not None else "not run") for m, e in ests.items()}
     return {"rows": rows, "level": lvl, "status": status,
             "method": {m: e.margins.interval.method for m, e in ests.items() if e is not None and e.margins.interval}}
-
-
-def model_summary(seg: SegmentResult) -> dict | None:
-    """:func:`model_table` of both sources in one table: per margin, Methods III and IV on the replay and on
-    the flight data, each with its interval, and the linear model."""
-    tabs = {s: model_table(seg, s) for s in ("replay", "flight")}
-    have = [s for s, t in tabs.items() if t is not None]
-    if not have:
-        return None
-    rows = []
-    for i, (label, key, _) in enumerate(MODEL_ROWS):
-        cells = [(s, m, tabs[s]["rows"][i][m]) for s in have for m in ("III", "IV")]
-        rows.append({"label": label, "name": key, "lin": tabs[have[0]]["rows"][i]["lin"], "cells": cells})
-    level = next((tabs[s]["level"] for s in have if tabs[s]["level"]), None)
-    method = {}
-    for s in have:
-        method.update(tabs[s]["method"])
-    return {"sources": have, "rows": rows, "level": level, "method": method,
-            "status": [(s, m, tabs[s]["status"][m]) for s in have for m in ("III", "IV")]}
 
 
 def param_table(seg: SegmentResult, source: str) -> list[dict]:
@@ -325,7 +307,7 @@ def segment_view(seg: SegmentResult, rank: dict, figs: dict[str, str]) -> dict:
         "window_s": diff(g.win_end_s, g.win_start_s),
         "methods_rows": method_rows(seg), "coherence_rows": coherence_rows(seg),
         "tables": {s: margin_table(seg, s) for s in ("replay", "flight")},
-        "model_summary": model_summary(seg),
+        "models": {s: model_table(seg, s) for s in SOURCES},
         "params": {s: param_table(seg, s) for s in SOURCES},
         "identified": identified_table(seg),
         "fig": {k: figs.get(f"{name}_{k}") for k in ("input", "methods", "spectra", "freqresp",
@@ -334,14 +316,21 @@ def segment_view(seg: SegmentResult, rank: dict, figs: dict[str, str]) -> dict:
 
 
 def summary(results: FlightResults, source: str) -> list[dict]:
-    """Tables 3 / 5: Method III of every segment (its margins.csv row) with the differences."""
+    """Tables 3 / 5: per segment the headline Method IV (its margins.csv row) with Method III's margins beside
+    it and the differences to the linear model (Method IV's, the verdict's; Method III's where IV did not run)."""
     out = []
     for seg in results.segments:
-        e = seg.estimate(source, "III")
-        if e is not None:
-            r = csv_row(seg, e)
-            out.append(r | {"d_gm": diff(r["gm_db"], r["linear_gm_db"]), "d_pm": diff(r["pm_deg"], r["linear_pm_deg"]),
-                            "status_words": status_words(e), "flags": unsaid_flags(e)})
+        iv, iii = seg.estimate(source, HEADLINE_METHOD), seg.estimate(source, "III")
+        e = iv if iv is not None else iii
+        if e is None:
+            continue
+        r = csv_row(seg, e)
+        r3 = csv_row(seg, iii) if iii is not None else {}
+        out.append(r | {"method": e.method, "iii": {k: r3.get(k) for k in ("gm_db", "gm_lower_db", "pm_deg")},
+                        "d_gm": diff(r["gm_db"], r["linear_gm_db"]), "d_pm": diff(r["pm_deg"], r["linear_pm_deg"]),
+                        "status_words": status_words(e), "flags": unsaid_flags(e),
+                        "iii_status": status_words(iii) if iii is not None and iii is not e else None,
+                        "iii_flags": unsaid_flags(iii) if iii is not None and iii is not e else []})
     return out
 
 
@@ -362,4 +351,4 @@ def context(results: FlightResults, aircraft, figs: dict[str, str]) -> dict:
 __all__ = ["SOURCES", "MARGIN_ROWS", "diff", "neg", "status_words", "margin_flags", "unsaid_flags",
            "stability_words",
            "requirement", "config_rows", "meta", "method_rows", "margin_table", "param_table", "quality_rows",
-           "segment_view", "coherence_rows", "identified_table", "model_table", "model_summary", "MODEL_ROWS", "summary", "context"]
+           "segment_view", "coherence_rows", "identified_table", "model_table", "MODEL_ROWS", "summary", "context"]

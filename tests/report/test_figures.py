@@ -337,6 +337,7 @@ def test_text_prints_at_7_pt_or_more(drawn8):
     once the figure is scaled to its width in the PDF (the widths of templates/report.css), and inside it."""
     from pipeline.report.style import MIN_PRINT_PT, PRINT_MM, PRINTED_AS
 
+    off = []
     for name, fig in drawn8.items():
         scale = PRINT_MM[PRINTED_AS[_kind(name)]] / (fig.get_figwidth() * 25.4)
         r, ticks = fig.canvas.get_renderer(), _tick_labels(fig)
@@ -346,8 +347,9 @@ def test_text_prints_at_7_pt_or_more(drawn8):
                 if t in ticks:
                     continue
                 box = t.get_window_extent(r)  # and whole on the figure (larger text must not run off it)
-                assert box.x0 >= -1 and box.y0 >= -1 and box.x1 <= fig.bbox.x1 + 1 and box.y1 <= fig.bbox.y1 + 1, \
-                    (name, t.get_text())
+                if not (box.x0 >= -1 and box.y0 >= -1 and box.x1 <= fig.bbox.x1 + 1 and box.y1 <= fig.bbox.y1 + 1):
+                    off.append((name, t.get_text()))
+    assert not off, off
 
 
 def test_print_widths_are_those_of_the_stylesheet():
@@ -359,14 +361,14 @@ def test_print_widths_are_those_of_the_stylesheet():
 
     css = re.sub(r"\s+", " ", open(os.path.join(ROOT, "templates", "report.css"), encoding="utf-8").read())
     assert "@page { size: A4; margin: 16mm 12mm 15mm 12mm;" in css
-    for rule, mm in (("figure.wide { max-width: none; width: 80%;", PRINT_MM["wide"] / 0.80 * 0.80),
-                     ("figure.wide.short { width: 74%; }", PRINT_MM["wide short"]),
-                     (".pair.nichols figure.nichols img { width: 92mm; }", PRINT_MM["nichols"]),
-                     ("figure.envelope { width: 105mm; }", PRINT_MM["envelope"]),
-                     ("figure.campaign-envelope { width: 150mm;", PRINT_MM["campaign-envelope"]),
-                     ("figure.campaign-margins { width: 160mm;", PRINT_MM["campaign-margins"])):
+    text_mm = 210.0 - 12.0 - 12.0
+    for cls, sel in (("wide", r"figure\.wide \{ max-width: none; width: ([\d.]+)%;"),
+                     ("wide short", r"figure\.wide\.short \{ width: ([\d.]+)%; \}")):
+        m = re.search(sel, css)
+        assert m, sel
+        assert PRINT_MM[cls] == pytest.approx(float(m.group(1)) / 100.0 * text_mm), cls
+    for rule in (".pair.nichols figure.nichols img { width: 92mm; }", "figure.envelope { width: 105mm; }",
+                 "figure.campaign-envelope { width: 150mm;", "figure.campaign-margins { width: 160mm;"):
         assert rule in css, rule
-        assert mm > 0
-    assert PRINT_MM["wide"] == pytest.approx(0.80 * 186.0) and PRINT_MM["wide short"] == pytest.approx(0.74 * 186.0)
     assert (PRINT_MM["nichols"], PRINT_MM["envelope"]) == (92.0, 105.0)
     assert (PRINT_MM["campaign-envelope"], PRINT_MM["campaign-margins"]) == (150.0, 160.0)
