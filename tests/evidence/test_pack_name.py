@@ -67,6 +67,7 @@ def _member(zip_path: Path, name: str) -> bytes:
         return zf.read(name)
 
 
+@pytest.mark.slow  # two runs and two packs: 8 s, too much for test-fast's minute
 def test_run_and_evidence_from_other_directories_name_the_same_pack(campaign_dir, tmp_path, monkeypatch, capsys):
     a = _site(campaign_dir, tmp_path / "a", pdf=False)  # the inputs, named relative to a/
     b = _site(campaign_dir, tmp_path / "b" / "deeper", pdf=False)  # a second copy, named absolutely

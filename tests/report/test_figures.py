@@ -146,6 +146,7 @@ def test_envelope_without_segments_says_so(results8):
     assert fig.axes[0].get_legend() is None
 
 
+@pytest.mark.slow  # every figure of flight 8 drawn: the report tests draw them too
 def test_render_all_writes_png_files(results8_json, tmp_path):
     res = with_segments(results8_json, [results8_json.segments[0], bad_data(results8_json.segments[1])])
     out = figures.render_all(res, tmp_path)
@@ -173,6 +174,7 @@ def test_reused_layouts_draw_the_same_figures_as_new_ones(results8, tmp_path):
             assert out[f"{seg.segment.name}_{kind}"][0].read_bytes() == fresh, (seg.segment.name, kind)
 
 
+@pytest.mark.slow
 def test_figure_dpi_from_the_settings(results8, tmp_path):
     report = results8.settings.report.model_copy(update={"figure_dpi": 60})
     res = with_segments(results8.model_copy(update={"settings": results8.settings.model_copy(
