@@ -90,8 +90,8 @@ def _command(data: Path, out: Path, runs: int) -> tuple[list[str], dict[str, lis
              _row("without the report (`--no-report`)", f"{wo:.2f} s (min {min(walls['without']):.2f})", "<= 1.5 s",
                   wo <= 1.5),
              _row("with the report (HTML, PDF, figures)", f"{wi:.2f} s (min {min(walls['with']):.2f})",
-                  f"<= 2x without ({2 * wo:.2f} s)", wi <= 2 * wo),
-             _row("ratio, with / without", f"{wi / wo:.1f}x", "<= 2x", wi <= 2 * wo),
+                  f"<= 3x without ({3 * wo:.2f} s)", wi <= 3 * wo),
+             _row("ratio, with / without (issue 25: at most 3x)", f"{wi / wo:.1f}x", "<= 3x", wi <= 3 * wo),
              _row("of which process start and imports (`python -c 'import pipeline.run'`)",
                   f"{statistics.median(imp):.2f} s")]
     return lines, walls

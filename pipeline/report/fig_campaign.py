@@ -45,7 +45,7 @@ _VERDICT_MARK = {"cleared": ("o", 7, "cleared"), "not cleared": ("X", 9, "not cl
 _OTHER = ("D", 7, "other verdict")
 #: the abscissae of the margins figure: (PointRow field, axis label, scale)
 ABSCISSAE = (("mach", "Mach number", 1.0), ("alt_ft", "pressure altitude (kft)", 1e-3),
-             ("q_kpa", "dynamic pressure q (kPa, ISA)", 1.0))
+             ("q_kpa", "dyn. pressure q̄ (kPa, ISA)", 1.0))
 #: the ordinates of the margins figure: (margin, axis label, the requirement's field)
 ORDINATES = (("gm_db", "upper gain margin (dB)", "gm_db_min"), ("gm_lower_db", "lower gain margin (dB)",
                                                                  "gm_lower_db_max"),
