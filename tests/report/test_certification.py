@@ -231,14 +231,19 @@ def page_fill(page) -> float:
 @pytest.mark.slow
 def test_pdf_has_no_mostly_blank_page(tightened_pdf):
     """Every page is filled at least half-way down, but the first (the verdict and approval page, at least a
-    third) and the last (whatever is left)."""
+    third), the last (whatever is left) and the last page of a section whose successor must start a page of
+    its own (every segment does, and the landscape summary): a section ends where its content ends; what this
+    catches is space left by a block pushed to the next page inside a section."""
     from weasyprint import HTML
 
     pages = HTML(filename=str(tightened_pdf["out"] / "report.html")).render().pages
     fill = [page_fill(p) for p in pages]
     assert len(pages) == len(tightened_pdf["pages"])
     assert fill[0] >= 0.33, fill
-    assert not [(i, round(f, 2)) for i, f in enumerate(fill[1:-1], 2) if f < 0.5], [round(f, 2) for f in fill]
+    ends = {i for i in range(1, len(pages)) if any(a.startswith(("seg-", "summary")) for a in pages[i].anchors)}
+    assert len(ends) >= 2  # the segments' anchors are found (else every page would be exempt by mistake)
+    assert not [(i, round(f, 2)) for i, f in enumerate(fill[1:-1], 2) if f < 0.5 and i not in ends], \
+        [round(f, 2) for f in fill]
 
 
 def _render(res, aircraft, tmp_path, tag, names=("a", "b")):
