@@ -73,7 +73,12 @@ def _aircraft_file(log_path: Path, aircraft_dir: Path | None) -> Path | None:
 
 def flight_stamp(flight: int, *, data: Path, aircraft_dir: Path | None, settings: Settings,
                  settings_file: Path | None, report: bool, software: str) -> str:
-    """Hash of everything the results of ``flight`` depend on."""
+    """Hash of everything the results of ``flight`` depend on: the software, each input file by its name and
+    content (not where it lies: the results do not depend on it, :mod:`pipeline.trace`), whether an override
+    file exists, the settings without their places (:func:`pipeline.trace.settings_hash`) and ``report``.
+    Moving the data, configuration or override files elsewhere leaves the stamp as it was."""
+    from ..trace import settings_hash
+
     h = hashlib.sha256(software.encode())
     log_path = flight_log_path(data, flight)
     for what, p in (("log", log_path), ("aircraft", _aircraft_file(log_path, aircraft_dir)),
@@ -82,12 +87,9 @@ def flight_stamp(flight: int, *, data: Path, aircraft_dir: Path | None, settings
                      else override_path(flight, settings.run.overrides_dir))):
         h.update(what.encode())
         if p is not None and Path(p).is_file():
-            h.update(str(Path(p).resolve()).encode())
+            h.update(Path(p).name.encode())
             h.update(Path(p).read_bytes())
-    od = settings.run.overrides_dir  # as a full path: `run --overrides-dir d` and `campaign --overrides-dir $PWD/d` agree
-    used = settings if od is None else settings.model_copy(
-        update={"run": settings.run.model_copy(update={"overrides_dir": Path(od).resolve()})})
-    h.update(used.model_dump_json().encode())  # the settings used (--overrides-dir included)
+    h.update(settings_hash(settings).encode())
     h.update(f"report={report}".encode())
     return h.hexdigest()
 

@@ -44,12 +44,25 @@ def test_only_the_flight_whose_inputs_changed_is_redone(campaign_dir, tmp_path, 
     assert rc == 0 and "flight   6: 2 segments" in o and "flight  10: up to date" in o
 
 
-def test_stamp_depends_on_settings_overrides_dir_and_software(campaign_dir, tmp_path):
+def test_stamp_depends_on_settings_override_file_and_software_not_on_places(campaign_dir, tmp_path):
     kw = dict(data=campaign_dir, aircraft_dir=ADIR, settings_file=None, report=False)
     base = flight_stamp(8, settings=Settings(), software="a", **kw)
     assert flight_stamp(8, settings=Settings(), software="a", **kw) == base
     assert flight_stamp(8, settings=Settings(), software="b", **kw) != base
-    assert flight_stamp(8, settings=with_overrides_dir(Settings(), tmp_path), software="a", **kw) != base
+    # an overrides directory without a file for the flight changes nothing the flight's results depend on
+    assert flight_stamp(8, settings=with_overrides_dir(Settings(), tmp_path / "none"), software="a", **kw) == base
+    a, b = tmp_path / "a", tmp_path / "b"
+    for d in (a, b):
+        d.mkdir()
+        (d / "flight_008.toml").write_text('[[drop]]\nname = "F8_seg2"\n')
+    with_a = flight_stamp(8, settings=with_overrides_dir(Settings(), a), software="a", **kw)
+    assert with_a != base  # an override file is an input
+    assert flight_stamp(8, settings=with_overrides_dir(Settings(), b), software="a", **kw) == with_a  # moved: same
+    (b / "flight_008.toml").write_text('[[drop]]\nname = "F8_seg3"\n')
+    assert flight_stamp(8, settings=with_overrides_dir(Settings(), b), software="a", **kw) != with_a  # edited
+    moved = tmp_path / "data"  # the logs moved elsewhere: the same stamp
+    shutil.copytree(campaign_dir, moved)
+    assert flight_stamp(8, settings=Settings(), software="a", **{**kw, "data": moved}) == base
     changed = Settings().model_copy(update={"methods": Settings().methods.model_copy(update={"q_cutoff_db": -30.0})})
     assert flight_stamp(8, settings=changed, software="a", **kw) != base
 
