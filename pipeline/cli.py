@@ -247,7 +247,7 @@ def _missing_log(args) -> UsageError:
 
 
 def _run(args) -> int:
-    from .console import run_command
+    from .run import run_command
 
     if not flight_log_path(args.data, args.flight).is_file():
         raise _missing_log(args)

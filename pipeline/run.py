@@ -23,7 +23,8 @@ from pathlib import Path
 
 from . import __version__, git_commit
 from .analyse import SegmentOutcome, Timer, analyse_segment
-from .errors import EXIT_FAILED, EXIT_OK, InternalError, MarginsError, ReportError, exit_code
+from .console import plural
+from .errors import EXIT_FAILED, EXIT_OK, EXIT_USAGE, InternalError, MarginsError, ReportError, exit_code
 from .estimate.quality import rank_segments
 from .estimate.timing import collect
 from .estimate.segments import find_segments
@@ -91,8 +92,8 @@ class FlightOutcome:
                 f"{self.flight:03d}.toml, see configs/segments/README.md)") if n == 0 else ""
         warn = f", {len(self.warnings)} log warnings" if self.warnings else ""
         errs = f" ({self.n_method_errors} with a method's internal error)" if self.n_method_errors else ""
-        seg_word, row_word = ("segment" if n == 1 else "segments"), ("margin row" if rows == 1 else "margin rows")
-        return (f"flight {self.flight:3d}: {n} {seg_word}, {rows} {row_word}, {self.n_failed} failed{errs}{warn}, "
+        return (f"flight {self.flight:3d}: {plural(n, 'segment')}, {plural(rows, 'margin row')}, "
+                f"{self.n_failed} failed{errs}{warn}, "
                 f"{t:.1f} s -> {self.out_dir}{note}")
 
 
@@ -273,4 +274,50 @@ def process_flight(flight_no: int, *, data_dir: Path, out_dir: Path, aircraft_di
     return o.record(time.perf_counter() - t0)
 
 
-__all__ = ["STAGES", "run_flight", "segment_outcome", "process_flight", "failure_record", "FlightOutcome", "FlightRecord", "flight_log_path", "exit_code"]
+def _record(args, *, settings, settings_file, rec) -> None:
+    """``margins run``'s stamp and ``runs.jsonl`` record, as the campaign writes them (a campaign then skips
+    the flight when nothing changed); a record that cannot be written is a warning, not the run's failure."""
+    from .batch.campaign import current_stamp, new_run_id, record_flight
+
+    try:
+        stamp = current_stamp(args.flight, data=Path(args.data), aircraft_dir=args.aircraft_dir, settings=settings,
+                              settings_file=settings_file, report=not args.no_report)
+        if Path(args.out).is_dir():
+            record_flight(Path(args.out), rec, stamp=stamp, run_id=new_run_id())
+    except OSError as exc:
+        log.warning("%s: the run's stamp could not be written (%s): a campaign will "
+                                            "recompute this flight", args.out, exc)
+
+
+def run_command(args, *, settings, settings_file, say) -> int:
+    """``margins run``: the flight, its stamp, what it wrote, its verdict (``say`` prints unless --quiet)."""
+    from .console import flight_verdict_lines
+
+    t0 = time.perf_counter()
+    try:
+        o = run_flight(args.flight, data_dir=args.data, out_dir=args.out, aircraft_dir=args.aircraft_dir,
+                       settings=settings, settings_file=settings_file, report=not args.no_report, debug=args.debug)
+    except MarginsError as exc:
+        if exit_code(exc) != EXIT_USAGE:  # the flight failed (a usage or configuration error leaves nothing)
+            _record(args, settings=settings, settings_file=settings_file,
+                    rec=failure_record(args.flight, exc, elapsed_s=time.perf_counter() - t0))
+        outcome = getattr(exc, "outcome", None)  # a report that could not be completed: the rest was written
+        if outcome is not None:
+            for line in flight_verdict_lines(outcome.results, where=outcome.out_dir / "margins.csv"):
+                say(line)
+        raise
+    log.info("aircraft file: %s; overrides file: %s", o.inputs.get("aircraft"), o.inputs.get("overrides") or "none")
+    for w in o.warnings:
+        log.warning("%s", w)
+    for s in o.segments:
+        if s.failed:
+            log.error("%s: %s", s.segment.name, s.result.estimates[0].status if s.result.estimates else s.failed)
+    _record(args, settings=settings, settings_file=settings_file, rec=o.record(time.perf_counter() - t0))
+    say(o.log_row())
+    where = o.out_dir / ("margins.csv" if args.no_report else "report.html")
+    for line in flight_verdict_lines(o.results, where=where):
+        say(line)
+    return EXIT_FAILED if o.n_failed else EXIT_OK
+
+
+__all__ = ["STAGES", "run_flight", "segment_outcome", "process_flight", "failure_record", "run_command", "FlightOutcome", "FlightRecord", "flight_log_path", "exit_code"]

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from urllib.parse import quote
 
+from ..console import plural
 from ..estimate.verdict import HEADLINE_METHOD, RequirementConfig
 from .fusion_config import FusionConfig
 
@@ -164,11 +165,6 @@ class CampaignOverview:
 
 
 # --------------------------------------------------------------------------- small helpers
-
-def plural(n: int, word: str) -> str:
-    """``1 flight``, ``2 flights``."""
-    return f"{n} {word}" if n == 1 else f"{n} {word}s"
-
 
 def segment_anchor(segment: str) -> str:
     """The id of a segment's section in the flight report: ``seg-<segment>``."""

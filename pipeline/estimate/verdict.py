@@ -95,9 +95,7 @@ def _straddles(values: dict, interval: dict | None, r: RequirementConfig) -> lis
     for key, words, unit, req_key, is_min in _RULES:
         lo, hi = interval.get(key, (None, None))
         v, req = values[key], getattr(r, req_key)
-        if v is None or lo is None or hi is None:
-            continue
-        if lo < req < hi:
+        if margin_met(key, v, (lo, hi), requirement=r) == "straddles":  # the one straddle test
             sign = "≥" if is_min else "≤"
             out.append(f"{words} {v:.2f}{unit} ({pct} interval {lo:.2f} to {hi:.2f}{unit}) straddles the "
                        f"requirement {sign} {req:.2f}{unit}")
