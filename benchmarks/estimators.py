@@ -18,8 +18,8 @@ linear model's (design table's) error against the same truth beside them.
 The fusion experiment flies one airframe per trial (far from its table, at the
 F6_seg1 condition) through 8 independent piloted 3-2-1-1s, estimates each with
 Method IV and fuses n = 1, 2, 4, 8 of them by inverse variance
-(:func:`pipeline.batch.fusion.inverse_variance`, each member's sigma from its
-interval ends as :mod:`pipeline.batch.fusion` reads them from ``campaign.csv``):
+(:func:`pipeline.fusion.fuse.inverse_variance`, each member's sigma from its
+interval ends as :mod:`pipeline.fusion.fuse` reads them from ``campaign.csv``):
 the fused error and the reported sigma must fall as n grows (about as 1/sqrt(n)
 while the noise dominates; each member's prior pull towards the table is common
 to all and does not average out).
@@ -138,7 +138,7 @@ def _stats(rows: list[dict], method: str, k: str) -> dict:
 def _fusion_trial(args) -> list[dict]:
     """One airframe, eight 3-2-1-1s, Method IV on each: (n, fused error, fused sd) for n = 1, 2, 4, 8."""
     trial, cache = args
-    from pipeline.batch.fusion import inverse_variance, sigma_of
+    from pipeline.fusion.fuse import inverse_variance, sigma_of
     from pipeline.estimate.margins import loop_margins
     from pipeline.estimate.method_iv import method_iv
     from pipeline.estimate.methods import SegmentSignals, segment_spectra

@@ -7,25 +7,21 @@ margins.csv's ``verdict_reason``, and a last line with the verdict, the counts a
     flight 8: NOT CLEARED: 3 of 5 test points cleared, 1 not cleared, 1 inconclusive -> reports/flight_008/report.html
     campaign: NOT CLEARED: 10 of 12 test points cleared, 2 not cleared; 1 flight failed -> reports/index.html
 
-Only words here (``margins run`` itself: :func:`pipeline.run.run_command`).  The verdict word itself is never decided here: a flight's is
-:func:`pipeline.report.front.verdict_summary`'s, a campaign's
-:func:`pipeline.batch.overview.campaign_verdict`'s; this module counts the test points for the sentence.
+Only words here (``margins run`` itself: :func:`pipeline.run.run_command`).  Nothing is decided here: each
+line says a stored verdict (a test point's ``verdict``, a flight's ``results.verdict``, a campaign's
+``campaign.json``, all made by :mod:`pipeline.estimate.verdict`) and its stored counts.
 """
 from __future__ import annotations
 
-from collections import Counter
 from collections.abc import Mapping
 from pathlib import Path
+
+from .text import plural
 
 #: at most this many not-cleared test points are listed on the console; the rest are counted
 MAX_POINTS = 20
 #: the verdict words of a test point, in the order the counts are said
 ORDER = ("cleared", "not cleared", "inconclusive")
-
-
-def plural(n: int, word: str) -> str:
-    """``1 test point``, ``2 test points``."""
-    return f"{n} {word}" if n == 1 else f"{n} {word}s"
 
 
 def counts_phrase(counts: Mapping[str, int]) -> str:
@@ -55,21 +51,19 @@ def point_lines(points: list[tuple[str, str, str | None]], *, where: Path | str)
 def flight_verdict_lines(results, *, where: Path | str) -> list[str]:
     """The not-cleared test points of one flight and its verdict line, pointing at ``where`` (its report, or
     its margins.csv without one)."""
-    from .report.front import verdict_summary
-
-    word = verdict_summary(results)["word"]
+    v = results.verdict
     bad = [(s.segment.name, s.verdict, s.verdict_reason) for s in results.segments if s.verdict != "cleared"]
     return point_lines(bad, where=where) + [
-        f"flight {results.flight}: {word}: {counts_phrase(Counter(s.verdict for s in results.segments))} -> {where}"]
+        f"flight {results.flight}: {v.verdict.upper()}: {counts_phrase(v.counts)} -> {where}"]
 
 
 def campaign_verdict_lines(overview, *, where: Path | str) -> list[str]:
     """The not-cleared test points of a campaign (``overview``: its
-    :class:`~pipeline.batch.overview.CampaignOverview`) and its verdict line, pointing at ``where``."""
+    :class:`~pipeline.results.overview.CampaignOverview`) and its verdict line, pointing at ``where``."""
     bad = [(f"flight {p.flight} {p.segment}", p.verdict, p.verdict_reason) for p in overview.not_cleared]
     failed = f"; {plural(len(overview.failures), 'flight')} failed" if overview.failures else ""
     return point_lines(bad, where=where) + [
         f"campaign: {overview.verdict}: {counts_phrase(overview.counts)}{failed} -> {where}"]
 
 
-__all__ = ["counts_phrase", "point_line", "point_lines", "flight_verdict_lines", "campaign_verdict_lines", "plural"]
+__all__ = ["counts_phrase", "point_line", "point_lines", "flight_verdict_lines", "campaign_verdict_lines"]

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from . import __version__, git_commit
 from .analyse import SegmentOutcome, Timer, analyse_segment
-from .console import plural
+from .text import plural
 from .errors import EXIT_FAILED, EXIT_OK, EXIT_USAGE, InternalError, MarginsError, ReportError, exit_code
 from .estimate.quality import rank_segments
 from .estimate.timing import collect
@@ -121,13 +121,13 @@ def _results(flight: Flight, aircraft: Aircraft, outcomes: list[SegmentOutcome],
     prov = Provenance(version=__version__, commit=git_commit(), input=_ref(flight.path, flight.sha256),
                       aircraft_file=_ref(aircraft.path), settings_file=_ref(inputs.get("settings")),
                       overrides_file=_ref(inputs.get("overrides")))
-    from .batch.fusion_results import flight_fused
+    from .fusion.flight import flight_fused
     from .trace import recorded
 
     segments = [o.result for o in outcomes]
     return FlightResults(flight=flight.flight, aircraft=aircraft.name, sample_rate_hz=flight.sample_rate_hz,
                          provenance=prov, settings=recorded(settings), warnings=list(flight.warnings),
-                         segments=segments, ranking=ranking,
+                         segments=segments, ranking=ranking, verdict=build.flight_verdict_of(segments),
                          fused=flight_fused(segments, flight=flight.flight, settings=settings))
 
 

@@ -35,8 +35,7 @@ from typing import Literal
 from pydantic import Field
 
 from .errors import SettingsError
-from .batch.fusion_config import FusionConfig
-from .estimate.config import MethodConfig, QualityConfig, RequirementConfig, SegmentConfig
+from .estimate.config import FusionConfig, MethodConfig, QualityConfig, RequirementConfig, SegmentConfig
 from .io.plausibility_config import PlausibilityConfig
 from .io.toml import Section, load_toml_model
 from .resources import default_settings_path

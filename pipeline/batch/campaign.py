@@ -27,6 +27,7 @@ from ..io.outdir import recover
 from ..io.overrides import override_path
 from ..resources import configs_dir, default_aircraft_dir, templates_dir
 from ..record import FlightRecord, flight_log_path
+from ..results.campaign import CAMPAIGN_JSON, campaign_of
 from ..settings import Settings
 from . import executors
 from .progress import Progress
@@ -176,9 +177,9 @@ def plan(flights, *, data, out, aircraft_dir, settings, settings_file, report, f
 
 
 def _states(out: Path, p: Plan, records: dict[int, FlightRecord], data: Path) -> list:
-    """Every flight's :class:`~pipeline.batch.overview.FlightState` in this run (``records``: those run now and
+    """Every flight's :class:`~pipeline.results.overview.FlightState` in this run (``records``: those run now and
     those not run again because nothing changed since they failed, :func:`_known`)."""
-    from .overview import FlightState
+    from ..results.overview import FlightState
 
     last = last_runs(out)
     states = []
@@ -203,9 +204,9 @@ def _known(p: Plan, records: dict[int, FlightRecord]) -> dict[int, FlightRecord]
 
 
 def _build_overview(out: Path, p: Plan, known: dict[int, FlightRecord], *, settings: Settings, data: Path):
-    """The :class:`~pipeline.batch.overview.CampaignOverview` of this run; None (the error logged) if it failed."""
+    """The :class:`~pipeline.results.overview.CampaignOverview` of this run; None (the error logged) if it failed."""
     from ..errors import MarginsError
-    from .overview import build_overview
+    from ..results.overview import build_overview
 
     try:
         return build_overview(out, _states(out, p, known, data), requirement=settings.requirement,
@@ -252,15 +253,16 @@ def _publish_overview(out: Path, p: Plan, records: dict[int, FlightRecord], *, s
     known = _known(p, records)
     stamp_file = out / ".overview.stamp"
     stamp = _overview_stamp(p, known, report)
-    wanted = [out / "campaign.csv"] + ([out / "index.html"] if report else [])
+    wanted = [out / "campaign.csv", out / CAMPAIGN_JSON] + ([out / "index.html"] if report else [])
     try:
         unchanged = not records and all(w.is_file() for w in wanted) and stamp_file.read_text().strip() == stamp
     except OSError:
         unchanged = False
     if not unchanged:  # else nothing is rewritten
         # a flight that failed has no current results: its previous ones stay in its directory, not in the table
-        write_campaign_table(out, [n for n in p.flights if n not in known or known[n].status != "failed"],
-                             fusion=settings.fusion, requirement=settings.requirement)
+        failed = [n for n in p.flights if n in known and known[n].status == "failed"]
+        write_campaign_table(out, [n for n in p.flights if n not in failed], fusion=settings.fusion,
+                             requirement=settings.requirement, verdict=campaign_of(out, p.flights, failed=failed))
     overview = _build_overview(out, p, known, settings=settings, data=data)
     ok = overview is not None or not report
     if report and not unchanged and overview is not None:

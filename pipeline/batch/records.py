@@ -8,8 +8,9 @@
   stage, kind, seconds, stamp, message, software version and commit), appended,
   never rewritten.
 * ``OUT/campaign.csv`` and ``OUT/campaign.parquet``: every margins row of every
-  flight, with the flight number first; written atomically whenever a flight was
-  processed or the files are missing.
+  flight, with the flight number first, the fused rows, the campaign's verdict
+  row; ``OUT/campaign.json``: the campaign's verdict; written atomically whenever
+  a flight was processed or the files are missing.
 """
 from __future__ import annotations
 
@@ -26,6 +27,8 @@ from pathlib import Path
 from .. import __version__, git_commit
 from ..errors import MarginsError
 from ..io.atomic import atomic_write
+from ..estimate.verdict import Aggregate
+from ..results.campaign import CAMPAIGN_JSON, CAMPAIGN_METHOD, campaign_json
 from ..results.table import CSV_COLUMNS
 
 log = logging.getLogger(__name__)
@@ -108,15 +111,19 @@ def last_runs(out: Path) -> dict[int, dict]:
     return last
 
 
-def write_campaign_table(out: Path, flights: list[int], *, fusion=None, requirement=None) -> list[Path]:
+def write_campaign_table(out: Path, flights: list[int], *, fusion=None, requirement=None,
+                         verdict: Aggregate | None = None) -> list[Path]:
     """``campaign.csv`` and ``campaign.parquet``: every flight's ``margins.csv`` rows, with the flight number,
-    then the fused rows (:mod:`pipeline.batch.fusion`, when ``fusion`` is given and enabled): one per flight
+    then the fused rows (:mod:`pipeline.fusion.fuse`, when ``fusion`` is given and enabled): one per flight
     condition flown by enough usable manoeuvres, ``method`` ``<method>-fused``, ``flight`` the members'
-    flights joined by ``+`` (in the parquet file, where ``flight`` is an integer column, it is empty)."""
+    flights joined by ``+`` (in the parquet file, where ``flight`` is an integer column, it is empty); then,
+    with ``verdict`` (the campaign's, :func:`pipeline.results.campaign.campaign_of`), the campaign's own row
+    (``method`` ``campaign``, ``flight`` every flight joined by ``+``, its ``verdict`` and ``verdict_reason``)
+    and ``campaign.json`` (:mod:`pipeline.results.campaign`)."""
     import pandas as pd
 
-    from .fusion import estimates_from_rows, fuse
-    from .fusion_table import fused_rows
+    from ..fusion.fuse import estimates_from_rows, fuse
+    from ..fusion.table import fused_rows
 
     out = Path(out)
     rows = []
@@ -126,6 +133,9 @@ def write_campaign_table(out: Path, flights: list[int], *, fusion=None, requirem
             rows += [{"flight": n, **r} for r in csv.DictReader(io.StringIO(p.read_text(encoding="utf-8")))]
     if fusion is not None and fusion.enabled:
         rows += fused_rows(fuse(estimates_from_rows(rows, config=fusion), config=fusion), requirement=requirement)
+    if verdict is not None:
+        rows.append({"flight": "+".join(verdict.members), "method": CAMPAIGN_METHOD, "verdict": verdict.verdict,
+                     "verdict_reason": verdict.reason})
     cols = ["flight"] + CSV_COLUMNS
     buf = io.StringIO()
     w = csv.DictWriter(buf, fieldnames=cols, lineterminator="\n", extrasaction="ignore")
@@ -144,6 +154,8 @@ def write_campaign_table(out: Path, flights: list[int], *, fusion=None, requirem
     for c in ("gear_down", "zone_pass"):
         df[c] = df[c].map({"true": True, "false": False, "": None})
     paths.append(atomic_write(out / "campaign.parquet", lambda p: df.to_parquet(p, index=False)))
+    if verdict is not None:
+        paths.append(atomic_write(out / CAMPAIGN_JSON, campaign_json(verdict, software=f"stability-margins {__version__}")))
     return paths
 
 

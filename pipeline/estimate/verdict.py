@@ -27,9 +27,12 @@ The ``[requirement]`` settings table, :class:`RequirementConfig`, is defined in 
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections import Counter
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from typing import Literal
 
+from ..text import names, plural
 from .config import RequirementConfig
 from .status import Status
 
@@ -166,4 +169,112 @@ def verdict(*, usable: bool, status: str, gm_db, gm_lower_db, pm_deg, zone_passe
                        f"phase margin {pm_deg:.2f}° ≥ {r.pm_deg_min:.2f}°, {zone}{read}")
 
 
-__all__ = ["RequirementConfig", "verdict", "margin_met", "qualifier_clauses", "BARRING", "NAMED", "HEADLINE_METHOD", "Verdict"]
+def fused_verdict(*, status: str, gm_db, gm_lower_db, pm_deg, interval: dict, issues: Iterable = (),
+                  requirement: RequirementConfig) -> tuple[Verdict, str]:
+    """``(verdict, reason)`` of a fused point (several manoeuvres at one flight condition,
+    :mod:`pipeline.fusion.fuse`): :func:`verdict` of its fused margins and interval, its members' qualifiers
+    as its issues.  No fused Nichols curve exists, so the exclusion zone is not checked here (the members' rows
+    say), and the reason says so."""
+    return verdict(usable=True, status=status, gm_db=gm_db, gm_lower_db=gm_lower_db, pm_deg=pm_deg,
+                   zone_passed=None, interval=interval, issues=issues, requirement=requirement)
+
+
+# --------------------------------------------------------------------------- the levels above an estimate
+#: a campaign's flight that failed: it has no results, so none of its test points is known to be cleared
+FAILED = "failed"
+
+
+def level_verdict(members: Iterable[str]) -> Verdict:
+    """The one rule of every level above a test point (a flight over its test points, a campaign over its
+    flights): ``cleared`` when it has members and every one is ``cleared``; ``not cleared`` when it has none,
+    or one is ``not cleared`` or :data:`FAILED`; else (some ``inconclusive``) ``inconclusive``."""
+    words = list(members)
+    if not words or any(w in ("not cleared", FAILED) for w in words):
+        return "not cleared"
+    return "cleared" if all(w == "cleared" for w in words) else "inconclusive"
+
+
+def point_verdict(estimates: Iterable[tuple[str, str, str, str]]) -> tuple[Verdict, str]:
+    """``(verdict, reason)`` of a test point: those of its headline method (:data:`HEADLINE_METHOD`) on flight
+    data; ``not cleared`` without such an estimate.  ``estimates``: its estimates' ``(source, method, verdict,
+    reason)``, each verdict made by :func:`verdict` (a results record's or a margins.csv row's)."""
+    head = next((e for e in estimates if e[0] == "flight" and e[1] == HEADLINE_METHOD), None)
+    if head is None:
+        return "not cleared", f"no Method {HEADLINE_METHOD} estimate on flight data"
+    return head[2], head[3]
+
+
+@dataclass(frozen=True)
+class Aggregate:
+    """The verdict of a flight or of a campaign, stored (``results.json``'s ``verdict``, ``campaign.json``)."""
+
+    verdict: Verdict
+    """``cleared``, ``not cleared`` or ``inconclusive`` (:func:`level_verdict` of the members)."""
+    reason: str
+    """The verdict in a sentence, without its word, e.g. ``1 of 5 test points not cleared (F8_seg3)``."""
+    counts: dict[str, int]
+    """Test points per verdict word (a campaign: over the flights that have results)."""
+    members: dict[str, str]
+    """Each member's verdict: a flight's test points by name, a campaign's flights by number (``failed``: no
+    results), in order."""
+
+    @property
+    def headline(self) -> str:
+        """``NOT CLEARED: 1 of 5 test points not cleared (F8_seg3)``: the word in capitals, then the reason."""
+        return f"{self.verdict.upper()}: {self.reason}"
+
+
+def flight_verdict(points: Iterable[tuple[str, str]]) -> Aggregate:
+    """The flight's verdict from its test points' ``(name, verdict)``, in time order (:func:`level_verdict`)."""
+    members = dict(points)
+    counts = dict(Counter(members.values()))
+    word, n = level_verdict(members.values()), len(members)
+    bad = [k for k, v in members.items() if v != "cleared"]
+    if n == 0:
+        why = "no test point in this flight"
+    elif not bad:
+        why = "the test point cleared" if n == 1 else f"all {n} test points cleared"
+    else:
+        failed = counts.get("not cleared", 0)
+        parts = ([f"{failed} of {n} test points not cleared"] if failed else []) + (
+            [f"{len(bad) - failed} of {n} inconclusive"] if len(bad) > failed else [])
+        why = f"{', '.join(parts)} ({names(bad)})"
+    return Aggregate(verdict=word, reason=why, counts=counts, members=members)
+
+
+def campaign_verdict(flights: Mapping[int, Aggregate | None]) -> Aggregate:
+    """The campaign's verdict from its flights' stored verdicts (None: the flight failed), by
+    :func:`level_verdict` over the flights: a flight failed, or one with a test point not cleared or with no
+    test point at all, makes it ``not cleared``.  The sentence counts the test points."""
+    order = sorted(flights)
+    members = {str(k): FAILED if flights[k] is None else flights[k].verdict for k in order}
+    counts = Counter()
+    for a in flights.values():
+        counts.update(a.counts if a is not None else {})
+    word, n, n_fl = level_verdict(members.values()), sum(counts.values()), len(order)
+    failed = [k for k in order if flights[k] is None]
+    empty = [k for k in order if flights[k] is not None and not flights[k].counts]
+    said = f"{plural(len(failed), 'flight')} failed" if failed else ""
+    if n == 0:
+        why = "; ".join([f"no test point in {plural(n_fl, 'flight')}"] + ([said] if said else []))
+    elif word == "cleared":
+        why = f"{'the test point' if n == 1 else f'all {n} test points'} of {plural(n_fl, 'flight')} cleared"
+    else:
+        other = {k: v for k, v in counts.items() if k not in ("cleared", "not cleared") and v}
+        bad = counts.get("not cleared", 0)
+        parts = [f"{bad} of {plural(n, 'test point')} not cleared"] if bad else []
+        parts += [f"{v} of {plural(n, 'test point')} {k}" for k, v in sorted(other.items())]
+        if empty:
+            parts.append(f"{'flight' if len(empty) == 1 else 'flights'} {names([str(k) for k in empty])} "
+                         f"{'has' if len(empty) == 1 else 'have'} no test point")
+        if not bad and not other and not empty:
+            parts.append("the test point cleared" if n == 1 else f"all {n} test points of the other flights cleared")
+        if said:  # first: what failed is not known to be cleared, whatever the others say
+            parts.insert(0, f"{said} ({'its' if len(failed) == 1 else 'their'} test points unknown)")
+        why = "; ".join(parts)
+    return Aggregate(verdict=word, reason=why, counts=dict(counts), members=members)
+
+
+__all__ = ["RequirementConfig", "verdict", "margin_met", "qualifier_clauses", "BARRING", "NAMED", "HEADLINE_METHOD",
+           "Verdict", "fused_verdict", "FAILED", "level_verdict", "point_verdict", "Aggregate", "flight_verdict",
+           "campaign_verdict"]

@@ -1,9 +1,9 @@
 """The campaign overview's figures: the test points in the envelope, the margins against the flight condition.
 
 Each function takes the test points of a
-:class:`~pipeline.batch.overview.CampaignOverview` (and the requirement) and
+:class:`~pipeline.results.overview.CampaignOverview` (and the requirement) and
 only draws them: the numbers, verdicts and normalised margins come from
-:mod:`pipeline.batch.overview`.  The figures are bare Agg figures in the
+:mod:`pipeline.results.overview`.  The figures are bare Agg figures in the
 report's style (:mod:`pipeline.report.style`); :func:`pipeline.report.render.png_bytes`
 encodes them without metadata, so the same campaign gives the same PNG bytes.
 
@@ -33,7 +33,7 @@ from matplotlib.colors import TwoSlopeNorm
 from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
-from ..batch.overview import PointRow
+from ..results.overview import PointRow
 from ..estimate.verdict import HEADLINE_METHOD, RequirementConfig, margin_met
 from .style import C_FLIGHT, C_III, C_LIN, C_UNUSED, PRINTED_AS, legend, new_figure, note, num, printed, styled
 

@@ -112,26 +112,12 @@ def verdict_rows(results: FlightResults) -> list[dict]:
 
 
 def verdict_summary(results: FlightResults) -> dict:
-    """The flight's verdict: ``CLEARED`` when it has test points and every one is cleared, ``INCONCLUSIVE``
-    when none is ``not cleared`` but some are ``inconclusive`` (an interval straddles a requirement), else
-    ``NOT CLEARED``; the counts and the headline sentence."""
-    n = len(results.segments)
-    bad = [s.segment.name for s in results.segments if s.verdict != "cleared"]
-    if n == 0:
-        return {"word": "NOT CLEARED", "cleared": False, "n": 0, "n_cleared": 0, "not_cleared": [],
-                "headline": "NOT CLEARED: no test point in this flight"}
-    if not bad:
-        what = "the test point" if n == 1 else f"all {n} test points"
-        return {"word": "CLEARED", "cleared": True, "n": n, "n_cleared": n, "not_cleared": [],
-                "headline": f"CLEARED: {what} cleared"}
-    names = ", ".join(bad[:6]) + (f" and {len(bad) - 6} more" if len(bad) > 6 else "")
-    failed = [s for s in results.segments if s.verdict == "not cleared"]
-    unsure = len(bad) - len(failed)
-    parts = ([f"{len(failed)} of {n} test points not cleared"] if failed else []) + (
-        [f"{unsure} of {n} inconclusive"] if unsure else [])
-    word = "NOT CLEARED" if failed else "INCONCLUSIVE"
-    return {"word": word, "cleared": False, "n": n, "n_cleared": n - len(bad), "not_cleared": bad,
-            "headline": f"{word}: {', '.join(parts)} ({names})"}
+    """The flight's stored verdict (``results.verdict``, :func:`pipeline.estimate.verdict.flight_verdict`) as
+    page 1 shows it: the word in capitals, the counts and the headline sentence."""
+    v = results.verdict
+    return {"word": v.verdict.upper(), "cleared": v.verdict == "cleared", "n": sum(v.counts.values()),
+            "n_cleared": v.counts.get("cleared", 0), "not_cleared": [k for k, w in v.members.items() if w != "cleared"],
+            "headline": v.headline}
 
 
 __all__ = ["HEADERS", "APPROVALS", "document_id", "revision", "title_block", "verdict_reasons", "verdict_notes",

@@ -20,7 +20,7 @@ from ..estimate.quality import SegmentQuality
 from ..estimate.segments import Segment
 from ..estimate.status import Issue as StatusIssue
 from ..estimate.status import ordered, status_text, usable
-from ..estimate.verdict import HEADLINE_METHOD, RequirementConfig, verdict
+from ..estimate.verdict import RequirementConfig, flight_verdict, point_verdict, verdict
 from . import model as rm
 from .quality import Excitation, IdealFit, Quality, ScoreTerms, SegmentInfo
 
@@ -168,7 +168,7 @@ def quality(q: SegmentQuality) -> Quality:
 
 
 __all__ = ["margin_set", "issues", "estimate", "failed_estimate", "spectra", "signals", "linear", "segment_info",
-           "quality", "with_verdicts"]
+           "quality", "with_verdicts", "flight_verdict_of", "with_flight_verdict"]
 
 
 def with_verdicts(res: rm.SegmentResult, requirement: RequirementConfig) -> rm.SegmentResult:
@@ -187,7 +187,17 @@ def with_verdicts(res: rm.SegmentResult, requirement: RequirementConfig) -> rm.S
                          zone_f_hz=None if m.zone is None else m.zone.f_hz, issues=e.issues or (),
                          model_gm_lower_db=lin, requirement=requirement)
         ests.append(e.model_copy(update={"verdict": v, "verdict_reason": why}))
-    head = next((e for e in ests if e.source == "flight" and e.method == HEADLINE_METHOD), None)
-    v, why = ((head.verdict, head.verdict_reason) if head is not None
-              else ("not cleared", f"no Method {HEADLINE_METHOD} estimate on flight data"))
+    v, why = point_verdict((e.source, e.method, e.verdict, e.verdict_reason) for e in ests)
     return res.model_copy(update={"estimates": ests, "verdict": v, "verdict_reason": why})
+
+
+def flight_verdict_of(segments: list[rm.SegmentResult]) -> rm.FlightVerdict:
+    """The flight's verdict over its segments' (test points') verdicts, by the one rule
+    (:func:`pipeline.estimate.verdict.flight_verdict`)."""
+    a = flight_verdict((s.segment.name, s.verdict) for s in segments)
+    return rm.FlightVerdict(verdict=a.verdict, reason=a.reason, counts=a.counts, members=a.members)
+
+
+def with_flight_verdict(results: rm.FlightResults) -> rm.FlightResults:
+    """``results`` with its flight verdict made anew from its segments (after the segments were replaced)."""
+    return results.model_copy(update={"verdict": flight_verdict_of(results.segments)})

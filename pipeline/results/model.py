@@ -40,7 +40,7 @@ from .types import (Bools, Crossing, Floats, FreqResponse, Issue, MarginInterval
                     ZoneCheck)
 
 #: Version of the results schema written by this software.
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 
 
 # --------------------------------------------------------------------------- estimates
@@ -325,10 +325,30 @@ class Provenance(Record):
     """The segment override file used (None: none)."""
 
 
+class FlightVerdict(Record):
+    """The flight's verdict over its test points (:func:`pipeline.estimate.verdict.flight_verdict`, the one
+    rule of every level), stored so that the report, the console, the live page and the campaign only read it."""
+
+    verdict: Literal["cleared", "not cleared", "inconclusive"]
+    """``cleared`` when the flight has test points and every one is cleared; ``not cleared`` when it has none
+    or one is not cleared; else ``inconclusive``."""
+    reason: str
+    """The verdict in a sentence, without its word, e.g. ``1 of 5 test points not cleared (F8_seg3)``."""
+    counts: dict[str, int]
+    """Test points per verdict word."""
+    members: dict[str, str]
+    """Each test point's verdict, by segment name, in time order."""
+
+    @property
+    def headline(self) -> str:
+        """The verdict's word in capitals, then its reason: ``NOT CLEARED: 1 of 5 test points not cleared (…)``."""
+        return f"{self.verdict.upper()}: {self.reason}"
+
+
 class FlightResults(Record):
     """The results of one flight (``results.json``)."""
 
-    schema_version: Literal[1] = SCHEMA_VERSION
+    schema_version: Literal[2] = SCHEMA_VERSION
     """Version of this schema; a reader refuses any other."""
     flight: int
     """Flight number."""
@@ -346,12 +366,14 @@ class FlightResults(Record):
     """The segments, in time order."""
     ranking: list[RankEntry] = []
     """Input-quality ranking, best first."""
+    verdict: FlightVerdict
+    """The flight's verdict over its test points (``segments``' ``verdict``)."""
     fused: list[FusedEstimate] = []
-    """The flight's manoeuvres at the same flight condition fused (``[fusion]``; :mod:`pipeline.batch.fusion_results`):
+    """The flight's manoeuvres at the same flight condition fused (``[fusion]``; :mod:`pipeline.fusion.flight`):
     one entry per condition flown by at least ``min_manoeuvres`` usable ones (empty: none repeats)."""
 
 
 __all__ = ["SCHEMA_VERSION", "IdentifiedParameter", "PriorConflict", "Record", "FreqResponse", "Crossing", "ZoneCheck", "MarginInterval", "RobustSet", "MarginSet",
            "Issue", "Fit", "Estimate", "ResponseCoherence", "Spectra", "Signals", "SourceData", "LinearModel", "SegmentInfo", "IdealFit",
            "Excitation", "ScoreTerms", "Quality", "SegmentResult", "RankEntry", "FusedEstimate", "FileRef",
-           "Provenance", "FlightResults", "Bools", "Floats", "Num"]
+           "Provenance", "FlightVerdict", "FlightResults", "Bools", "Floats", "Num"]

@@ -32,7 +32,7 @@ INTERVAL_COLUMNS = ("gm_db_lo", "gm_db_hi", "gm_lower_db_lo", "gm_lower_db_hi", 
                     "gm_db_prior_sd", "gm_lower_db_prior_sd", "pm_deg_prior_sd")
 
 
-def _extras(e: Estimate, lin) -> dict:
+def extras(e: Estimate, lin) -> dict:
     """The interval and disk / delay columns of one estimate (and the linear model's disk / delay)."""
     iv, rb, lr = e.margins.interval, e.margins.robust, lin.margins.robust
     out = {"ci_level": None if iv is None else iv.level}
@@ -71,7 +71,7 @@ def rows(results: FlightResults) -> list[dict]:
     from ..trace import input_hash, settings_hash
 
     trace = {"settings_hash": settings_hash(results.settings), "input_hash": input_hash(results)}
-    return [{**row(s, e), **trace, **_extras(e, s.linear)} for s in results.segments for e in s.estimates]
+    return [{**row(s, e), **trace, **extras(e, s.linear)} for s in results.segments for e in s.estimates]
 
 
 def csv_bytes(results: FlightResults) -> bytes:

@@ -99,8 +99,16 @@ def test_run_log_campaign_table_force_and_lock(campaign_dir, tmp_path, capsys):
     assert sorted(r["flight"] for r in runs) == [6, 6, 10, 10] and {r["status"] for r in runs} == {"ok"}
     table = pd.read_parquet(out / "campaign.parquet")
     n_rows = sum(len((out / f"flight_{n:03d}" / "margins.csv").read_text().splitlines()) - 1 for n in (6, 10))
-    assert len(table) == n_rows == len((out / "campaign.csv").read_text().splitlines()) - 1
-    assert list(table["flight"].unique()) == [6, 10] and table["gm_db"].dtype == float
+    # the margins rows, then the campaign's own row: its stored verdict (campaign.json), over the flights' stored ones
+    assert len(table) == n_rows + 1 == len((out / "campaign.csv").read_text().splitlines()) - 1
+    assert list(table["flight"][:n_rows].unique()) == [6, 10] and table["gm_db"].dtype == float
+    last = table.iloc[-1]
+    stored = json.loads((out / "campaign.json").read_text())
+    flights = {n: json.loads((out / f"flight_{n:03d}" / "results.json").read_text())["verdict"] for n in (6, 10)}
+    assert (last["method"], last["verdict"], last["verdict_reason"]) == ("campaign", stored["verdict"], stored["reason"])
+    assert stored["flights"] == {str(n): v["verdict"] for n, v in flights.items()}
+    assert stored["counts"] == {k: sum(v["counts"].get(k, 0) for v in flights.values())
+                                for k in {k for v in flights.values() for k in v["counts"]}}
     # a live campaign's lock refuses a second one; a stale lock is taken over
     lock = out / ".campaign.lock"
     lock.write_text(json.dumps({"pid": os.getpid(), "host": socket.gethostname(), "started": "now"}))

@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from pipeline.batch.fusion import qualifier_words, usable_status
+from pipeline.fusion.fuse import qualifier_words, usable_status
 from pipeline.estimate.status import Issue, Status, status_text, usable
 from pipeline.estimate.structure import portmanteau, whiteness
 

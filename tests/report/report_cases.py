@@ -3,7 +3,7 @@ no replay, a requirement one segment misses), built with the results model's own
 from pipeline.estimate.status import Issue, Status, status_text
 from pipeline.estimate.verdict import HEADLINE_METHOD
 from pipeline.results import fmt
-from pipeline.results.build import failed_estimate, with_verdicts
+from pipeline.results.build import failed_estimate, with_flight_verdict, with_verdicts
 from pipeline.results.model import FreqResponse, MarginSet, SegmentResult
 
 #: the reason of a Method III that could not run (a realistic status detail)
@@ -43,7 +43,8 @@ def without_replay(seg: SegmentResult) -> SegmentResult:
 
 
 def with_segments(results, segments):
-    return results.model_copy(update={"segments": list(segments)})
+    """``results`` with ``segments`` instead, and the flight's verdict made anew over them."""
+    return with_flight_verdict(results.model_copy(update={"segments": list(segments)}))
 
 
 def tightened(results):
@@ -55,8 +56,8 @@ def tightened(results):
     m = heads[worst]
     req = results.settings.requirement.model_copy(update={"pm_deg_min": round(m.interval.pm_deg_hi + 0.01, 2)})
     settings = results.settings.model_copy(update={"requirement": req})
-    res = results.model_copy(update={"settings": settings,
-                                     "segments": [with_verdicts(s, req) for s in results.segments]})
+    res = with_flight_verdict(results.model_copy(update={
+        "settings": settings, "segments": [with_verdicts(s, req) for s in results.segments]}))
     why = (f"phase margin {fmt.number(m.pm_deg, 'pm_deg')}°, "
            f"the requirement is ≥ {fmt.number(req.pm_deg_min, 'pm_deg')}°")
     return res, worst, why

@@ -10,7 +10,8 @@ import re
 import numpy as np
 import pytest
 
-from pipeline.batch.overview import build_overview
+from pipeline.results.overview import build_overview
+from campaign_cases import store_verdict
 from pipeline.estimate.verdict import HEADLINE_METHOD, RequirementConfig
 from pipeline.report import figures
 from pipeline.report import pdf as report_pdf
@@ -19,7 +20,7 @@ from pipeline.report.front import HEADERS, document_id, verdict_reasons
 from pipeline.report.html import attached_files, render_html, write_report
 from pipeline.report.overview import render_overview
 from pipeline.results import fmt
-from pipeline.results.build import with_verdicts
+from pipeline.results.build import with_flight_verdict, with_verdicts
 from pipeline.results.model import FreqResponse
 from pipeline.trace import input_hash
 from report_cases import small, tightened, with_segments
@@ -44,8 +45,9 @@ def test_a_requirement_inside_the_interval_is_inconclusive_in_words(results8, ai
                                 f"{fmt.number(m.interval.pm_deg_lo, 'pm_deg')} to "
                                 f"{fmt.number(m.interval.pm_deg_hi, 'pm_deg')}°) straddles the requirement ≥ "
                                 f"{fmt.number(req.pm_deg_min, 'pm_deg')}°")
-    res = results8.model_copy(update={"settings": results8.settings.model_copy(update={"requirement": req}),
-                                      "segments": [with_verdicts(x, req) for x in results8.segments]})
+    res = with_flight_verdict(results8.model_copy(update={
+        "settings": results8.settings.model_copy(update={"requirement": req}),
+        "segments": [with_verdicts(x, req) for x in results8.segments]}))
     text = _text(render_html(res, aircraft=aircraft8, figures={}))
     page1 = text[:text.index("Contents")]
     assert "INCONCLUSIVE" in page1 or "NOT CLEARED" in page1
@@ -126,6 +128,7 @@ def test_toc_links_every_segment_and_the_viewport(results8, aircraft8):
 
 
 def test_overview_viewport_toc_and_headers_in_words(tmp_path):
+    store_verdict(tmp_path, [])
     o = build_overview(tmp_path, [], requirement=RequirementConfig())
     h = render_overview(o, figs={})
     assert '<meta name="viewport" content="width=device-width, initial-scale=1">' in h

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from matplotlib.colors import to_hex
 
-from pipeline.batch.overview import Margins, PointRow
+from pipeline.results.overview import Margins, PointRow
 from pipeline.estimate.verdict import margin_met
 from pipeline.report.fig_campaign import MET, ORDINATES, fig_margins_vs_condition, flight_marks
 from pipeline.settings import Settings

@@ -14,7 +14,7 @@ from pipeline.report import render
 from pipeline.report.html import render_html, write_report
 from pipeline.report.view import status_words
 from pipeline.results import fmt
-from pipeline.results.build import failed_estimate
+from pipeline.results.build import failed_estimate, flight_verdict_of
 from pipeline.results.model import (FileRef, FlightResults, LinearModel, MarginSet, Provenance, SegmentInfo,
                                     SegmentResult)
 from pipeline.results.table import CSV_COLUMNS, rows
@@ -212,8 +212,9 @@ def _small_results(flag: str) -> FlightResults:
                       aircraft_file=FileRef(path="a.toml", sha256="def"))
     return FlightResults(flight=99, aircraft="test<craft>", sample_rate_hz=80.0, provenance=prov, settings=Settings(),
                          warnings=["<b>warn</b>"],
-                         segments=[SegmentResult(segment=seg, failed="bad data: <img src=x onerror=alert(1)>",
-                                                 linear=lin, estimates=ests)])
+                         segments=(segs := [SegmentResult(segment=seg, failed="bad data: <img src=x onerror=alert(1)>",
+                                                          linear=lin, estimates=ests)]),
+                         verdict=flight_verdict_of(segs))
 
 
 def test_autoescape():

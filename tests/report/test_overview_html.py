@@ -8,7 +8,8 @@ import zlib
 import pytest
 from page_text import visible_parts
 
-from pipeline.batch.overview import FlightState, build_overview
+from pipeline.results.overview import FlightState, build_overview
+from campaign_cases import store_verdict
 from pipeline.errors import ReportError
 from pipeline.estimate.verdict import HEADLINE_METHOD
 from pipeline.report import overview as report_overview
@@ -81,6 +82,7 @@ def campaign(tmp_path_factory):
                           "flight   8: 1 segments, 6 margin rows, 0 failed, 3.0 s", "flight_008/report.html"),
               FlightState(12, "flight_012.parquet", "added", "failed", "read", "flight log",
                           "flight  12: FAILED at read: flight_012.parquet: channel <script>q</script> missing", None)]
+    store_verdict(out, states)
     return {"out": out, "overview": build_overview(out, states, requirement=REQ), "rows": rows}
 
 
@@ -144,7 +146,7 @@ def test_every_test_point_with_the_numbers_of_campaign_csv(page, campaign):
 
 
 def test_figures_reproducible_and_drawn_without_points():
-    from pipeline.batch.overview import Margins, PointRow
+    from pipeline.results.overview import Margins, PointRow
 
     pts = [PointRow(flight=1, segment=f"F1_seg{i}", mach=0.3 + 0.1 * i, alt_ft=5000.0 * i, q_kpa=5.0 + i,
                     gear_down=i == 0, flight_head=Margins(8.0 + i, -7.0 - i, 50.0 + i) if i != 2 else None,

@@ -55,7 +55,7 @@ def test_round_trip_gives_an_equal_object(flight10):
     assert csv_bytes(back) == (d / "margins.csv").read_bytes()  # the CSV is derived from the model alone
 
 
-@pytest.mark.parametrize("version", [0, 2, "1", None])
+@pytest.mark.parametrize("version", [0, 1, 3, "2", None])
 def test_other_schema_versions_are_refused_with_a_message(flight10, tmp_path, version):
     _, d = flight10
     doc = json.loads((d / "results.json").read_text())
@@ -72,8 +72,8 @@ def test_other_schema_versions_are_refused_with_a_message(flight10, tmp_path, ve
 
 def test_a_foreign_file_is_refused(tmp_path):
     p = tmp_path / "x.json"
-    p.write_text('{"schema_version": 1, "flight": "eight"}')
-    with pytest.raises(ResultsFileError, match="not a valid version-1 results file"):
+    p.write_text(f'{{"schema_version": {SCHEMA_VERSION}, "flight": "eight"}}')
+    with pytest.raises(ResultsFileError, match=f"not a valid version-{SCHEMA_VERSION} results file"):
         read_results(p)
     p.write_text("not json")
     with pytest.raises(ResultsFileError, match="not a readable results file"):

@@ -1,4 +1,4 @@
-"""The campaign overview's numbers (pipeline.batch.overview): the campaign verdict in words, what is new,
+"""The campaign overview's numbers (pipeline.results.overview): the campaign verdict in words, what is new,
 one row per test point with the headline method's flight-data verdict, links into the flight reports,
 the failures in words."""
 import csv
@@ -6,9 +6,10 @@ import math
 
 import pytest
 
-from pipeline.batch.overview import (FlightState, build_overview, campaign_verdict, dynamic_pressure_kpa,
+from pipeline.results.overview import (FlightState, build_overview as _build, dynamic_pressure_kpa,
                                      normalised_margin, Margins, report_link, segment_anchor)
 from pipeline.estimate.verdict import HEADLINE_METHOD, RequirementConfig
+from campaign_cases import store_verdict
 from pipeline.results.table import CSV_COLUMNS
 
 REQ = RequirementConfig()
@@ -49,6 +50,11 @@ def _write(out, rows):
         w = csv.DictWriter(fh, fieldnames=["flight"] + CSV_COLUMNS, lineterminator="\n")
         w.writeheader()
         w.writerows(rows)
+
+
+def build_overview(out, states, **kw):
+    store_verdict(out, states)
+    return _build(out, states, **kw)
 
 
 def _state(n, change="added", status="ok", *, stage=None, kind=None, message=None, report=True):
@@ -122,7 +128,8 @@ def test_no_flight_head_row_no_report_and_a_failed_flights_old_rows(tmp_path):
     assert p6.flight_head is None and p6.link is None and p6.normalised is None
     assert (p6.verdict, p6.verdict_reason) == ("not cleared", f"no Method {HEADLINE_METHOD} estimate on flight data")
     assert p9.flight_failed and not p6.flight_failed
-    assert o.headline == "NOT CLEARED: 1 flight failed (its test points unknown); 1 of 2 test points not cleared"
+    # the failed flight's old rows are shown, but its test points are not counted: they are unknown
+    assert o.headline == "NOT CLEARED: 1 flight failed (its test points unknown); 1 of 1 test point not cleared"
     assert o.failures[0].reason == "no Pango"
 
 
@@ -138,20 +145,6 @@ def test_link_without_a_state_only_to_an_existing_report(tmp_path):
 def test_no_campaign_table(tmp_path):
     o = build_overview(tmp_path, [_state(6, "unchanged")], requirement=REQ)
     assert o.points == [] and o.headline == "NOT CLEARED: no test point in 1 flight"
-
-
-@pytest.mark.parametrize("counts, flights, failed, expected", [
-    ({"cleared": 1}, 1, 0, "CLEARED: the test point of 1 flight cleared"),
-    ({"cleared": 38}, 5, 2, "NOT CLEARED: 2 flights failed (their test points unknown); all 38 test points of the other flights cleared"),
-    ({"cleared": 37, "not cleared": 3}, 8, 0, "NOT CLEARED: 3 of 40 test points not cleared"),
-    ({"cleared": 10, "inconclusive": 2}, 4, 0, "INCONCLUSIVE: 2 of 12 test points inconclusive"),
-    ({"cleared": 9, "not cleared": 1, "inconclusive": 2}, 4, 1,
-     "NOT CLEARED: 1 flight failed (its test points unknown); 1 of 12 test points not cleared; "
-     "2 of 12 test points inconclusive"),
-])
-def test_campaign_verdict_words(counts, flights, failed, expected):
-    word, headline = campaign_verdict(counts, flights, failed)
-    assert headline == expected and headline.startswith(word + ": ")
 
 
 def test_dynamic_pressure_and_normalised_margin():
@@ -182,7 +175,7 @@ def test_fused_rows_in_campaign_csv_parquet_and_overview(tmp_path):
     """Two flights at one condition: one IV-fused row, its interval narrower than either member's."""
     import pandas as pd
 
-    from pipeline.batch.fusion_config import FusionConfig
+    from pipeline.estimate.config import FusionConfig
     from pipeline.batch.records import write_campaign_table
 
     for n, seg, gm, pm in ((6, "F6_seg1", "10.00", "60.00"), (8, "F8_seg1", "10.40", "61.00")):
@@ -216,7 +209,7 @@ def test_the_identified_models_of_the_flights_reach_the_overview(tmp_path):
     and draws them; a missing or unreadable file leaves the points without one."""
     import json
 
-    from pipeline.batch.overview import identified_models
+    from pipeline.results.overview import identified_models
     from pipeline.report.fig_campaign import fig_identified_vs_condition
 
     d = tmp_path / "flight_008"

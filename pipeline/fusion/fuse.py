@@ -1,6 +1,6 @@
 """Fusion: one estimate, with its interval, from several manoeuvres flown at the same flight condition.
 
-The inputs are the estimates of one method on one source (:class:`~pipeline.batch.fusion_config.FusionConfig`
+The inputs are the estimates of one method on one source (:class:`~pipeline.estimate.config.FusionConfig`
 ``method`` / ``source``, Method IV on the flight data by default), each with its confidence interval
 (``gm_db_lo`` … ``pm_deg_hi`` at level ``ci_level``), from one flight or across flights
 (:func:`estimates_from_rows` reads them from ``campaign.csv``-style rows).
@@ -30,7 +30,7 @@ A margin missing in some members is fused from the others; a member with the mar
 interval (or no level) is skipped for that margin; the note says how many of each.  A margin no
 member gives an interval for is not fused (``None``): no number is made up.
 
-**As rows** (:func:`pipeline.batch.fusion_table.fused_rows`): ``flight`` and ``segment`` join the members' with ``+``
+**As rows** (:func:`pipeline.fusion.table.fused_rows`): ``flight`` and ``segment`` join the members' with ``+``
 (``6+8``, ``F6_seg1+F8_seg3``), ``method`` is the method with ``-fused`` (``IV-fused``).
 ``status`` keeps the fixed vocabulary of :mod:`pipeline.estimate.status`: only usable members are
 fused, so it is ``ok``, or the qualifiers (``on bound``, ``extrapolated``) and notes (``structure``,
@@ -49,16 +49,17 @@ from typing import Iterable, Sequence
 
 from ..estimate.status import Status, join_entries
 from ..results.table import CSV_COLUMNS
-from .fusion_config import FusionConfig
+from ..estimate.config import FusionConfig
 # the estimates read from rows (re-exported: this module's interface)
-from .fusion_rows import (MARGINS, ManoeuvreEstimate, _num, estimates_from_rows, qualifier_words,  # noqa: F401
-                          usable_status)
+from .rows import (MARGINS, ManoeuvreEstimate, csv_number, estimates_from_rows, qualifier_words,  # noqa: F401
+                   usable_status)
 
 #: the interval columns of an estimate and their level
 CI_COLUMNS = ["gm_db_lo", "gm_db_hi", "gm_lower_db_lo", "gm_lower_db_hi", "pm_deg_lo", "pm_deg_hi", "ci_level"]
 #: the columns of a fused row: campaign.csv's, then the interval columns margins.csv does not (yet) have
 FUSED_COLUMNS = ["flight"] + CSV_COLUMNS + [c for c in CI_COLUMNS if c not in CSV_COLUMNS]
-_VALUES = tuple(m + s for m in MARGINS for s in ("", "_lo", "_hi"))
+#: the fused numbers a fused row prints: each margin and its interval's ends
+VALUES = tuple(m + s for m in MARGINS for s in ("", "_lo", "_hi"))
 _SLACK = 1e-9  # relative slack of a tolerance comparison (decimal round-off of the CSV's numbers)
 
 
@@ -200,12 +201,12 @@ def _times(x: float) -> str:
 def _fuse_margin(members: Sequence[ManoeuvreEstimate], name: str,
                  level: float | None) -> tuple[float | None, float | None, float | None, list[str]]:
     """``(value, lo, hi, note clauses)`` of one margin fused over ``members``."""
-    have = [e for e in members if _num(getattr(e, name)) is not None]
+    have = [e for e in members if csv_number(getattr(e, name)) is not None]
     with_iv = [(e, s) for e in have
-               if (s := sigma_of(_num(getattr(e, name + "_lo")), _num(getattr(e, name + "_hi")), e.level)) is not None]
+               if (s := sigma_of(csv_number(getattr(e, name + "_lo")), csv_number(getattr(e, name + "_hi")), e.level)) is not None]
     pairs = [(getattr(e, name), s) for e, s in with_iv]
     # the members' shared prior, counted once when every member says what it is
-    priors = [(_num(getattr(e, "linear_" + name)), _num(getattr(e, name + "_prior_sd"))) for e, _ in with_iv]
+    priors = [(csv_number(getattr(e, "linear_" + name)), csv_number(getattr(e, name + "_prior_sd"))) for e, _ in with_iv]
     counted_once = all(m0 is not None and s0 is not None and s0 > 0 for m0, s0 in priors)
     if not have:
         return None, None, None, []
@@ -305,4 +306,4 @@ def fuse(estimates: Iterable[ManoeuvreEstimate], *, config: FusionConfig) -> lis
 
 __all__ = ["MARGINS", "CI_COLUMNS", "FUSED_COLUMNS", "ManoeuvreEstimate", "FusedPoint", "usable_status",
            "qualifier_words", "estimates_from_rows", "group", "z_of", "sigma_of", "inverse_variance", "fuse_group",
-           "fuse", "fused_rows", "fused_verdict"]
+           "fuse", "VALUES", "csv_number"]

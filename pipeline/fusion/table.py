@@ -1,21 +1,21 @@
-"""Fused points as rows of ``campaign.csv``, with their verdicts (:mod:`pipeline.batch.fusion`)."""
+"""Fused points as rows of ``campaign.csv``, with their verdicts (:mod:`pipeline.fusion.fuse`; the verdict's rule:
+:func:`pipeline.estimate.verdict.fused_verdict`)."""
 from __future__ import annotations
 
 from typing import Iterable
 
-from .fusion import _VALUES, FUSED_COLUMNS, MARGINS, FusedPoint
+from .fuse import VALUES, FUSED_COLUMNS, MARGINS, FusedPoint
 
 
 def fused_verdict(p: FusedPoint, requirement) -> tuple[str, str]:
-    """``(verdict, why)`` of a fused point against ``requirement``, in the words of
-    :func:`pipeline.estimate.verdict.verdict` (its interval straddling a requirement: ``inconclusive``).
-    The exclusion zone is not checked for a fused point (no fused Nichols curve): its members' rows say."""
-    from ..estimate.verdict import verdict
+    """``(verdict, why)`` of a fused point against ``requirement``
+    (:func:`pipeline.estimate.verdict.fused_verdict` of its margins, interval and members' qualifiers)."""
+    from ..estimate.verdict import fused_verdict as rule
 
     iv = {k: (getattr(p, k + "_lo"), getattr(p, k + "_hi")) for k in MARGINS}
     iv["level"] = p.level or 0.95
-    return verdict(usable=True, status=p.status, gm_db=p.gm_db, gm_lower_db=p.gm_lower_db, pm_deg=p.pm_deg,
-                   zone_passed=None, interval=iv, issues=p.issues, requirement=requirement)
+    return rule(status=p.status, gm_db=p.gm_db, gm_lower_db=p.gm_lower_db, pm_deg=p.pm_deg, interval=iv,
+                issues=p.issues, requirement=requirement)
 
 
 def fused_rows(points: Iterable[FusedPoint], *, requirement=None) -> list[dict[str, str]]:
@@ -47,7 +47,7 @@ def fused_rows(points: Iterable[FusedPoint], *, requirement=None) -> list[dict[s
                  ci_level=fmt.number(p.level, "ci_level"))
         if requirement is not None:
             r.update(verdict=why_v[0], verdict_reason=" — ".join(w for w in (why_v[1], p.note) if w))
-        r.update({k: fmt.number(getattr(p, k), k) for k in _VALUES})
+        r.update({k: fmt.number(getattr(p, k), k) for k in VALUES})
         out.append(r)
     return out
 

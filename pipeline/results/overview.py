@@ -15,10 +15,9 @@ Rules
   method (:data:`~pipeline.estimate.verdict.HEADLINE_METHOD`) on flight data (the
   row ``source="flight"``, ``method="IV"``); without such a row it is ``not
   cleared`` ("no Method IV estimate on flight data"), as in the flight's results.
-* The campaign is ``CLEARED`` when it has test points, every one is cleared and
-  no flight failed; ``NOT CLEARED`` when a test point is not cleared, a flight
-  failed, or there is no test point at all; otherwise (only ``inconclusive`` or
-  other verdict words besides ``cleared``) ``INCONCLUSIVE``.
+* The campaign's verdict is the one stored in ``OUT/campaign.json``
+  (:mod:`pipeline.results.campaign`; its rule, over the flights' stored verdicts:
+  :func:`pipeline.estimate.verdict.campaign_verdict`); nothing here decides one.
 * The dynamic pressure of a test point is ``q = ½ ρ (M a)²`` in the ISA
   (:func:`pipeline.sim.atmosphere.isa`) at its Mach and altitude, in kPa: a
   derived number, not a column of margins.csv.
@@ -37,16 +36,14 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from urllib.parse import quote
 
-from ..console import plural
-from ..estimate.verdict import HEADLINE_METHOD, RequirementConfig
-from .fusion_config import FusionConfig
+from ..estimate.verdict import HEADLINE_METHOD, Aggregate, RequirementConfig, point_verdict
+from ..estimate.config import FusionConfig
+from .campaign import CAMPAIGN_METHOD, read_campaign_json
 
 #: the change words of a flight in this run, in the order "what's new" lists them
 CHANGES = ("added", "changed", "retried", "forced", "unchanged")
 #: the start of a failed flight's log row (pipeline.run.process_flight), left out of its reason
 _LOG_PREFIX = re.compile(r"flight\s+\d+:\s*(FAILED at [^:]*:\s*)?")
-#: the campaign verdict words
-CLEARED, NOT_CLEARED, INCONCLUSIVE = "CLEARED", "NOT CLEARED", "INCONCLUSIVE"
 
 
 @dataclass(frozen=True)
@@ -122,6 +119,7 @@ class FlightSummary:
     state: FlightState
     n_points: int
     n_cleared: int
+    verdict: str = ""  #: the flight's stored verdict ("failed": no current results), as campaign.json holds it
 
 
 @dataclass(frozen=True)
@@ -146,9 +144,7 @@ class WhatsNew:
 class CampaignOverview:
     """Everything the campaign overview shows."""
 
-    verdict: str  #: CLEARED, NOT CLEARED or INCONCLUSIVE
-    headline: str  #: the verdict in a sentence, e.g. "NOT CLEARED: 3 of 40 test points not cleared; 2 flights failed"
-    counts: dict[str, int]  #: test points per verdict word
+    campaign: Aggregate  #: the campaign's stored verdict (``campaign.json``)
     new: WhatsNew
     flights: list[FlightSummary]  #: every flight of the run, by number
     failures: list[Failure]  #: the flights that failed
@@ -162,6 +158,21 @@ class CampaignOverview:
     @property
     def n_points(self) -> int:
         return len(self.points)
+
+    @property
+    def verdict(self) -> str:
+        """CLEARED, NOT CLEARED or INCONCLUSIVE: the stored verdict's word in capitals."""
+        return self.campaign.verdict.upper()
+
+    @property
+    def headline(self) -> str:
+        """The verdict in a sentence, e.g. "NOT CLEARED: 2 flights failed (…); 3 of 40 test points not cleared"."""
+        return self.campaign.headline
+
+    @property
+    def counts(self) -> dict[str, int]:
+        """Test points per verdict word (the stored verdict's)."""
+        return self.campaign.counts
 
 
 # --------------------------------------------------------------------------- small helpers
@@ -226,8 +237,13 @@ def _margins(r: dict, prefix: str = "", status: str = "") -> Margins:
 
 
 def is_fused(r: dict) -> bool:
-    """A fused row of campaign.csv (:mod:`pipeline.batch.fusion`): ``method`` ends in ``-fused``."""
+    """A fused row of campaign.csv (:mod:`pipeline.fusion.fuse`): ``method`` ends in ``-fused``."""
     return str(r.get("method", "")).endswith("-fused")
+
+
+def is_campaign(r: dict) -> bool:
+    """The campaign's own row of campaign.csv: ``method`` ``campaign``, its verdict and reason."""
+    return r.get("method") == CAMPAIGN_METHOD
 
 
 # --------------------------------------------------------------------------- reading campaign.csv
@@ -250,10 +266,7 @@ def _point(flight: int, rows: list[dict], *, link: str | None, failed: bool, r: 
     first = rows[0]
     mach, alt = _num(first["mach"]), _num(first["alt_ft"])
     fl = None if head is None else _margins(head, status=head["status"])
-    if head is None:
-        verdict, why = "not cleared", f"no Method {HEADLINE_METHOD} estimate on flight data"
-    else:
-        verdict, why = head["verdict"], head["verdict_reason"]
+    verdict, why = point_verdict((x["source"], x["method"], x["verdict"], x["verdict_reason"]) for x in rows)
     return PointRow(
         flight=flight, segment=first["segment"], mach=mach, alt_ft=alt, q_kpa=dynamic_pressure_kpa(mach, alt),
         gear_down=_bool(first["gear_down"]), flight_head=fl,
@@ -300,7 +313,7 @@ def point_rows(out: Path, rows: list[dict], states: dict[int, FlightState], r: R
     """One :class:`PointRow` per (flight, segment) of ``rows``, by flight, segments in CSV (time) order."""
     groups: dict[tuple[int, str], list[dict]] = {}
     for x in rows:
-        if not is_fused(x):  # a fused row spans manoeuvres: shown in its own table
+        if not is_fused(x) and not is_campaign(x):  # a fused row spans manoeuvres: shown in its own table
             groups.setdefault((int(x["flight"]), x["segment"]), []).append(x)
     out_rows = []
     models: dict[int, dict] = {}
@@ -315,29 +328,6 @@ def point_rows(out: Path, rows: list[dict], states: dict[int, FlightState], r: R
 
 
 # --------------------------------------------------------------------------- the verdict and what's new
-
-def campaign_verdict(counts: dict[str, int], n_flights: int, n_failed: int) -> tuple[str, str]:
-    """``(verdict word, the verdict in a sentence)`` of the campaign (rules in the module's notes)."""
-    n = sum(counts.values())
-    ok, bad = counts.get("cleared", 0), counts.get("not cleared", 0)
-    other = {k: v for k, v in counts.items() if k not in ("cleared", "not cleared") and v}
-    failed = f"{plural(n_failed, 'flight')} failed" if n_failed else ""
-    if n == 0:
-        parts = [f"no test point in {plural(n_flights, 'flight')}"] + ([failed] if failed else [])
-        return NOT_CLEARED, f"{NOT_CLEARED}: " + "; ".join(parts)
-    if ok == n and not n_failed:
-        what = "the test point" if n == 1 else f"all {n} test points"
-        return CLEARED, f"{CLEARED}: {what} of {plural(n_flights, 'flight')} cleared"
-    parts = [f"{bad} of {plural(n, 'test point')} not cleared"] if bad else []
-    parts += [f"{v} of {plural(n, 'test point')} {k}" for k, v in sorted(other.items())]
-    if not bad and not other:
-        parts.append("the test point cleared" if n == 1 else f"all {n} test points of the other flights cleared"
-                     if n_failed else f"all {n} test points cleared")
-    if failed:  # first: what failed is not known to be cleared, whatever the others say
-        parts.insert(0, f"{failed} ({'its' if n_failed == 1 else 'their'} test points unknown)")
-    word = NOT_CLEARED if bad or n_failed else INCONCLUSIVE
-    return word, f"{word}: " + "; ".join(parts)
-
 
 def whats_new(states: list[FlightState]) -> WhatsNew:
     """The flights of this run by change, and those that failed or partly failed."""
@@ -366,28 +356,23 @@ def build_overview(out: Path, states: list[FlightState], *, requirement: Require
     """The campaign overview of ``OUT`` after a run: ``OUT/campaign.csv`` and the flights' ``states``.
 
     ``requirement`` is the run's ``Settings().requirement`` (its values are shown on the page and drawn on
-    the figures; the verdicts themselves are those of campaign.csv).
+    the figures; the verdicts themselves are those stored: the test points' of campaign.csv, the flights' and
+    the campaign's of ``OUT/campaign.json``, :mod:`pipeline.results.campaign`).
     """
     out = Path(out)
     by_flight = {s.flight: s for s in states}
     rows = read_rows(out / "campaign.csv")
     points = point_rows(out, rows, by_flight, requirement)
-    counts: dict[str, int] = {}
-    for p in points:
-        counts[p.verdict] = counts.get(p.verdict, 0) + 1
-    flights = sorted(set(by_flight) | {p.flight for p in points})
-    fails = failures(states)
-    word, headline = campaign_verdict(counts, len(flights), len(fails))
+    stored = read_campaign_json(out)
     summaries = [FlightSummary(state=by_flight[n], n_points=sum(p.flight == n for p in points),
-                               n_cleared=sum(p.flight == n and p.verdict == "cleared" for p in points))
+                               n_cleared=sum(p.flight == n and p.verdict == "cleared" for p in points),
+                               verdict=stored.members.get(str(n), ""))
                  for n in sorted(by_flight)]
-    return CampaignOverview(verdict=word, headline=headline, counts=counts, new=whats_new(states),
-                            flights=summaries, failures=fails,
+    return CampaignOverview(campaign=stored, new=whats_new(states), flights=summaries, failures=failures(states),
                             not_cleared=[p for p in points if p.verdict != "cleared"], points=points,
                             requirement=requirement, fused=[r for r in rows if is_fused(r)], fusion=fusion)
 
 
 __all__ = ["FlightState", "Margins", "PointRow", "Failure", "FlightSummary", "WhatsNew", "CampaignOverview",
-           "build_overview", "identified_models", "is_fused", "campaign_verdict", "whats_new", "failures", "failure_reason", "point_rows", "read_rows",
-           "normalised_margin", "dynamic_pressure_kpa", "segment_anchor", "report_link", "plural",
-           "CLEARED", "NOT_CLEARED", "INCONCLUSIVE", "CHANGES"]
+           "build_overview", "identified_models", "is_fused", "is_campaign", "whats_new", "failures", "failure_reason", "point_rows", "read_rows",
+           "normalised_margin", "dynamic_pressure_kpa", "segment_anchor", "report_link", "CHANGES"]

@@ -1,4 +1,4 @@
-"""Fusion (pipeline.batch.fusion): manoeuvres at the same condition give one estimate with its interval;
+"""Fusion (pipeline.fusion.fuse): manoeuvres at the same condition give one estimate with its interval;
 the interval covers the truth at its level and shrinks like 1/sqrt(n); disagreement widens it, in words."""
 import csv
 import io
@@ -7,10 +7,10 @@ import random
 
 import pytest
 
-from pipeline.batch.fusion_table import fused_rows
-from pipeline.batch.fusion import (FUSED_COLUMNS, ManoeuvreEstimate, estimates_from_rows, fuse, group,
+from pipeline.fusion.table import fused_rows
+from pipeline.fusion.fuse import (FUSED_COLUMNS, ManoeuvreEstimate, estimates_from_rows, fuse, group,
                                    inverse_variance, usable_status, z_of)
-from pipeline.batch.fusion_config import FusionConfig
+from pipeline.estimate.config import FusionConfig
 from pipeline.results.table import CSV_COLUMNS
 
 CI = ["gm_db_lo", "gm_db_hi", "gm_lower_db_lo", "gm_lower_db_hi", "pm_deg_lo", "pm_deg_hi", "ci_level"]

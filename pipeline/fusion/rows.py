@@ -1,6 +1,6 @@
 """The estimates fusion reads: one manoeuvre's margins, intervals and prior, from ``campaign.csv``-style rows.
 
-:mod:`pipeline.batch.fusion` groups and fuses them; this module only reads them (and says which
+:mod:`pipeline.fusion.fuse` groups and fuses them; this module only reads them (and says which
 are usable, in the fixed status vocabulary of :mod:`pipeline.estimate.status`).
 """
 from __future__ import annotations
@@ -10,7 +10,7 @@ from dataclasses import dataclass
 from typing import Callable, Iterable, Mapping
 
 from ..estimate.status import Status
-from .fusion_config import FusionConfig
+from ..estimate.config import FusionConfig
 
 #: the margins fused, each with ``_lo`` / ``_hi`` interval columns
 MARGINS = ("gm_db", "gm_lower_db", "pm_deg")
@@ -48,7 +48,7 @@ class ManoeuvreEstimate:
     pm_deg_prior_sd: float | None = None  #: sd of ``pm_deg`` under the prior alone, deg
 
 
-def _num(s) -> float | None:
+def csv_number(s) -> float | None:
     """A CSV number (``NaN`` or empty: None)."""
     if s is None or isinstance(s, float):
         return None if s is None or math.isnan(s) else s
@@ -107,15 +107,15 @@ def estimates_from_rows(rows: Iterable[Mapping[str, str]], *, config: FusionConf
     for r in rows:
         if r.get("method") != config.method or r.get("source") != config.source:
             continue
-        mach, alt, gear = _num(r.get("mach")), _num(r.get("alt_ft")), _BOOL.get(r.get("gear_down"))
+        mach, alt, gear = csv_number(r.get("mach")), csv_number(r.get("alt_ft")), _BOOL.get(r.get("gear_down"))
         if mach is None or alt is None or gear is None:
             continue
         status = r.get("status") or ""
         out.append(ManoeuvreEstimate(
             flight=int(r["flight"]), segment=str(r["segment"]), mach=mach, alt_ft=alt, gear_down=gear,
-            usable=bool(usable(status)), level=_num(r.get("ci_level")), qualifiers=qualifier_words(status),
-            **{k: _num(r.get(k)) for k in _READ}))
+            usable=bool(usable(status)), level=csv_number(r.get("ci_level")), qualifiers=qualifier_words(status),
+            **{k: csv_number(r.get(k)) for k in _READ}))
     return out
 
 
-__all__ = ["MARGINS", "ManoeuvreEstimate", "usable_status", "qualifier_words", "estimates_from_rows"]
+__all__ = ["MARGINS", "ManoeuvreEstimate", "usable_status", "qualifier_words", "estimates_from_rows", "csv_number"]

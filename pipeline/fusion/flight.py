@@ -1,6 +1,6 @@
 """Per-flight fusion: a flight's manoeuvres at the same flight condition, fused into ``FlightResults.fused``.
 
-The same fusion as the campaign's (:mod:`pipeline.batch.fusion`, the ``[fusion]`` settings: method,
+The same fusion as the campaign's (:mod:`pipeline.fusion.fuse`, the ``[fusion]`` settings: method,
 source, tolerances, ``min_manoeuvres``), over one flight's rows: a test point flown twice in one
 flight gets one fused estimate with its interval in ``results.json`` (``fused``), the members named;
 ``campaign.csv`` fuses across the campaign's flights as before.
@@ -8,9 +8,9 @@ flight gets one fused estimate with its interval in ``results.json`` (``fused``)
 from __future__ import annotations
 
 from ..results import model as rm
-from ..results.table import _extras, row
-from .fusion import MARGINS, FusedPoint, estimates_from_rows, fuse
-from .fusion_table import fused_verdict
+from ..results.table import extras, row
+from .fuse import MARGINS, FusedPoint, estimates_from_rows, fuse
+from .table import fused_verdict
 
 #: how a fused interval is obtained, in words (``MarginInterval.method``)
 METHOD = "inverse-variance fusion of the members' intervals, widened by the Birge ratio when they disagree"
@@ -21,7 +21,7 @@ def flight_fused(segments: list[rm.SegmentResult], *, flight: int, settings) -> 
     cfg = settings.fusion
     if not cfg.enabled:
         return []
-    rows = [{**row(s, e), **_extras(e, s.linear), "flight": flight,
+    rows = [{**row(s, e), **extras(e, s.linear), "flight": flight,
              "gear_down": "true" if s.segment.gear_down else "false"}
             for s in segments for e in s.estimates]
     return [_estimate(p, settings.requirement) for p in fuse(estimates_from_rows(rows, config=cfg), config=cfg)]
