@@ -4,7 +4,7 @@
 candidates (times, pulse unit, amplitude, pulses) and the spans of all other stick activity;
 :func:`pipeline.estimate.segments.find_segments` turns them into named segments (windows,
 flight conditions, the P1 cross-check, manual overrides), with the settings of
-:class:`pipeline.estimate.segments.SegmentConfig`.  The detection sees the stick on the
+:class:`pipeline.estimate.config.SegmentConfig`.  The detection sees the stick on the
 log's nominal time grid: a time gap is bridged by interpolation (for the detection only, so
 that the 3-2-1-1 is still labelled and the gap's bad span fails it).  Its steps:
 
@@ -41,7 +41,7 @@ from ..model.sigproc import bridge_gaps, crossing, edge_back, edge_fwd, fill, ma
 
 if TYPE_CHECKING:
     from ..io.flightlog import Flight
-    from .segments import SegmentConfig
+    from .config import SegmentConfig
 
 log = logging.getLogger(__name__)
 
@@ -110,9 +110,9 @@ def _stick(flight: Flight) -> tuple[np.ndarray, np.ndarray]:
     return bridge_gaps(t, fill(v), fs=flight.sample_rate_hz, gap_factor=GAP_FACTOR)
 
 
-def _prepare(flight: Flight, cfg: SegmentConfig, largest_input: float = 0.0):
-    """Step 1: ``(t, s, trim, x, xr, sigma, thr, big)``: time, smoothed stick, trim, smoothed and raw deviation
-    from trim, noise level, activity threshold, largest input (99.9 % of |x|), on the grid of :func:`_stick`."""
+def prepare_stick(flight: Flight, cfg: SegmentConfig, largest_input: float = 0.0):
+    """Step 1, trim and noise: ``(t, s, trim, x, xr, sigma, thr, big)``: time (gaps bridged), smoothed stick, trim, smoothed
+    and raw deviation from trim, noise level, activity threshold, largest input (99.9 % of |x|, at least ``largest_input``)."""
     t, raw = _stick(flight)
     fs = flight.sample_rate_hz
     s = movavg(raw, max(1, int(round(cfg.smooth_s * fs))))
@@ -377,7 +377,7 @@ def detect_3211(flight: Flight, cfg: SegmentConfig, *, largest_input: float = 0.
     Detection
         The candidates in time order and the other stick activity.
     """
-    t, s, trim, x, xr, sigma, thr, big = _prepare(flight, cfg, largest_input)
+    t, s, trim, x, xr, sigma, thr, big = prepare_stick(flight, cfg, largest_input)
     fs, edge_n = flight.sample_rate_hz, max(1, int(round(3.0 * flight.sample_rate_hz)))
     cands: list[Candidate] = []
     activity: list[tuple[float, float]] = []  # spans of stick activity not in a segment

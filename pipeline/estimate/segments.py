@@ -36,7 +36,7 @@ from ..io.flightlog import Flight
 from ..io.overrides import load_overrides, override_path
 from .config import SegmentConfig
 from ..model.sigproc import mask_runs
-from .detect import PATTERN, Candidate, _prepare, detect_3211
+from .detect import PATTERN, Candidate, detect_3211, prepare_stick
 
 __all__ = ["PATTERN", "Segment", "SegmentConfig", "SegmentOverrideError", "find_segments", "largest_input", "load_overrides",
            "override_path"]
@@ -332,7 +332,7 @@ def _segment(flight: Flight, it: dict, name: str, others: list[tuple[float, floa
 def largest_input(flight: Flight, *, config: SegmentConfig = SegmentConfig()) -> float:
     """The flight's largest stick input off trim (99.9th percentile, stick units): the detection's thresholds
     are fractions of it (``activity_frac``, ``min_amp_frac``)."""
-    return _prepare(flight, config)[-1]
+    return prepare_stick(flight, config)[-1]
 
 
 def find_segments(flight: Flight, *, config: SegmentConfig = SegmentConfig(),
