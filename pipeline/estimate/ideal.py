@@ -37,19 +37,17 @@ Conventions
   with its start shifted: the timing errors then show it.
 
 The search settings (``pulse_bounds_s``, ``start_search_s``, ``grid_start_step_s``,
-``grid_pulse_step_s``) are those of :class:`pipeline.estimate.quality.QualityConfig`.
+``grid_pulse_step_s``) are those of :class:`pipeline.estimate.config.QualityConfig` (the ``[quality]`` table).
 """
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.optimize import minimize
 
-if TYPE_CHECKING:
-    from .quality import QualityConfig
+from .config import QualityConfig
 
 #: switching instants of the unit 3-2-1-1, in units of T from its start
 _EDGES_T = np.array([0.0, 3.0, 5.0, 6.0, 7.0])
@@ -262,13 +260,6 @@ def _switch_instants(tc: np.ndarray, x: np.ndarray, amp: float, off: float, t_fr
     return out
 
 
-def _default_config() -> QualityConfig:
-    # imported here, not at the top: pipeline.estimate.quality imports this module
-    from .quality import QualityConfig
-
-    return QualityConfig()
-
-
 def _grid_search(prof: _Profiler, start_guess_s: float, end_guess_s: float,
                  config: QualityConfig) -> tuple[np.ndarray, float]:
     """Coarse grid over (start, T) (module docstring, *Fit*): the best ``[start, T]`` and its cost."""
@@ -377,7 +368,7 @@ def fit_ideal(
         has non-finite samples.
     """
     if config is None:
-        config = _default_config()
+        config = QualityConfig()
     t = np.asarray(t, dtype=float)
     x = np.asarray(x, dtype=float)
     if t.shape != x.shape or t.ndim != 1 or t.size < 8:
