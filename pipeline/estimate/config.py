@@ -10,8 +10,8 @@
 re-export them, so that :mod:`pipeline.settings` (and a campaign that only plans
 and hashes its inputs) can be imported without numpy, scipy, pandas or pyarrow.
 This module imports pydantic and the settings base only; numpy is imported by the
-methods that compute with it (:meth:`ExclusionZone.metric`, :meth:`ExclusionZone.outline`),
-when they are called.  ``tests/test_imports.py`` keeps it so.
+functions that compute with it (:meth:`ExclusionZone.metric`, :meth:`ExclusionZone.outline`,
+:func:`wrap180`), when they are called.  ``tests/test_imports.py`` keeps it so.
 """
 from __future__ import annotations
 
@@ -25,8 +25,9 @@ if TYPE_CHECKING:
     import numpy as np
 
 
-def _wrap180(x):
-    """Wrap degrees into (-180, 180]."""
+def wrap180(x):
+    """Degrees ``x`` (scalar or array) wrapped into (-180, 180], as an ndarray: the phase convention of the
+    exclusion zone (:meth:`ExclusionZone.metric`) and of the phase margins (:mod:`pipeline.estimate.margins`)."""
     import numpy as np
 
     return 180.0 - np.mod(180.0 - np.asarray(x, dtype=float), 360.0)
@@ -79,7 +80,7 @@ class ExclusionZone(Section):
         import numpy as np
 
         g = np.abs(np.asarray(gain_db, dtype=float)) / self.gain_db
-        p = np.abs(_wrap180(np.asarray(phase_deg, dtype=float) + 180.0)) / self.phase_deg
+        p = np.abs(wrap180(np.asarray(phase_deg, dtype=float) + 180.0)) / self.phase_deg
         if self.shape == "rectangle":
             return np.maximum(g, p)
         if self.shape == "diamond":
@@ -272,4 +273,5 @@ class RequirementConfig(Section):
     """Smallest phase margin that clears a test point, deg (0 to 180)."""
 
 
-__all__ = ["SpectrumConfig", "ExclusionZone", "EstimatorConfig", "MethodConfig", "QualityConfig", "SegmentConfig", "RequirementConfig"]
+__all__ = ["SpectrumConfig", "ExclusionZone", "EstimatorConfig", "MethodConfig", "QualityConfig", "SegmentConfig", "RequirementConfig",
+           "wrap180"]

@@ -37,7 +37,7 @@ from typing import Callable, Sequence
 import numpy as np
 from scipy.optimize import brentq
 
-from .config import ExclusionZone, _wrap180
+from .config import ExclusionZone, wrap180
 from .status import Issue, Status, status_text
 
 
@@ -89,7 +89,7 @@ NO_UPPER_CROSSOVER = "none with |beta| < 1"
 
 def _pm_deg(c: Crossing) -> float:
     """Phase margin at one gain crossover: 180 + phase, wrapped into (-180, 180]."""
-    return float(_wrap180(180.0 + c.phase_deg))
+    return float(wrap180(180.0 + c.phase_deg))
 
 
 def _classify(crossings: list[Crossing]) -> tuple[float, float, float, float, float, float, list[Issue]]:
