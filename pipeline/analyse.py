@@ -17,8 +17,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import SegmentError
+from .estimate.all_methods import METHODS, run_methods
 from .estimate.margins import loop_margins
-from .estimate.methods import METHODS, SegmentSignals, run_methods, segment_spectra
+from .estimate.methods import SegmentSignals, segment_spectra
 from .estimate.qualify import (extrapolation, identified_band, model_response, sign_band_min_hz, table_edge,
                                too_short)
 from .estimate.timing import timed

@@ -65,6 +65,7 @@ from .intervals import gauss_newton_cov, model_interval, widened
 from .prior import (RELEASED, Conflict, PriorForm, general_bounds, identified_model, physical_bounds, prior_conflict,
                     prior_form)
 from .margins import Margins, loop_margins
+from .method_results import FitResult, MethodResult
 from .robust import robust_margins
 from .status import Issue, Status
 from .structure import fit_whiteness
@@ -359,8 +360,6 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
     MethodResult
         ``method = "IV"``, with ``fit`` and ``interval``.
     """
-    from .methods import FitResult, MethodResult
-
     nyq = 0.5 * aircraft.sample_rate_hz
     if f_dense_hz is None:
         f_dense_hz = np.geomspace(0.05, 0.999 * nyq, 600)

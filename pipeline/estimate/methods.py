@@ -6,11 +6,12 @@
 * Method III — fit the short-period parameters X to Method II's ``H_q`` and
   ``H_nz`` (bins where the P2 spectrum is above the q / Nz cut-offs), with the
   actuator, the hold and the computation delay cascaded *exactly* as in the
-  sampled-data loop (:mod:`pipeline.loop`), inside the bounds of the aircraft's
+  sampled-data loop (:mod:`pipeline.model.loop`), inside the bounds of the aircraft's
   rules; beta is then the exact loop of the fitted model.
 
-Each method returns a :class:`MethodResult`; a method that cannot produce a
-margin says why in ``status`` and its margins are NaN.  No plotting here.
+Each method returns a :class:`~pipeline.estimate.method_results.MethodResult`; a method that cannot
+produce a margin says why in ``status`` and its margins are NaN.  No plotting here.  Method IV, the
+product's, is :mod:`pipeline.estimate.method_iv`; :mod:`pipeline.estimate.all_methods` runs all four.
 
 The ``[methods]`` settings table, :class:`MethodConfig`, is defined in :mod:`pipeline.estimate.config`
 (importable without numpy or scipy, for :mod:`pipeline.settings`) and re-exported here.
@@ -29,17 +30,13 @@ from ..model.loop import broken_loop
 from ..model.modal import ModalPlant
 from .config import MethodConfig
 from .fitting import StackedResiduals
-from .intervals import Interval, loop_maker, model_interval, sandwich_cov, smoothed_power
+from .intervals import loop_maker, model_interval, sandwich_cov, smoothed_power
 from .margins import Margins, frd_margins, loop_margins
-from .robust import RobustMargins, robust_margins
-from .status import Issue, Status, status_text, usable
+from .method_results import FitResult, MethodResult  # MethodResult: pipeline.results.build imports it from here too
+from .robust import robust_margins
+from .status import Issue, Status
 from .timing import timed
 from .spectra import SpectrumConfig, cutoff_masks, db_rel_peak, debias, spectrum
-
-
-#: The paper's methods and the product's own (Method IV, :mod:`pipeline.estimate.method_iv`), in
-#: order: the rows of margins.csv per source.
-METHODS: tuple[str, ...] = ("I", "II", "III", "IV")
 
 
 @dataclass(frozen=True)
@@ -80,74 +77,6 @@ class Spectra:
     @property
     def H_nz(self) -> np.ndarray:
         return self.NZ / self.P2
-
-
-@dataclass(frozen=True)
-class MethodResult:
-    """Outcome of one method on one segment."""
-
-    method: str  #: "I", "II", "III"
-    margins: Margins  #: margins of beta (NaN where none)
-    f_hz: np.ndarray  #: frequencies of beta, Hz
-    beta: np.ndarray  #: broken-loop response at f_hz
-    issues: tuple[Issue, ...]  #: status issues (empty: ok)
-    fit: "FitResult | None" = None  #: Methods III and IV
-    interval: "Interval | None" = None  #: confidence intervals of the margins (Methods III and IV)
-    robust: "RobustMargins | None" = None  #: disk and delay margins of the fitted loop (Methods III and IV)
-
-    @property
-    def status(self) -> str:
-        """The status words (:func:`pipeline.estimate.status.status_text`)."""
-        return status_text(self.issues)
-
-    @property
-    def usable(self) -> bool:
-        """True when nothing worse than a qualifier applies."""
-        return usable(self.issues)
-
-
-@dataclass(frozen=True)
-class FitResult:
-    """Method III's (or IV's) fit."""
-
-    x: ShortPeriod  #: fitted parameters
-    x0: ShortPeriod  #: table values (centre of the bounds)
-    lower: np.ndarray  #: XLB
-    upper: np.ndarray  #: XUB
-    cost: float  #: J(X) of DESIGN.md §3 at the optimum
-    cost0: float  #: J(x0)
-    n_q: int  #: bins used for q
-    n_nz: int  #: bins used for Nz
-    on_bound: tuple[str, ...]  #: parameters within 0.1 % (of the bound width) of a bound
-    nfev: int  #: function evaluations
-    H_q: np.ndarray  #: fitted model q/P2 at the spectra frequencies
-    H_nz: np.ndarray  #: fitted model Nz/P2 at the spectra frequencies
-    beta_lower: np.ndarray  #: beta of the XLB model at the dense frequencies
-    beta_upper: np.ndarray  #: beta of the XUB model
-    f_dense_hz: np.ndarray  #: dense frequencies of beta / beta_lower / beta_upper
-    #: Method IV: the identified model, each parameter against its table value (empty for Method III)
-    identified: tuple["Identified", ...] = ()
-    #: Method IV: the prior-data conflict test of its first fit (None: no prior, or Method III)
-    conflict: object | None = None
-
-
-@dataclass(frozen=True)
-class Identified:
-    """One parameter of an identified model against its design-table value."""
-
-    name: str  #: the parameter (PARAM_NAMES, or NZQ_NAMES in the general form)
-    value: float  #: identified value, in the parameter's unit
-    table: float  #: design-table value at the condition
-    lo: float  #: lower end of its confidence interval (the margins' level and quantile)
-    hi: float  #: upper end
-    table_sd: float  #: the table's declared scatter (the prior's 1-sigma), same unit
-    released: bool  #: True when the prior-data conflict test released its prior (``off table``)
-    z: float  #: its conflict z (displacement over its sd under the table), NaN where the data do not inform it
-
-    @property
-    def ratio(self) -> float:
-        """``value / table`` (NaN for a zero table value)."""
-        return self.value / self.table if self.table != 0 else math.nan
 
 
 def segment_spectra(sig: SegmentSignals, config: MethodConfig = MethodConfig()) -> Spectra:
@@ -287,23 +216,3 @@ def method_iii(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: b
                             (Issue(Status.INTERNAL_ERROR, f"Method III fit failed: {exc}"),))
     return _fitted(sol, sp, aircraft, x0, lo, hi, xs, resid, model, (len(iq), len(inz)), gear_down, config,
                    f_dense_hz, {"mach": mach, "alt_ft": alt_ft})
-
-
-def run_methods(sp: Spectra, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach: float, alt_ft: float,
-                config: MethodConfig = MethodConfig(), general_table: bool = True) -> list[MethodResult]:
-    """Methods I-IV (:data:`METHODS`) on one segment's spectra (:func:`segment_spectra`) at the segment's condition.
-
-    ``general_table``: Method IV may fit about the aircraft file's general Nz table (False for data flown by the
-    paper's table itself, as the replay is: its structure is the paper's)."""
-    from .method_iv import method_iv
-
-    cond = dict(x0=x0, gear_down=gear_down, mach=mach, alt_ft=alt_ft, config=config)
-    with timed("I"):
-        out = [method_i(sp, config)]
-    with timed("II"):
-        out.append(method_ii(sp, aircraft, gear_down, config, mach=mach, alt_ft=alt_ft))
-    with timed("III"):
-        out.append(method_iii(sp, aircraft, **cond))
-    with timed("IV"):
-        out.append(method_iv(sp, aircraft, **cond, general_table=general_table))
-    return out

@@ -18,6 +18,7 @@ from typing import NamedTuple
 import numpy as np
 
 from .config import EstimatorConfig
+from .method_results import Identified
 
 
 def physical_bounds(x0: np.ndarray, factor: float) -> tuple[np.ndarray, np.ndarray]:
@@ -115,11 +116,9 @@ def prior_conflict(jac: np.ndarray, fun: np.ndarray, n_data: int, x: np.ndarray,
 
 def identified_model(names, x: np.ndarray, x0: np.ndarray, table_sd: np.ndarray, released: np.ndarray,
                      cov: np.ndarray | None, z: np.ndarray, q: float) -> tuple:
-    """Each parameter of a fit against its table value (:class:`pipeline.estimate.methods.Identified`): its
+    """Each parameter of a fit against its table value (:class:`pipeline.estimate.method_results.Identified`): its
     interval ``x ± q sd`` (``sd`` from ``cov``; ``q`` the margins' quantile), the table's scatter ``table_sd``,
     whether its prior was ``released`` and its conflict ``z``."""
-    from .methods import Identified
-
     sd = np.sqrt(np.maximum(np.diag(cov), 0.0)) if cov is not None else np.full(len(x), math.nan)
     return tuple(Identified(n, float(x[i]), float(x0[i]), float(x[i] - q * sd[i]), float(x[i] + q * sd[i]),
                             float(table_sd[i]), bool(released[i]), float(z[i])) for i, n in enumerate(names))
