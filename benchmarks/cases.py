@@ -94,7 +94,7 @@ def collect(world: str, seed: int) -> list[Case]:
             truth = json.loads((d / f"flight_{n:03d}.truth.json").read_text())["segments"]
             fl = read_flight(d / f"flight_{n:03d}.parquet", aircraft_dir=AIRCRAFT_DIRS[world], extra_columns=False)
             ac = fl.aircraft_def
-            for seg in find_segments(fl, config=settings.segments):
+            for seg in find_segments(fl, config=settings.segments, overrides_dir=settings.run.overrides_dir):
                 # matched by time, not by name: a spurious detection would shift every later name
                 t = next((t for t in truth if abs(t["start_s"] - seg.start_s) < 2.0), None)
                 if t is None or not seg.ok:

@@ -336,7 +336,7 @@ def largest_input(flight: Flight, *, config: SegmentConfig = SegmentConfig()) ->
 
 
 def find_segments(flight: Flight, *, config: SegmentConfig = SegmentConfig(),
-                  overrides_dir="configs/segments", largest_input: float = 0.0) -> list[Segment]:
+                  overrides_dir, largest_input: float = 0.0) -> list[Segment]:
     """Every piloted 3-2-1-1 of ``flight``, overrides applied, named ``F<flight>_seg<n>`` in time order.
 
     Each segment's ``problem`` is set when a bad span of the log (NaN run, gap, values beyond the
@@ -350,7 +350,8 @@ def find_segments(flight: Flight, *, config: SegmentConfig = SegmentConfig(),
     config : SegmentConfig
         Detection and window settings.
     overrides_dir : str or pathlib.Path or None
-        Directory of the override files ``flight_<NNN>.toml``; ``None`` ignores override files.
+        Directory of the override files ``flight_<NNN>.toml`` (the settings' ``[run] overrides_dir``);
+        ``None`` ignores override files.  Required: no directory is assumed (none relative to the cwd).
     largest_input : float
         A floor on the flight's largest stick input (:func:`~pipeline.estimate.detect.detect_3211`).
 

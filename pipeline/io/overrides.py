@@ -28,8 +28,11 @@ _SECTIONS = (("add", _ADD_KEYS, ("start_s", "end_s")), ("drop", _DROP_KEYS, ("na
              ("retime", _RETIME_KEYS, ("name", "start_s", "end_s")))
 
 
-def override_path(flight: int, overrides_dir="configs/segments") -> Path:
+def override_path(flight: int, overrides_dir) -> Path:
     """The override file of a flight.
+
+    ``overrides_dir`` has no default: the directory is the one the user named (``--overrides-dir`` or the
+    settings' ``[run] overrides_dir``), never one relative to the current directory.
 
     Parameters
     ----------

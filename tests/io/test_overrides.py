@@ -19,6 +19,16 @@ def test_override_path():
     assert override_path(123, Path("/x")) == Path("/x/flight_123.toml")
 
 
+def test_the_overrides_directory_is_never_a_default():
+    # no configuration read from the current directory unless the user named it
+    import inspect
+
+    from pipeline.estimate.segments import find_segments
+
+    for f in (override_path, find_segments):
+        assert inspect.signature(f).parameters["overrides_dir"].default is inspect.Parameter.empty, f.__name__
+
+
 def test_valid_file_read_in_order(tmp_path):
     p = write(tmp_path, """
 flight = 8
