@@ -1,8 +1,8 @@
 """Qualifying an estimate by what the data could support (beyond the method's own status).
 
-* **Extrapolated margins.** A margin of Method III's fitted model whose crossover
-  lies outside the band where the frequency response was identified is an
-  extrapolation of the model: the band is that of the bins the fit used (from the
+* **Extrapolated margins.** A margin of a fitted model (Methods III and IV) whose
+  crossover lies outside the band where the frequency response was identified is an
+  extrapolation of the model: the band is that of the bins Method III fits (from the
   lowest to the highest bin above either cut-off), e.g. a lower phase crossover at
   0.066 Hz when the lowest bin is 0.1 Hz, or an upper one at 3.0 Hz when the P2
   spectrum fell below the cut-offs above 2.6 Hz.  Each such margin gets a flag

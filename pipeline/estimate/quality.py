@@ -274,7 +274,7 @@ def grade_segment(name: str, *, t, stick, p1, p2, fs: float, start_s: float, end
     config : QualityConfig
         Grading settings.
     methods : MethodConfig
-        Methods I-III's settings: the grading takes its spectra (band, transform, trim) and the
+        Methods I-IV's settings: the grading takes its spectra (band, transform, trim) and the
         q / Nz cut-offs from them, so that it reports the very bins Method III fits.
     bins : (ndarray, ndarray), optional
         The (q, Nz) bins Method III uses on this window (:attr:`pipeline.estimate.methods.Spectra.q_bins`);

@@ -1,6 +1,6 @@
 """Segment spectra (DESIGN.md §3): de-biasing, FFT or chirp-z over a band, dB levels.
 
-Conventions, used by Methods I-III, the quality grading and the reports alike:
+Conventions, used by Methods I-IV, the quality grading and the reports alike:
 
 * A segment signal is de-biased by subtracting its trim: the mean over the
   ``trim_s`` seconds before the 3-2-1-1 starts (the aircraft is in trim there),

@@ -11,7 +11,7 @@ issues most severe first, joined by ``"; "``; ``ok`` alone when none applies::
     no gain crossover          |β| never crosses 0 dB
     no phase crossover: …      no phase crossover where one is needed
     noisy: …                   a measured curve with too many crossings
-    on bound: <params>         Method III parameters on their bounds         (qualifier)
+    on bound: <params>         Method III/IV parameters on their bounds      (qualifier)
     extrapolated: <margin> at <f> Hz outside <band>                           (qualifier)
     structure: …               Method IV fitted the general Nz numerator       (note)
     unmodelled: …              the fit's residual is not white noise           (note)
