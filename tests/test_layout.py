@@ -80,6 +80,28 @@ def test_no_import_cycle():
             visit(n)
 
 
+def test_estimate_has_no_cycle_nor_private_import_even_deferred():
+    """Inside pipeline.estimate deferred (function-level) and ``if TYPE_CHECKING:`` imports count as imports:
+    no cycle through them, and no module imports another's private name."""
+    mods = {n: p for n, p in _modules().items() if n.startswith("pipeline.estimate.")}
+    found = {n: _imports(n, p, top_level_only=False) for n, p in mods.items()}
+    private = sorted(f"{n}: {m}" for n, ms in found.items() for m in ms
+                     if m.rpartition(".")[0] in mods and m.rpartition(".")[0] != n and m.rpartition(".")[2].startswith("_"))
+    assert not private, private
+    graph = {n: {m for m in ms if m in mods and m != n} for n, ms in found.items()}
+    done: set[str] = set()
+
+    def visit(n, path):
+        if n in path:
+            raise AssertionError("import cycle: " + " -> ".join(path[path.index(n):] + [n]))
+        if n not in done:
+            for m in sorted(graph[n]):
+                visit(m, path + [n])
+            done.add(n)
+
+    for n in sorted(graph):
+        visit(n, [])
+
 def test_numerical_floors_never_import_plotting_or_templating():
     for name, p in _modules().items():
         if name.count(".") and name.split(".")[1] in ("model", "io", "estimate", "results", "sim"):
