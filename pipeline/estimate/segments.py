@@ -36,7 +36,7 @@ from ..io.flightlog import Flight
 from ..io.overrides import load_overrides, override_path
 from .config import SegmentConfig
 from ..model.sigproc import mask_runs
-from .detect import PATTERN, Candidate, _prepare, detect_3211
+from .detect import PATTERN, Candidate, detect_3211, prepare_stick
 
 __all__ = ["PATTERN", "Segment", "SegmentConfig", "SegmentOverrideError", "find_segments", "largest_input", "load_overrides",
            "override_path"]
@@ -332,11 +332,11 @@ def _segment(flight: Flight, it: dict, name: str, others: list[tuple[float, floa
 def largest_input(flight: Flight, *, config: SegmentConfig = SegmentConfig()) -> float:
     """The flight's largest stick input off trim (99.9th percentile, stick units): the detection's thresholds
     are fractions of it (``activity_frac``, ``min_amp_frac``)."""
-    return _prepare(flight, config)[-1]
+    return prepare_stick(flight, config)[-1]
 
 
 def find_segments(flight: Flight, *, config: SegmentConfig = SegmentConfig(),
-                  overrides_dir="configs/segments", largest_input: float = 0.0) -> list[Segment]:
+                  overrides_dir, largest_input: float = 0.0) -> list[Segment]:
     """Every piloted 3-2-1-1 of ``flight``, overrides applied, named ``F<flight>_seg<n>`` in time order.
 
     Each segment's ``problem`` is set when a bad span of the log (NaN run, gap, values beyond the
@@ -350,7 +350,8 @@ def find_segments(flight: Flight, *, config: SegmentConfig = SegmentConfig(),
     config : SegmentConfig
         Detection and window settings.
     overrides_dir : str or pathlib.Path or None
-        Directory of the override files ``flight_<NNN>.toml``; ``None`` ignores override files.
+        Directory of the override files ``flight_<NNN>.toml`` (the settings' ``[run] overrides_dir``);
+        ``None`` ignores override files.  Required: no directory is assumed (none relative to the cwd).
     largest_input : float
         A floor on the flight's largest stick input (:func:`~pipeline.estimate.detect.detect_3211`).
 
