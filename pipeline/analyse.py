@@ -1,6 +1,8 @@
 """One segment: linear-model margins, input quality, Methods I-IV on the flight data and on the replay.
 
-:func:`analyse_segment` returns the segment's results record
+The per-segment unit of ``margins run``, ``margins campaign`` (through :func:`pipeline.run.run_flight`)
+and ``margins watch``: :func:`segment_outcome` analyses one segment and gives it its verdict, an internal
+error kept to that segment.  :func:`analyse_segment` returns the segment's results record
 (:class:`pipeline.results.model.SegmentResult`).  A segment whose data cannot
 support the analysis (a bad span of the log in its window, P1 not following the
 stick, too few samples) fails alone: its rows say why, with NaN margins.  Any
@@ -10,6 +12,7 @@ error).
 from __future__ import annotations
 
 import dataclasses
+import logging
 import time
 import zlib
 from dataclasses import dataclass, field
@@ -22,7 +25,7 @@ from .estimate.margins import loop_margins
 from .estimate.methods import SegmentSignals, segment_spectra
 from .estimate.qualify import (extrapolation, identified_band, model_response, sign_band_min_hz, table_edge,
                                too_short)
-from .estimate.timing import timed
+from .estimate.timing import collect, timed
 from .estimate.quality import SegmentQuality, grade_segment
 from .estimate.robust import robust_margins
 from .estimate.segments import Segment
@@ -34,6 +37,8 @@ from .model.loop import broken_loop
 from .results import build
 from .results.model import SegmentResult, SourceData
 from .settings import Settings
+
+log = logging.getLogger(__name__)
 
 #: the log channels of an analysis window, and their names in the results
 WINDOW_CHANNELS = {"time_s": "time_s", "stick_pitch": "stick", "p1_deg": "p1", "p2_deg": "p2", "q_dps": "q",
@@ -78,7 +83,8 @@ def _sources(settings: Settings) -> tuple[str, ...]:
     return ("flight", "replay") if settings.run.replay else ("flight",)
 
 
-def _failed(seg: Segment, lin, settings: Settings, issue: Issue) -> SegmentResult:
+def failed_result(seg: Segment, lin, settings: Settings, issue: Issue) -> SegmentResult:
+    """The results record of a segment that could not be analysed: ``issue`` on every row, NaN margins."""
     est = [build.failed_estimate(s, m, issue) for s in _sources(settings) for m in METHODS]
     return SegmentResult(segment=build.segment_info(seg), failed=issue.detail, linear=lin, estimates=est)
 
@@ -116,7 +122,8 @@ def _estimate_source(source: str, w: dict, sp, aircraft: Aircraft, seg: Segment,
     results = run_methods(sp, aircraft, x0=lin_sp, gear_down=seg.gear_down, mach=seg.mach, alt_ft=seg.alt_ft,
                           config=settings.methods, general_table=source != "replay")
     timer.add("methods", t0)
-    fit = results[2].fit
+    iii = next(r for r in results if r.method == "III")  # its fit and dense grid draw the figures' model curves
+    fit = iii.fit
     ests = []
     for r in results:
         plant = None
@@ -130,7 +137,7 @@ def _estimate_source(source: str, w: dict, sp, aircraft: Aircraft, seg: Segment,
         ests.append(build.estimate(source, r, fit_plant=plant, qualifiers=quals))
     data = SourceData(source=source, window=build.signals(w),
                       spectra=build.spectra(sp, fit, n_avg=settings.methods.spectrum.coherence_n_avg))
-    return data, ests, results[2].f_hz
+    return data, ests, iii.f_hz
 
 
 def _quality(seg: Segment, w: dict, fs: float, lin, flight_spectra, settings: Settings) -> SegmentQuality:
@@ -142,7 +149,7 @@ def _quality(seg: Segment, w: dict, fs: float, lin, flight_spectra, settings: Se
 
 def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, settings: Settings,
                     timer: Timer) -> SegmentOutcome:
-    """Linear-model margins, input quality, Methods I-III on flight data and replay for one segment."""
+    """Linear-model margins, input quality, Methods I-IV on flight data and replay for one segment."""
     lin_sp = aircraft.model_at(seg.mach, seg.alt_ft, seg.gear_down)
     t0 = time.perf_counter()
     lin_loop = broken_loop(aircraft, lin_sp, seg.gear_down, mach=seg.mach, alt_ft=seg.alt_ft)
@@ -154,28 +161,28 @@ def analyse_segment(flight: Flight, aircraft: Aircraft, seg: Segment, *, setting
     bad = seg.problem or flight.span_is_clean(seg.win_start_s, seg.win_end_s)
     if bad:
         bad = bad.replace(f"{flight.path}: ", "")  # the rows are in this flight's files already
-        return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.BAD_DATA, bad)), failed=bad)
+        return SegmentOutcome(seg, failed_result(seg, lin, settings, Issue(Status.BAD_DATA, bad)), failed=bad)
     edge = table_edge(aircraft, seg)
     if edge and settings.run.table_edge == "refuse":
-        return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.BAD_DATA, edge)), failed=edge)
+        return SegmentOutcome(seg, failed_result(seg, lin, settings, Issue(Status.BAD_DATA, edge)), failed=edge)
     w = window(flight, seg)
     short = too_short(seg, segments=settings.segments, spectrum=settings.methods.spectrum)
     if short is None and len(w["time_s"]) < MIN_WINDOW_SAMPLES:
         short = f"{len(w['time_s'])} samples in the window (need {MIN_WINDOW_SAMPLES})"
     if short:
-        return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.TOO_SHORT, short)), failed=short)
+        return SegmentOutcome(seg, failed_result(seg, lin, settings, Issue(Status.TOO_SHORT, short)), failed=short)
     implausible = check_window(t=w["time_s"], p1=w["p1"], p2=w["p2"], q=w["q"], nz=w["nz"], stick=w["stick"],
                                config=settings.data, path=None, dtypes=flight.stored_dtypes,
                                model=model_response(w, lin_loop, aircraft.stick_filter, dt=1.0 / aircraft.sample_rate_hz,
                                                     f_min_hz=sign_band_min_hz(lin_sp)))
     if implausible:  # frozen sensors, q in rad/s, an Nz trim far from 1 g: this segment cannot be trusted
         why = "; ".join(implausible)
-        return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.BAD_DATA, why)), failed=why)
+        return SegmentOutcome(seg, failed_result(seg, lin, settings, Issue(Status.BAD_DATA, why)), failed=why)
     try:
         return _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, (lin_m, lin_r), settings, timer)
     except SegmentError as exc:
         issue = Issue(Status(exc.status), str(exc))
-        return SegmentOutcome(seg, _failed(seg, lin, settings, issue), failed=str(exc))
+        return SegmentOutcome(seg, failed_result(seg, lin, settings, issue), failed=str(exc))
 
 
 def _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, lin_mr, settings: Settings, timer: Timer) -> SegmentOutcome:
@@ -213,4 +220,34 @@ def _analyse(flight, aircraft, seg, w, lin_sp, lin_loop, lin_mr, settings: Setti
     return SegmentOutcome(seg, res, quality=q)
 
 
-__all__ = ["analyse_segment", "SegmentOutcome", "Timer", "window", "WINDOW_CHANNELS"]
+
+
+def segment_outcome(flight: Flight, aircraft: Aircraft, seg, *, settings: Settings, timer: Timer,
+                    debug: bool = False) -> SegmentOutcome:
+    """One segment analysed and given its verdict: what ``margins run`` and ``margins watch`` both do."""
+    t_seg = time.perf_counter()
+    parts = {}
+    try:
+        with collect() as parts:
+            o = analyse_segment(flight, aircraft, seg, settings=settings, timer=timer)
+    except Exception as exc:  # a bug inside one segment: that segment is an internal error, the rest go on
+        if debug:
+            raise
+        why = f"{type(exc).__name__}: {exc}"
+        log.error("%s: %s: internal error: %s (run with --debug for the traceback)", flight.path, seg.name, why)
+        o = _internal(flight, aircraft, seg, settings, why)
+    o.result = build.with_verdicts(o.result, settings.requirement)
+    o.elapsed_s = time.perf_counter() - t_seg
+    o.timings_s = dict(parts)
+    return o
+
+
+def _internal(flight, aircraft, seg, settings: Settings, why: str) -> SegmentOutcome:
+    from .estimate.margins import Margins
+
+    lin = build.linear(aircraft.model_at(seg.mach, seg.alt_ft, seg.gear_down).as_dict(), Margins(*(float("nan"),) * 6))
+    return SegmentOutcome(seg, failed_result(seg, lin, settings, Issue(Status.INTERNAL_ERROR, why)), failed=why)
+
+
+__all__ = ["analyse_segment", "segment_outcome", "failed_result", "SegmentOutcome", "Timer", "window",
+           "WINDOW_CHANNELS"]

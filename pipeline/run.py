@@ -22,13 +22,12 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from . import __version__, git_commit
-from .analyse import SegmentOutcome, Timer, analyse_segment
+from .analyse import SegmentOutcome, Timer, segment_outcome
 from .text import plural
 from .errors import EXIT_FAILED, EXIT_OK, EXIT_USAGE, InternalError, MarginsError, ReportError, exit_code
 from .estimate.quality import rank_segments
-from .estimate.timing import collect
 from .estimate.segments import find_segments
-from .estimate.status import Issue, Status
+from .estimate.status import Status
 from .io.atomic import atomic_write
 from .io.flightlog import Flight, read_flight
 from .io.outdir import check_output_dir, publish, staged
@@ -136,34 +135,6 @@ def _segments(flight: Flight, aircraft: Aircraft, settings: Settings, timer: Tim
     segs = find_segments(flight, config=settings.segments, overrides_dir=settings.run.overrides_dir)
     timer.add("segments", t0)
     return [segment_outcome(flight, aircraft, seg, settings=settings, timer=timer, debug=debug) for seg in segs]
-
-
-def segment_outcome(flight: Flight, aircraft: Aircraft, seg, *, settings: Settings, timer: Timer,
-                    debug: bool = False) -> SegmentOutcome:
-    """One segment analysed and given its verdict: what ``margins run`` and ``margins watch`` both do."""
-    t_seg = time.perf_counter()
-    parts = {}
-    try:
-        with collect() as parts:
-            o = analyse_segment(flight, aircraft, seg, settings=settings, timer=timer)
-    except Exception as exc:  # a bug inside one segment: that segment is an internal error, the rest go on
-        if debug:
-            raise
-        why = f"{type(exc).__name__}: {exc}"
-        log.error("%s: %s: internal error: %s (run with --debug for the traceback)", flight.path, seg.name, why)
-        o = _internal(flight, aircraft, seg, settings, why)
-    o.result = build.with_verdicts(o.result, settings.requirement)
-    o.elapsed_s = time.perf_counter() - t_seg
-    o.timings_s = dict(parts)
-    return o
-
-
-def _internal(flight, aircraft, seg, settings: Settings, why: str) -> SegmentOutcome:
-    from .analyse import _failed
-    from .estimate.margins import Margins
-
-    lin = build.linear(aircraft.model_at(seg.mach, seg.alt_ft, seg.gear_down).as_dict(), Margins(*(float("nan"),) * 6))
-    return SegmentOutcome(seg, _failed(seg, lin, settings, Issue(Status.INTERNAL_ERROR, why)), failed=why)
 
 
 def run_flight(flight_no: int, *, data_dir: Path, out_dir: Path, aircraft_dir: Path | None = None,
@@ -277,7 +248,7 @@ def process_flight(flight_no: int, *, data_dir: Path, out_dir: Path, aircraft_di
 def _record(args, *, settings, settings_file, rec) -> None:
     """``margins run``'s stamp and ``runs.jsonl`` record, as the campaign writes them (a campaign then skips
     the flight when nothing changed); a record that cannot be written is a warning, not the run's failure."""
-    from .batch.campaign import current_stamp, new_run_id, record_flight
+    from .stamp import current_stamp, new_run_id, record_flight
 
     try:
         stamp = current_stamp(args.flight, data=Path(args.data), aircraft_dir=args.aircraft_dir, settings=settings,
@@ -320,4 +291,4 @@ def run_command(args, *, settings, settings_file, say) -> int:
     return EXIT_FAILED if o.n_failed else EXIT_OK
 
 
-__all__ = ["STAGES", "run_flight", "segment_outcome", "process_flight", "failure_record", "run_command", "FlightOutcome", "FlightRecord", "flight_log_path", "exit_code"]
+__all__ = ["STAGES", "run_flight", "process_flight", "failure_record", "run_command", "FlightOutcome", "FlightRecord", "flight_log_path", "exit_code"]

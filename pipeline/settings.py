@@ -9,7 +9,7 @@ wrong type or an out-of-range value is an error naming the file and the key::
     [data]              plausibility of the logged signals (limits, frozen sensors, units, Nz trim)
     [segments]          3-2-1-1 labelling thresholds and analysis windows
     [quality]           input-quality grading (Appendix A)
-    [methods]           Methods I-III: cut-offs, cost, evaluation budget
+    [methods]           Methods I-IV: cut-offs, cost, evaluation budget
     [methods.spectrum]  band, transform, de-biasing (used by the quality grading too)
     [methods.zone]      the Nichols requirement
     [requirement]       the margins that clear a test point (verdicts)

@@ -1,37 +1,30 @@
 """A whole campaign: every ``flight_<NNN>.parquet`` in a directory, incrementally.
 
 A flight is re-run only when something its results depend on changed since
-its last complete run: its log, its aircraft file, the settings file (and the
-settings actually used), its segment override file, the software (every file of
-the installed package, templates and packaged configs included).  That is its
-*stamp*, stored beside its results and written as soon as the flight finishes.
+its last complete run: its *stamp* (:mod:`pipeline.stamp`), stored beside its
+results and written as soon as the flight finishes.
 A flight that fails for any reason is recorded (stage, reason) and the others go
 on; the exit code is then 1.  The batch layer calls
 :func:`pipeline.run.process_flight`, which returns a typed record, never the CLI.
 """
 from __future__ import annotations
 
-import datetime as dt
 import hashlib
-import json
 import logging
-import os
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import __version__
 from ..errors import EXIT_FAILED, EXIT_OK, UsageError
 from ..io.atomic import atomic_write
 from ..io.outdir import recover
-from ..io.overrides import override_path
-from ..resources import configs_dir, default_aircraft_dir, templates_dir
 from ..record import FlightRecord, flight_log_path
 from ..results.campaign import CAMPAIGN_JSON, campaign_of
+from ..stamp import flight_stamp, last_runs, new_run_id, record_flight, software_hash, up_to_date
 from ..settings import Settings
 from . import executors
 from .progress import Progress
-from .records import append_run, campaign_lock, last_runs, write_campaign_table
+from .records import campaign_lock, write_campaign_table
 
 log = logging.getLogger(__name__)
 
@@ -41,90 +34,6 @@ _NAME = re.compile(r"flight_(\d{3})\.parquet$")
 def flights_in(data: Path) -> list[int]:
     """Flight numbers of the ``flight_<NNN>.parquet`` files of ``data``."""
     return sorted(int(m.group(1)) for p in Path(data).glob("flight_*.parquet") if (m := _NAME.search(p.name)))
-
-
-def _tree_files(root: Path) -> list[Path]:
-    return sorted(p for p in Path(root).rglob("*") if p.is_file() and "__pycache__" not in p.parts
-                  and p.suffix not in (".pyc", ".pyo"))
-
-
-def software_hash() -> str:
-    """Hash of the software: every file of the installed package, its templates and packaged configs."""
-    import pipeline
-
-    h = hashlib.sha256(__version__.encode())
-    pkg = Path(pipeline.__file__).resolve().parent
-    for root in dict.fromkeys([pkg, templates_dir().resolve(), configs_dir().resolve()]):
-        for p in _tree_files(root):
-            h.update(str(p.relative_to(root)).encode())
-            h.update(p.read_bytes())
-    return h.hexdigest()
-
-
-def _aircraft_file(log_path: Path, aircraft_dir: Path | None) -> Path | None:
-    import pyarrow.parquet as pq
-
-    try:
-        md = pq.read_schema(log_path).metadata or {}
-        name = md.get(b"aircraft", b"").decode("utf-8").strip()
-    except Exception:  # noqa: BLE001 - an unreadable log is found and reported by the run itself
-        return None
-    return Path(aircraft_dir or default_aircraft_dir()) / f"{name}.toml" if name else None
-
-
-def flight_stamp(flight: int, *, data: Path, aircraft_dir: Path | None, settings: Settings,
-                 settings_file: Path | None, report: bool, software: str) -> str:
-    """Hash of everything the results of ``flight`` depend on: the software, each input file by its name and
-    content (not where it lies: the results do not depend on it, :mod:`pipeline.trace`), whether an override
-    file exists, the settings without their places (:func:`pipeline.trace.settings_hash`) and ``report``.
-    Moving the data, configuration or override files elsewhere leaves the stamp as it was."""
-    from ..trace import settings_hash
-
-    h = hashlib.sha256(software.encode())
-    log_path = flight_log_path(data, flight)
-    for what, p in (("log", log_path), ("aircraft", _aircraft_file(log_path, aircraft_dir)),
-                    ("settings", settings_file),
-                    ("overrides", None if settings.run.overrides_dir is None
-                     else override_path(flight, settings.run.overrides_dir))):
-        h.update(what.encode())
-        if p is not None and Path(p).is_file():
-            h.update(Path(p).name.encode())
-            h.update(Path(p).read_bytes())
-    h.update(settings_hash(settings).encode())
-    h.update(f"report={report}".encode())
-    return h.hexdigest()
-
-
-def _stamp_file(out: Path, flight: int) -> Path:
-    return Path(out) / f"flight_{flight:03d}" / "stamp.json"
-
-
-def current_stamp(flight: int, *, data: Path, aircraft_dir: Path | None, settings: Settings,
-                  settings_file: Path | None, report: bool) -> str:
-    """:func:`flight_stamp` with this software's hash: what ``margins run`` and the campaign both record."""
-    return flight_stamp(flight, data=data, aircraft_dir=aircraft_dir, settings=settings, settings_file=settings_file,
-                        report=report, software=software_hash())
-
-
-def record_flight(out: Path, rec: FlightRecord, *, stamp: str, run_id: str | None = None) -> None:
-    """What a flight's run leaves for the next campaign: ``stamp.json`` beside its results when it is complete
-    (``margins run`` and the campaign alike), and its record in ``OUT/runs.jsonl`` whatever its status (a failed
-    flight's stamp is there: it is not run again until its inputs or the software change)."""
-    if rec.exit_code == EXIT_OK:
-        atomic_write(_stamp_file(out, rec.flight), (json.dumps({"stamp": stamp}) + "\n").encode())
-    append_run(out, rec, stamp=stamp, run_id=run_id)
-
-
-def new_run_id() -> str:
-    """The id of one run in ``runs.jsonl``: UTC time and PID."""
-    return f"{dt.datetime.now(dt.timezone.utc):%Y%m%dT%H%M%SZ}-{os.getpid()}"
-
-
-def _up_to_date(out: Path, flight: int, stamp: str) -> bool:
-    try:
-        return json.loads(_stamp_file(out, flight).read_text(encoding="utf-8")).get("stamp") == stamp
-    except (OSError, ValueError, AttributeError):  # missing, empty, truncated: recompute
-        return False
 
 
 @dataclass
@@ -147,7 +56,7 @@ TRANSIENT_KINDS = ("worker lost", "output error", "report error")
 def _change(out: Path, n: int, stamp: str, last: dict | None, *, force: bool, retry_failed: bool) -> str:
     if force:
         return "forced"
-    if _up_to_date(out, n, stamp):
+    if up_to_date(out, n, stamp):
         return "unchanged"
     if last is None and not (Path(out) / f"flight_{n:03d}").exists():
         return "added"
@@ -325,5 +234,4 @@ def run_campaign(data: Path, out: Path, *, aircraft_dir: Path | None, settings: 
     return EXIT_FAILED if failed or not ok else EXIT_OK
 
 
-__all__ = ["run_campaign", "plan", "Plan", "flights_in", "flight_stamp", "software_hash", "current_stamp",
-           "record_flight", "new_run_id", "TRANSIENT_KINDS"]
+__all__ = ["run_campaign", "plan", "Plan", "flights_in", "TRANSIENT_KINDS"]

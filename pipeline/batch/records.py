@@ -4,9 +4,8 @@
   holds the PID and host of its owner; a second campaign is refused with a clear
   message while the owner lives, and a stale lock (its process gone, on this host)
   is taken over with a warning.
-* ``OUT/runs.jsonl``: one JSON record per flight per run (time, flight, status,
-  stage, kind, seconds, stamp, message, software version and commit), appended,
-  never rewritten.
+* ``OUT/runs.jsonl`` and each flight's stamp: :mod:`pipeline.stamp` (``margins run``
+  writes them too).
 * ``OUT/campaign.csv`` and ``OUT/campaign.parquet``: every margins row of every
   flight, with the flight number first, the fused rows, the campaign's verdict
   row; ``OUT/campaign.json``: the campaign's verdict; written atomically whenever
@@ -24,7 +23,7 @@ import os
 import socket
 from pathlib import Path
 
-from .. import __version__, git_commit
+from .. import __version__
 from ..errors import MarginsError
 from ..io.atomic import atomic_write
 from ..estimate.verdict import Aggregate
@@ -83,34 +82,6 @@ def campaign_lock(out: Path):
         lock.unlink(missing_ok=True)
 
 
-def append_run(out: Path, rec, *, stamp: str | None, run_id: str | None = None) -> None:
-    """One record of ``runs.jsonl`` for a flight's run (``rec``: a :class:`pipeline.run.FlightRecord`).
-
-    One ``write`` of one line in append mode: records of concurrent writers do not interleave.
-    """
-    row = {"time": dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds"), "run": run_id, "flight": rec.flight,
-           "status": rec.status, "stage": rec.stage, "kind": rec.kind, "duration_s": round(rec.elapsed_s, 3),
-           "stamp": stamp, "message": rec.message, "version": __version__, "commit": git_commit()}
-    with open(Path(out) / "runs.jsonl", "ab") as fh:
-        fh.write((json.dumps(row, sort_keys=True) + "\n").encode("utf-8"))
-
-
-def last_runs(out: Path) -> dict[int, dict]:
-    """The latest ``runs.jsonl`` record of each flight (lines that do not parse are skipped)."""
-    last: dict[int, dict] = {}
-    try:
-        lines = (Path(out) / "runs.jsonl").read_text(encoding="utf-8", errors="replace").splitlines()
-    except OSError:
-        return last
-    for line in lines:
-        try:
-            row = json.loads(line)
-            last[int(row["flight"])] = row
-        except (ValueError, KeyError, TypeError):  # a line cut by a kill, or foreign
-            continue
-    return last
-
-
 def write_campaign_table(out: Path, flights: list[int], *, fusion=None, requirement=None,
                          verdict: Aggregate | None = None) -> list[Path]:
     """``campaign.csv`` and ``campaign.parquet``: every flight's ``margins.csv`` rows, with the flight number,
@@ -159,4 +130,4 @@ def write_campaign_table(out: Path, flights: list[int], *, fusion=None, requirem
     return paths
 
 
-__all__ = ["campaign_lock", "append_run", "last_runs", "write_campaign_table", "CampaignLockedError"]
+__all__ = ["campaign_lock", "write_campaign_table", "CampaignLockedError"]

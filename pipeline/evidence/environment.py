@@ -1,7 +1,7 @@
 """What ran: the software (version, commit, every installed file), its dependencies, the platform.
 
 * :func:`source_files` -- every file of the installed ``pipeline`` package, its templates and
-  packaged configs (the files :func:`pipeline.batch.campaign.software_hash` hashes), each under
+  packaged configs (the files :func:`pipeline.stamp.software_hash` hashes), each under
   the name it has in an installed wheel: ``pipeline/...``, ``pipeline/templates/...``,
   ``pipeline/configs/...``.
 * :func:`lock_lines` -- ``name==version`` of every runtime dependency of ``stability-margins``,

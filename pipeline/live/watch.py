@@ -29,7 +29,7 @@ import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
 
-from ..analyse import Timer
+from ..analyse import Timer, segment_outcome
 from ..errors import MarginsError
 from ..estimate.segments import find_segments, largest_input
 from ..estimate.verdict import HEADLINE_METHOD
@@ -40,12 +40,6 @@ from .stream import StreamError, read_batches
 
 
 log = logging.getLogger(__name__)
-
-
-def segment_outcome(*a, **kw):
-    from ..run import segment_outcome as f  # run imports the report machinery lazily; keep the import here late
-
-    return f(*a, **kw)
 
 
 @dataclass

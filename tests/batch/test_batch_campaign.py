@@ -2,7 +2,7 @@
 import shutil
 from pathlib import Path
 
-from pipeline.batch.campaign import flight_stamp, software_hash
+from pipeline.stamp import flight_stamp, software_hash
 from pipeline.cli import main
 from pipeline.settings import Settings, with_overrides_dir
 
@@ -68,7 +68,7 @@ def test_stamp_depends_on_settings_override_file_and_software_not_on_places(camp
 
 
 def test_software_hash_covers_sub_packages_templates_and_configs(monkeypatch, tmp_path):
-    import pipeline.batch.campaign as camp
+    import pipeline.stamp as camp
 
     h = software_hash()
     assert h == software_hash()
