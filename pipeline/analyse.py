@@ -3,7 +3,7 @@
 The per-segment unit of ``margins run``, ``margins campaign`` (through :func:`pipeline.run.run_flight`)
 and ``margins watch``: :func:`segment_outcome` analyses one segment and gives it its verdict, an internal
 error kept to that segment.  :func:`analyse_segment` returns the segment's results record
-(:class:`pipeline.results.model.SegmentResult`).  A segment whose data cannot
+(:class:`pipeline.results.schema.SegmentResult`).  A segment whose data cannot
 support the analysis (a bad span of the log in its window, P1 not following the
 stick, too few samples) fails alone: its rows say why, with NaN margins.  Any
 other exception is a bug and propagates (the caller reports it as an internal
@@ -35,7 +35,7 @@ from .io.plausibility import check_window
 from .model.aircraft import Aircraft
 from .model.loop import broken_loop
 from .results import build
-from .results.model import SegmentResult, SourceData
+from .results.schema import SegmentResult, SourceData
 from .settings import Settings
 
 log = logging.getLogger(__name__)

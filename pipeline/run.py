@@ -3,7 +3,7 @@
     ingest -> segments -> quality -> methods (flight) -> replay -> methods (replay)
     -> linear-model margins -> results (margins.csv, results.json) -> report
 
-:func:`run_flight` builds the flight's :class:`~pipeline.results.model.FlightResults`
+:func:`run_flight` builds the flight's :class:`~pipeline.results.schema.FlightResults`
 once; ``margins.csv``, ``results.json`` and the report are derived from it.  It
 raises a :class:`~pipeline.errors.MarginsError` (its ``stage`` set) for a fault
 of the flight as a whole; a segment that cannot be analysed fails alone.
@@ -35,7 +35,7 @@ from .io.overrides import override_path
 from .model.aircraft import Aircraft
 from .results import build
 from .results.io import results_json
-from .results.model import FileRef, FlightResults, Provenance, RankEntry
+from .results.schema import FileRef, FlightResults, Provenance, RankEntry
 from .results.table import csv_bytes
 from .record import FlightRecord, flight_log_path
 from .settings import Settings, sha256_file

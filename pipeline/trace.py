@@ -13,7 +13,7 @@
   the files lie.  It names the flight's evidence pack (``flight_<NNN>_<first 12 hex digits>.zip``)
   and the report (its document identifier, ``SM-F<NNN>-<first 12 hex digits>``).
 
-Both are computed from a :class:`~pipeline.results.model.FlightResults` alone (its
+Both are computed from a :class:`~pipeline.results.schema.FlightResults` alone (its
 provenance holds the files' SHA-256), so a reader of ``results.json`` can re-derive them.
 """
 from __future__ import annotations

@@ -105,7 +105,7 @@ def run_inside(root: Path, flight: int, out: str, *, report: bool, debug: bool =
     results record (as a run outside the pack does), so that the pack's report is the one ``margins run``
     renders from the same inputs; None: ``settings.toml``.
     """
-    from ..results.model import FileRef
+    from ..results.schema import FileRef
     from ..run import run_flight
     from ..settings import sha256_file
 

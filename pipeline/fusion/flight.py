@@ -7,7 +7,7 @@ flight gets one fused estimate with its interval in ``results.json`` (``fused``)
 """
 from __future__ import annotations
 
-from ..results import model as rm
+from ..results import schema as rm
 from ..results.table import extras, row
 from .fuse import MARGINS, FusedPoint, estimates_from_rows, fuse
 from .table import fused_verdict
@@ -36,7 +36,7 @@ def _estimate(p: FusedPoint, requirement) -> rm.FusedEstimate:
                            pm_deg=p.pm_deg, wgc_hz=None, interval=iv)
     verdict, why = fused_verdict(p, requirement)
     est = rm.Estimate(source=p.source, method=f"{p.method}-fused", status=p.status, usable=True, margins=margins,
-                      issues=[rm.Issue(code=c, detail=d) for c, d in p.issues], verdict=verdict,
+                      issues=[rm.IssueRecord(code=c, detail=d) for c, d in p.issues], verdict=verdict,
                       verdict_reason=why + (f" — {p.note}" if p.note else ""))
     return rm.FusedEstimate(segments=list(p.segments), estimate=est)
 

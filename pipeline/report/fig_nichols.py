@@ -1,6 +1,6 @@
 """The Nichols charts of the report: Figs. 4 and 5 (Methods I and II) and 9, 10 (Method III).
 
-Each function takes a :class:`~pipeline.results.model.SegmentResult` and the
+Each function takes a :class:`~pipeline.results.schema.SegmentResult` and the
 exclusion zone of the run (``results.settings.methods.zone``) and returns a
 :class:`~matplotlib.figure.Figure`.  The curves are the model's loop responses,
 each drawn in one piece: its phase continuous and on the turn that puts it around
@@ -24,7 +24,7 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ..estimate.margins import ExclusionZone
-from ..results.model import Crossing, FreqResponse, SegmentResult, ZoneCheck
+from ..results.schema import CrossingRecord, FreqResponse, SegmentResult, ZoneCheckRecord
 from .style import (C_FLIGHT, C_III, C_LB, C_LIN, C_REPLAY, C_UB, C_ZONE, GAIN_LIM_DB, NICHOLS_F_MAX_HZ,
                     PHASE_LIM_DEG, PRINTED_AS, branch, fresp, has_curve, legend, method_unavailable, new_figure,
                     note, num, on_branch, phase_span, printed, styled)
@@ -131,7 +131,7 @@ def frequency_marks(ax, r: FreqResponse | None, *, color: str, filled: bool, lab
                     zorder=Z_MARK + 2, annotation_clip=True)
 
 
-def crossing_marks(ax, crossings: list[Crossing], curve, *, color: str, label: str, filled: bool) -> None:
+def crossing_marks(ax, crossings: list[CrossingRecord], curve, *, color: str, label: str, filled: bool) -> None:
     """The crossings of a loop on its drawn ``curve`` (x, y): ● gain, ◆ phase (one legend entry)."""
     first = True
     for c in crossings:
@@ -144,7 +144,7 @@ def crossing_marks(ax, crossings: list[Crossing], curve, *, color: str, label: s
         first = False
 
 
-def closest_approach(ax, z: ZoneCheck | None, curve) -> None:
+def closest_approach(ax, z: ZoneCheckRecord | None, curve) -> None:
     """× at the loop's closest approach to the exclusion zone, on its drawn ``curve`` (x, y)."""
     if z is None or z.phase_deg is None or z.gain_db is None:
         return

@@ -1,8 +1,8 @@
 """The report's figures of signals and spectra: Figs. 1 (envelope), A1 (input quality), 6, 7
 (Fourier transforms) and 8 (q and Nz responses).
 
-Each function takes the typed results (:class:`~pipeline.results.model.FlightResults`
-or one :class:`~pipeline.results.model.SegmentResult`) and returns a
+Each function takes the typed results (:class:`~pipeline.results.schema.FlightResults`
+or one :class:`~pipeline.results.schema.SegmentResult`) and returns a
 :class:`~matplotlib.figure.Figure`.  Nothing is computed beyond unit conversion
 (dB re a peak, phase wrapped into [-360, 0) deg, or continuous on one turn for
 Fig. 8's lines, the measured points on their turn); the legends stand below the
@@ -20,7 +20,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..results.model import FlightResults, IdealFit, Quality, SegmentResult, Signals, Spectra
+from ..results.schema import FlightResults, IdealFitRecord, Quality, SegmentResult, Signals, SpectraRecord
 from .style import (C_FLIGHT, C_III, C_LIN, C_REPLAY, C_UNUSED, PHASE_TICKS_DEG, PRINTED_AS, RESPONSE_F_MAX_HZ,
                     arr, db, follow, freq_axis_max, fresp, legend, method_unavailable, new_figure, note, num, peak,
                     phase_span, printed, styled, unavailable, wrap_phase)
@@ -76,7 +76,7 @@ def fig_envelope(results: FlightResults) -> Figure:
 
 # --------------------------------------------------------------------------- Fig. A1
 
-def _ideal_steps(fit: IdealFit, t: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
+def _ideal_steps(fit: IdealFitRecord, t: np.ndarray) -> tuple[np.ndarray, np.ndarray] | None:
     """The fitted ideal as a staircase (x, y) over the times ``t``; None when the fit has no switches."""
     s = arr(fit.ideal_switch_s)
     if s.size != 5 or not np.isfinite(s).all() or fit.amplitude is None or not t.size:
@@ -167,7 +167,7 @@ def fig_input_quality(seg: SegmentResult) -> Figure:
 _SPECTRA_ROWS = (("q", "q", "Fig. 6", "deg/s/deg"), ("nz", "Nz", "Fig. 7", "g/deg"))
 
 
-def _spectra_row(axs, sp: Spectra, key: str, lab: str, cutoff_db: float, y: float) -> None:
+def _spectra_row(axs, sp: SpectraRecord, key: str, lab: str, cutoff_db: float, y: float) -> None:
     """One row of Figs. 6/7: P2 and q (Nz) in dB re |P2|'s peak, |q/P2| (|Nz/P2|) and its phase; the row's
     legend below it, its top at ``y`` (figure fraction)."""
     a_sp, a_g, a_p = axs

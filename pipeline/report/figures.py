@@ -7,8 +7,8 @@ The public names in one place; the work is done in
 * :mod:`pipeline.report.fig_nichols`: the Nichols charts, Figs. 4, 5 (Methods I, II) and 9, 10 (Method III);
 * :mod:`pipeline.report.render`: :func:`render_all`, every figure of a flight written as PNG.
 
-Every figure function takes a :class:`~pipeline.results.model.SegmentResult` (Fig. 1 the
-:class:`~pipeline.results.model.FlightResults`) and returns a :class:`matplotlib.figure.Figure`;
+Every figure function takes a :class:`~pipeline.results.schema.SegmentResult` (Fig. 1 the
+:class:`~pipeline.results.schema.FlightResults`) and returns a :class:`matplotlib.figure.Figure`;
 importing any of these modules changes nothing in matplotlib (backend, rcParams) or in the
 warnings filters.
 """

@@ -16,7 +16,7 @@ from __future__ import annotations
 from ..estimate.config import RequirementConfig
 from ..estimate.verdict import HEADLINE_METHOD
 from ..results import fmt
-from ..results.model import FlightResults, SegmentResult
+from ..results.schema import FlightResults, SegmentResult
 from ..trace import SHORT
 
 #: the margins.csv columns in words, with their units: the report's and the overview's column headers

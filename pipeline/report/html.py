@@ -43,7 +43,7 @@ from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoes
 from ..io.atomic import atomic_write
 from ..resources import templates_dir
 from ..results import fmt
-from ..results.model import FlightResults
+from ..results.schema import FlightResults
 from . import pdf
 from .render import render_all
 from .view import context

@@ -21,7 +21,7 @@ from matplotlib.figure import Figure
 from PIL import Image
 
 from ..io.atomic import atomic_write
-from ..results.model import FlightResults, SegmentResult
+from ..results.schema import FlightResults, SegmentResult
 from ..settings import Settings
 from . import fig_nichols as fn
 from . import fig_signals as fs

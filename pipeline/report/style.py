@@ -30,7 +30,7 @@ import numpy as np
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
-from ..results.model import Estimate, FreqResponse, SegmentResult
+from ..results.schema import Estimate, FreqResponse, SegmentResult
 
 #: default resolution, dots per inch (the run uses ``settings.report.figure_dpi``)
 DPI = 110

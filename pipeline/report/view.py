@@ -1,6 +1,6 @@
 """What the report's tables show, read from the typed results (no formatting, no templating).
 
-Every function here takes the :class:`~pipeline.results.model.FlightResults`
+Every function here takes the :class:`~pipeline.results.schema.FlightResults`
 (or one of its records) and returns plain values for the templates: numbers
 stay numbers (``None`` where missing), printed later by the template's ``num``
 filter (:func:`pipeline.results.fmt.number`), so the HTML and the PDF show the
@@ -19,7 +19,7 @@ from __future__ import annotations
 from ..estimate.margins import ExclusionZone
 from ..estimate.status import Status
 from ..results import fmt
-from ..results.model import Estimate, FileRef, FlightResults, MarginSet, Quality, SegmentResult
+from ..results.schema import Estimate, FileRef, FlightResults, MarginSet, Quality, SegmentResult
 from ..results.table import row as csv_row
 from ..settings import Settings
 from ..estimate.verdict import HEADLINE_METHOD

@@ -1,7 +1,7 @@
 """Results records from the estimation's objects (the one place that converts them).
 
 The estimation works with numpy arrays and dataclasses
-(:mod:`pipeline.estimate`); the results model (:mod:`pipeline.results.model`)
+(:mod:`pipeline.estimate`); the results model (:mod:`pipeline.results.schema`)
 is what is written, read back and reported.  Each function here converts one
 kind of object, field by field.
 """
@@ -21,8 +21,8 @@ from ..estimate.segments import Segment
 from ..estimate.status import Issue as StatusIssue
 from ..estimate.status import ordered, status_text, usable
 from ..estimate.verdict import RequirementConfig, flight_verdict, point_verdict, verdict
-from . import model as rm
-from .quality import Excitation, IdealFit, Quality, ScoreTerms, SegmentInfo
+from . import schema as rm
+from .quality import ExcitationRecord, IdealFitRecord, Quality, ScoreTermsRecord, SegmentInfo
 
 
 def _num(v: float) -> float | None:
@@ -30,7 +30,7 @@ def _num(v: float) -> float | None:
 
 
 def interval_record(iv: Interval | None) -> rm.MarginInterval | None:
-    """A :class:`~pipeline.results.model.MarginInterval` from an estimator's :class:`Interval`."""
+    """A :class:`~pipeline.results.schema.MarginInterval` from an estimator's :class:`Interval`."""
     if iv is None:
         return None
     ends = {f"{k}_{e}": _num(v) for k, pair in (("gm_db", iv.gm_db), ("gm_lower_db", iv.gm_lower_db),
@@ -40,7 +40,7 @@ def interval_record(iv: Interval | None) -> rm.MarginInterval | None:
 
 
 def robust_record(r: RobustMargins | None) -> rm.RobustSet | None:
-    """A :class:`~pipeline.results.model.RobustSet` from disk and delay margins (infinite: None, status says)."""
+    """A :class:`~pipeline.results.schema.RobustSet` from disk and delay margins (infinite: None, status says)."""
     if r is None:
         return None
     d, t = r.disk, r.delay
@@ -51,21 +51,21 @@ def robust_record(r: RobustMargins | None) -> rm.RobustSet | None:
 
 def margin_set(m: Margins, flags: dict[str, str] | None = None, *, interval: Interval | None = None,
                robust: RobustMargins | None = None) -> rm.MarginSet:
-    """A :class:`~pipeline.results.model.MarginSet` from computed margins (per-margin ``flags``, interval, disk)."""
+    """A :class:`~pipeline.results.schema.MarginSet` from computed margins (per-margin ``flags``, interval, disk)."""
     z = m.zone
     return rm.MarginSet(
         gm_db=m.gm_db, wpc_hz=m.wpc_hz, gm_lower_db=m.gm_lower_db, wpc_lower_hz=m.wpc_lower_hz, pm_deg=m.pm_deg,
         wgc_hz=m.wgc_hz,
-        crossings=[rm.Crossing(kind=c.kind, f_hz=c.f_hz, gain_db=c.gain_db, phase_deg=c.phase_deg)
+        crossings=[rm.CrossingRecord(kind=c.kind, f_hz=c.f_hz, gain_db=c.gain_db, phase_deg=c.phase_deg)
                    for c in m.crossings],
-        zone=None if z is None else rm.ZoneCheck(passed=z.passed, min_metric=z.min_metric, f_hz=z.f_hz,
+        zone=None if z is None else rm.ZoneCheckRecord(passed=z.passed, min_metric=z.min_metric, f_hz=z.f_hz,
                                                  gain_db=z.gain_db, phase_deg=z.phase_deg),
         closed_loop_stable=m.closed_loop_stable, interval=interval_record(interval), robust=robust_record(robust),
         **(flags or {}))
 
 
-def issues(items) -> list[rm.Issue]:
-    return [rm.Issue(code=i.code, detail=i.detail) for i in items]
+def issues(items) -> list[rm.IssueRecord]:
+    return [rm.IssueRecord(code=i.code, detail=i.detail) for i in items]
 
 
 def estimate(source: str, r: MethodResult, *, fit_plant: tuple[np.ndarray, np.ndarray] | None = None,
@@ -113,7 +113,7 @@ def failed_estimate(source: str, method: str, issue: StatusIssue) -> rm.Estimate
                                             pm_deg=None, wgc_hz=None))
 
 
-def spectra(sp: SpectraArrays, fit=None, *, n_avg: int | None = None) -> rm.Spectra:
+def spectra(sp: SpectraArrays, fit=None, *, n_avg: int | None = None) -> rm.SpectraRecord:
     """Segment spectra, the measured responses and the bins used (and the fit at those bins); with
     ``n_avg``, the coherence and random errors of the measured responses
     (:func:`pipeline.estimate.coherence.method_responses_quality`)."""
@@ -124,7 +124,7 @@ def spectra(sp: SpectraArrays, fit=None, *, n_avg: int | None = None) -> rm.Spec
         coh = [rm.ResponseCoherence(response=k, n_avg=q.n_avg, coherence=q.coherence, gain_error_db=q.gain_error_db,
                                     phase_error_deg=q.phase_error_deg)
                for k, q in method_responses_quality(sp, n_avg=n_avg).items()]
-    return rm.Spectra(coherence=coh,
+    return rm.SpectraRecord(coherence=coh,
         f_hz=sp.f_hz, p1=np.abs(sp.P1), p2=np.abs(sp.P2), q=np.abs(sp.Q), nz=np.abs(sp.NZ), p2_db=sp.p2_db,
         q_bins=sp.q_bins, nz_bins=sp.nz_bins, H_q=rm.FreqResponse.of(sp.f_hz, sp.H_q),
         H_nz=rm.FreqResponse.of(sp.f_hz, sp.H_nz),
@@ -153,17 +153,17 @@ def segment_info(seg: Segment) -> SegmentInfo:
     return SegmentInfo(**d)
 
 
-def _ideal_fit(f) -> IdealFit:
-    return IdealFit(**{k.name: getattr(f, k.name) for k in dataclasses.fields(f)})
+def _ideal_fit(f) -> IdealFitRecord:
+    return IdealFitRecord(**{k.name: getattr(f, k.name) for k in dataclasses.fields(f)})
 
 
 def quality(q: SegmentQuality) -> Quality:
     """Input quality of a segment."""
     d = {k.name: getattr(q, k.name) for k in dataclasses.fields(q) if k.name != "name"}
     d["stick_fit"], d["p1_fit"] = _ideal_fit(q.stick_fit), _ideal_fit(q.p1_fit)
-    d["excitation_gc"] = Excitation(**dataclasses.asdict(q.excitation_gc))
-    d["excitation_pc"] = Excitation(**dataclasses.asdict(q.excitation_pc))
-    d["terms"] = ScoreTerms(**dataclasses.asdict(q.terms))
+    d["excitation_gc"] = ExcitationRecord(**dataclasses.asdict(q.excitation_gc))
+    d["excitation_pc"] = ExcitationRecord(**dataclasses.asdict(q.excitation_pc))
+    d["terms"] = ScoreTermsRecord(**dataclasses.asdict(q.terms))
     return Quality(**d)
 
 

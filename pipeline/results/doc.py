@@ -8,8 +8,8 @@ import typing
 
 from pydantic import BaseModel
 
-from . import model as rm
-from .model import SCHEMA_VERSION, FlightResults
+from . import schema as rm
+from .schema import SCHEMA_VERSION, FlightResults
 
 _INTRO = f"""# `results.json` (schema version {SCHEMA_VERSION})
 
@@ -17,7 +17,7 @@ _INTRO = f"""# `results.json` (schema version {SCHEMA_VERSION})
 report show, as one JSON object, `FlightResults` below. It validates against the JSON Schema shipped in
 the package (`pipeline/results/results.schema.json`, generated from the model; `python -m
 pipeline.results.io` prints it), and `pipeline.results.io.read_results(path)` reads it back into the typed
-model (`pipeline.results.model`), refusing a file of another `schema_version` with a message.
+model (`pipeline.results.schema`), refusing a file of another `schema_version` with a message.
 
 Conventions: a missing number (no crossing, a method that could not run) is `null`; floats are rounded to
 10 decimals; a frequency response is gain (dB) and phase (deg, unwrapped from the lowest frequency) on its

@@ -15,7 +15,7 @@ from pydantic import ValidationError
 from ..errors import ResultsFileError
 from ..io.atomic import atomic_write
 from ..resources import results_schema_path
-from .model import SCHEMA_VERSION, FlightResults
+from .schema import SCHEMA_VERSION, FlightResults
 
 
 def results_json(results: FlightResults) -> bytes:

@@ -63,7 +63,7 @@ class FlightState:
 
 
 @dataclass(frozen=True)
-class Margins:
+class RowMargins:
     """Margins of one margins.csv row (``None``: missing), and its status words."""
 
     gm_db: float | None
@@ -86,9 +86,9 @@ class PointRow:
     alt_ft: float | None
     q_kpa: float | None  #: dynamic pressure in the ISA, kPa (derived, see the module's notes)
     gear_down: bool | None
-    flight_head: Margins | None  #: headline method on flight data (None: no such row)
-    replay_head: Margins | None  #: headline method on the replay (None: no replay)
-    linear: Margins  #: the linear model at the same flight condition
+    flight_head: RowMargins | None  #: headline method on flight data (None: no such row)
+    replay_head: RowMargins | None  #: headline method on the replay (None: no replay)
+    linear: RowMargins  #: the linear model at the same flight condition
     verdict: str  #: "cleared", "not cleared" or "inconclusive"
     verdict_reason: str
     normalised: float | None  #: :func:`normalised_margin` (None: no margin)
@@ -196,7 +196,7 @@ def dynamic_pressure_kpa(mach: float | None, alt_ft: float | None) -> float | No
     return qbar_kpa(mach, alt_ft)
 
 
-def normalised_margin(m: Margins | None, r: RequirementConfig) -> float | None:
+def normalised_margin(m: RowMargins | None, r: RequirementConfig) -> float | None:
     """Smallest of gm_db / gm_db_min, gm_lower_db / gm_lower_db_max, pm_deg / pm_deg_min (≥ 1: met).
 
     A margin missing, or a requirement of 0 (or of the wrong sign), is left out; None when nothing is left.
@@ -226,12 +226,12 @@ def _bool(s: str) -> bool | None:
     return {"true": True, "false": False}.get((s or "").strip().lower())
 
 
-def _margins(r: dict, prefix: str = "", status: str = "") -> Margins:
+def _margins(r: dict, prefix: str = "", status: str = "") -> RowMargins:
     ci = None
     if not prefix and _num(r.get("ci_level", "")) is not None:
         ci = {k: (_num(r.get(k + "_lo", "")), _num(r.get(k + "_hi", ""))) for k in ("gm_db", "gm_lower_db", "pm_deg")}
         ci["level"] = _num(r["ci_level"])
-    return Margins(_num(r.get(prefix + "gm_db", "")), _num(r.get(prefix + "gm_lower_db", "")),
+    return RowMargins(_num(r.get(prefix + "gm_db", "")), _num(r.get(prefix + "gm_lower_db", "")),
                    _num(r.get(prefix + "pm_deg", "")), status, _num(r.get(prefix + "disk_gm_db", "")),
                    _num(r.get(prefix + "disk_pm_deg", "")), _num(r.get(prefix + "delay_margin_ms", "")), ci)
 
@@ -373,6 +373,6 @@ def build_overview(out: Path, states: list[FlightState], *, requirement: Require
                             requirement=requirement, fused=[r for r in rows if is_fused(r)], fusion=fusion)
 
 
-__all__ = ["FlightState", "Margins", "PointRow", "Failure", "FlightSummary", "WhatsNew", "CampaignOverview",
+__all__ = ["FlightState", "RowMargins", "PointRow", "Failure", "FlightSummary", "WhatsNew", "CampaignOverview",
            "build_overview", "identified_models", "is_fused", "is_campaign", "whats_new", "failures", "failure_reason", "point_rows", "read_rows",
            "normalised_margin", "dynamic_pressure_kpa", "segment_anchor", "report_link", "CHANGES"]

@@ -50,7 +50,7 @@ class SegmentInfo(Record):
     not cut); every estimate then carries the note ``window cut`` and is never ``cleared``."""
 
 
-class IdealFit(Record):
+class IdealFitRecord(Record):
     """The ideal 3-2-1-1 fitted to one signal, and the pilot's timing against it (Appendix A)."""
 
     pulse_s: Num
@@ -79,7 +79,7 @@ class IdealFit(Record):
     """The same in % of T."""
 
 
-class Excitation(Record):
+class ExcitationRecord(Record):
     """Levels at one frequency, dB relative to each signal's peak over the band."""
 
     f_hz: Num
@@ -94,7 +94,7 @@ class Excitation(Record):
     """P2, dB."""
 
 
-class ScoreTerms(Record):
+class ScoreTermsRecord(Record):
     """The three terms of the quality score (weighted and scaled; the score is their sum)."""
 
     fit: Num
@@ -108,9 +108,9 @@ class ScoreTerms(Record):
 class Quality(Record):
     """Spectral quality of a segment's input against the ideal 3-2-1-1 (docs/conventions.md, input quality)."""
 
-    stick_fit: IdealFit
+    stick_fit: IdealFitRecord
     """Ideal fitted to the pilot stick."""
-    p1_fit: IdealFit
+    p1_fit: IdealFitRecord
     """Ideal fitted to P1."""
     f_hz: Floats
     """Band frequencies of the spectra, Hz."""
@@ -136,9 +136,9 @@ class Quality(Record):
     """P1 bandwidth, Hz."""
     ideal_bandwidth_hz: Num
     """Bandwidth of the fitted ideal, Hz."""
-    excitation_gc: Excitation
+    excitation_gc: ExcitationRecord
     """Levels at the gain crossover (the linear model's)."""
-    excitation_pc: Excitation
+    excitation_pc: ExcitationRecord
     """Levels at the phase crossover (the linear model's)."""
     q_mask: Bools
     """Bins above the q cut-off: the bins Method III fits for q (flight data)."""
@@ -150,10 +150,10 @@ class Quality(Record):
     """Number of Nz bins."""
     spectral_distance_db: Num
     """Rms dB difference stick vs ideal over the band (floored), dB."""
-    terms: ScoreTerms
+    terms: ScoreTermsRecord
     """The terms of the score."""
     score: Num
     """Quality score, lower is closer to the ideal (0 for a perfect input)."""
 
 
-__all__ = ["SegmentInfo", "IdealFit", "Excitation", "ScoreTerms", "Quality"]
+__all__ = ["SegmentInfo", "IdealFitRecord", "ExcitationRecord", "ScoreTermsRecord", "Quality"]

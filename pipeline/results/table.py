@@ -12,7 +12,7 @@ import io
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:  # annotations only: CSV_COLUMNS is read without the results model (numpy, pydantic)
-    from .model import Estimate, FlightResults, SegmentResult
+    from .schema import Estimate, FlightResults, SegmentResult
 
 #: margins.csv columns: the contract first, then the product's own (append only).
 CSV_COLUMNS = [

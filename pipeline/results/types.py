@@ -1,6 +1,6 @@
 """Building blocks of the results model: numbers, arrays, responses, margins, status entries.
 
-See :mod:`pipeline.results.model` for the conventions (missing numbers are ``None``,
+See :mod:`pipeline.results.schema` for the conventions (missing numbers are ``None``,
 floats rounded to 10 decimals, phases unwrapped, the sign conventions).
 """
 from __future__ import annotations
@@ -85,7 +85,7 @@ class FreqResponse(Record):
         return cls(f_hz=np.asarray(f_hz, dtype=float), gain_db=g, phase_deg=ph)
 
 
-class Crossing(Record):
+class CrossingRecord(Record):
     """One crossing of the broken-loop response beta."""
 
     kind: Literal["gain", "phase"]
@@ -98,7 +98,7 @@ class Crossing(Record):
     """Unwrapped loop phase there, deg."""
 
 
-class ZoneCheck(Record):
+class ZoneCheckRecord(Record):
     """The Nichols exclusion-zone check of one loop response."""
 
     passed: bool
@@ -175,9 +175,9 @@ class MarginSet(Record):
     """Phase margin, deg (smallest over the gain crossovers)."""
     wgc_hz: Num
     """Gain crossover of ``pm_deg``, Hz."""
-    crossings: list[Crossing] = []
+    crossings: list[CrossingRecord] = []
     """Every crossing found, in frequency order."""
-    zone: ZoneCheck | None = None
+    zone: ZoneCheckRecord | None = None
     """The Nichols exclusion-zone check (None: no loop response to check)."""
     closed_loop_stable: bool | None = None
     """Whether the nominal closed loop is stable (None: not determined)."""
@@ -201,7 +201,7 @@ class MarginSet(Record):
         return sum(c.kind == "phase" for c in self.crossings)
 
 
-class Issue(Record):
+class IssueRecord(Record):
     """One entry of a status: a fixed word and its details (:mod:`pipeline.estimate.status`)."""
 
     code: Status
@@ -210,5 +210,5 @@ class Issue(Record):
     """Details in words."""
 
 
-__all__ = ["Num", "Floats", "Bools", "Record", "FreqResponse", "Crossing", "ZoneCheck",
-           "MarginInterval", "RobustSet", "MarginSet", "Issue"]
+__all__ = ["Num", "Floats", "Bools", "Record", "FreqResponse", "CrossingRecord", "ZoneCheckRecord",
+           "MarginInterval", "RobustSet", "MarginSet", "IssueRecord"]

@@ -4,7 +4,7 @@ from pipeline.estimate.status import Issue, Status, status_text
 from pipeline.estimate.verdict import HEADLINE_METHOD
 from pipeline.results import fmt
 from pipeline.results.build import failed_estimate, with_flight_verdict, with_verdicts
-from pipeline.results.model import FreqResponse, MarginSet, SegmentResult
+from pipeline.results.schema import FreqResponse, MarginSet, SegmentResult
 
 #: the reason of a Method III that could not run (a realistic status detail)
 REASON = "too few excited bins (q: 2, Nz: 1; need 4) above the -35/-20 dB cut-offs"

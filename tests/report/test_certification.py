@@ -21,7 +21,7 @@ from pipeline.report.html import attached_files, render_html, write_report
 from pipeline.report.overview import render_overview
 from pipeline.results import fmt
 from pipeline.results.build import with_flight_verdict, with_verdicts
-from pipeline.results.model import FreqResponse
+from pipeline.results.schema import FreqResponse
 from pipeline.trace import input_hash
 from report_cases import small, tightened, with_segments
 from page_text import visible_parts

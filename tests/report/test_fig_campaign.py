@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from matplotlib.colors import to_hex
 
-from pipeline.results.overview import Margins, PointRow
+from pipeline.results.overview import RowMargins, PointRow
 from pipeline.estimate.verdict import margin_met
 from pipeline.report.fig_campaign import MET, ORDINATES, fig_margins_vs_condition, flight_marks
 from pipeline.settings import Settings
@@ -21,17 +21,17 @@ def _ci(gm, gml, pm):
 def _point(flight, i, head, verdict):
     return PointRow(flight=flight, segment=f"F{flight}_seg{i}", mach=0.3 + 0.1 * i + 0.01 * flight,
                     alt_ft=4000.0 * i, q_kpa=5.0 + i, gear_down=False, flight_head=head, replay_head=None,
-                    linear=Margins(9.0 - i, -8.0 + 0.5 * i, 55.0 + i), verdict=verdict, verdict_reason="",
+                    linear=RowMargins(9.0 - i, -8.0 + 0.5 * i, 55.0 + i), verdict=verdict, verdict_reason="",
                     normalised=None, link=None)
 
 
 #: F6_seg1 cleared; F6_seg2 not cleared by its lower gain margin only (its upper gain margin meets, its phase
 #: margin's interval straddles); F8_seg1 without an interval; F8_seg2 without a lower gain margin
 POINTS = [
-    _point(6, 1, Margins(10.0, -9.0, 60.0, ci=_ci((9.0, 11.0), (-10.0, -8.0), (55.0, 65.0))), "cleared"),
-    _point(6, 2, Margins(12.0, -3.5, 46.0, ci=_ci((11.0, 13.0), (-4.5, -2.5), (43.0, 49.0))), "not cleared"),
-    _point(8, 1, Margins(7.0, -7.0, 50.0), "cleared"),
-    _point(8, 2, Margins(8.0, None, 52.0, ci=_ci((7.0, 9.0), (None, None), (50.0, 54.0))), "not cleared"),
+    _point(6, 1, RowMargins(10.0, -9.0, 60.0, ci=_ci((9.0, 11.0), (-10.0, -8.0), (55.0, 65.0))), "cleared"),
+    _point(6, 2, RowMargins(12.0, -3.5, 46.0, ci=_ci((11.0, 13.0), (-4.5, -2.5), (43.0, 49.0))), "not cleared"),
+    _point(8, 1, RowMargins(7.0, -7.0, 50.0), "cleared"),
+    _point(8, 2, RowMargins(8.0, None, 52.0, ci=_ci((7.0, 9.0), (None, None), (50.0, 54.0))), "not cleared"),
 ]
 WANT = {("F6_seg1", "gm_db"): "met", ("F6_seg1", "gm_lower_db"): "met", ("F6_seg1", "pm_deg"): "met",
         ("F6_seg2", "gm_db"): "met", ("F6_seg2", "gm_lower_db"): "missed", ("F6_seg2", "pm_deg"): "straddles",

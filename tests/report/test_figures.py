@@ -207,7 +207,7 @@ def test_importing_the_figures_changes_nothing(tmp_path):
     code = textwrap.dedent("""
         import sys, warnings, matplotlib
         # the rest of the pipeline first (python-control installs warnings filters of its own)
-        import pipeline.results.model, pipeline.estimate.margins, pipeline.settings, pipeline.io.atomic
+        import pipeline.results.schema, pipeline.estimate.margins, pipeline.settings, pipeline.io.atomic
         rc = lambda: {k: matplotlib.rcParams._get(k) for k in matplotlib.rcParams}
         before, filters = rc(), list(warnings.filters)
         import pipeline.report.figures, pipeline.report.render, pipeline.report.style

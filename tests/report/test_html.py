@@ -15,7 +15,7 @@ from pipeline.report.html import render_html, write_report
 from pipeline.report.view import status_words
 from pipeline.results import fmt
 from pipeline.results.build import failed_estimate, flight_verdict_of
-from pipeline.results.model import (FileRef, FlightResults, LinearModel, MarginSet, Provenance, SegmentInfo,
+from pipeline.results.schema import (FileRef, FlightResults, LinearModel, MarginSet, Provenance, SegmentInfo,
                                     SegmentResult)
 from pipeline.results.table import CSV_COLUMNS, rows
 from pipeline.settings import Settings

@@ -146,11 +146,11 @@ def test_every_test_point_with_the_numbers_of_campaign_csv(page, campaign):
 
 
 def test_figures_reproducible_and_drawn_without_points():
-    from pipeline.results.overview import Margins, PointRow
+    from pipeline.results.overview import RowMargins, PointRow
 
     pts = [PointRow(flight=1, segment=f"F1_seg{i}", mach=0.3 + 0.1 * i, alt_ft=5000.0 * i, q_kpa=5.0 + i,
-                    gear_down=i == 0, flight_head=Margins(8.0 + i, -7.0 - i, 50.0 + i) if i != 2 else None,
-                    replay_head=None, linear=Margins(8.5 + i, -7.5, 52.0), verdict="cleared" if i % 2 else
+                    gear_down=i == 0, flight_head=RowMargins(8.0 + i, -7.0 - i, 50.0 + i) if i != 2 else None,
+                    replay_head=None, linear=RowMargins(8.5 + i, -7.5, 52.0), verdict="cleared" if i % 2 else
                     "not cleared", verdict_reason="", normalised=None if i == 2 else 1.0 + 0.1 * i, link=None)
            for i in range(4)]
     a = png_bytes(fig_campaign_envelope(pts), 50)

@@ -7,7 +7,7 @@ import math
 import pytest
 
 from pipeline.results.overview import (FlightState, build_overview as _build, dynamic_pressure_kpa,
-                                     normalised_margin, Margins, report_link, segment_anchor)
+                                     normalised_margin, RowMargins, report_link, segment_anchor)
 from pipeline.estimate.verdict import HEADLINE_METHOD, RequirementConfig
 from campaign_cases import store_verdict
 from pipeline.results.table import CSV_COLUMNS
@@ -99,7 +99,7 @@ def test_one_row_per_test_point_with_the_headline_verdict_and_link(campaign):
     assert [(p.flight, p.segment) for p in o.points] == [(6, "F6_seg1"), (6, "F6_seg2"), (7, "F7_seg1")]
     p = o.points[1]
     assert (p.mach, p.alt_ft, p.gear_down) == (0.521, 27000.0, False)
-    assert p.flight_head == Margins(15.95, -3.90, 66.27, "ok")
+    assert p.flight_head == RowMargins(15.95, -3.90, 66.27, "ok")
     assert (p.replay_head.gm_db, p.replay_head.gm_lower_db, p.replay_head.pm_deg) == (9.88, -9.52, 64.99)
     assert (p.linear.gm_db, p.linear.gm_lower_db, p.linear.pm_deg) == (9.93, -9.54, 64.61)
     # the flight-data headline (Method IV) verdict decides, though the replay's is "cleared"
@@ -151,10 +151,10 @@ def test_dynamic_pressure_and_normalised_margin():
     # sea level, ISA: rho 1.225 kg/m^3, a 340.29 m/s
     assert dynamic_pressure_kpa(1.0, 0.0) == pytest.approx(0.5 * 1.225 * 340.294 ** 2 / 1000, rel=1e-4)
     assert dynamic_pressure_kpa(None, 0.0) is None
-    assert normalised_margin(Margins(12.0, -9.0, 90.0), REQ) == pytest.approx(1.5)
-    assert normalised_margin(Margins(12.0, None, 40.0), REQ) == pytest.approx(40 / 45)
-    assert normalised_margin(Margins(None, None, None), REQ) is None
-    assert not math.isnan(normalised_margin(Margins(3.0, -12.0, 50.0), REQ))
+    assert normalised_margin(RowMargins(12.0, -9.0, 90.0), REQ) == pytest.approx(1.5)
+    assert normalised_margin(RowMargins(12.0, None, 40.0), REQ) == pytest.approx(40 / 45)
+    assert normalised_margin(RowMargins(None, None, None), REQ) is None
+    assert not math.isnan(normalised_margin(RowMargins(3.0, -12.0, 50.0), REQ))
 
 
 def test_anchor():

@@ -12,7 +12,7 @@ import pytest
 from pipeline.errors import ResultsFileError
 from pipeline.results.doc import markdown
 from pipeline.results.io import read_results, results_json, results_schema, shipped_schema
-from pipeline.results.model import SCHEMA_VERSION, FlightResults
+from pipeline.results.schema import SCHEMA_VERSION, FlightResults
 from pipeline.results.table import CSV_COLUMNS, csv_bytes
 from pipeline.run import run_flight
 

@@ -35,9 +35,9 @@ import numpy as np
 from pydantic import Field
 
 from ..settings import Settings
-from .quality import Excitation, IdealFit, Quality, ScoreTerms, SegmentInfo
-from .types import (Bools, Crossing, Floats, FreqResponse, Issue, MarginInterval, MarginSet, Num, Record, RobustSet,
-                    ZoneCheck)
+from .quality import ExcitationRecord, IdealFitRecord, Quality, ScoreTermsRecord, SegmentInfo
+from .types import (Bools, CrossingRecord, Floats, FreqResponse, IssueRecord, MarginInterval, MarginSet, Num, Record, RobustSet,
+                    ZoneCheckRecord)
 
 #: Version of the results schema written by this software.
 SCHEMA_VERSION = 2
@@ -138,7 +138,7 @@ class Estimate(Record):
     """``I``, ``II``, ``III`` (the paper's), or the name of a product estimator."""
     status: str
     """The status words (``ok`` or the issues most severe first, joined by ``; ``)."""
-    issues: list[Issue] = []
+    issues: list[IssueRecord] = []
     """The same status as fixed words with details (empty: ``ok``)."""
     usable: bool
     """True when nothing worse than a qualifier (on bound, extrapolated) applies."""
@@ -171,7 +171,7 @@ class ResponseCoherence(Record):
     """One-sigma random error of the phase, deg."""
 
 
-class Spectra(Record):
+class SpectraRecord(Record):
     """Segment spectra over the band (finite Fourier transforms of the de-biased window)."""
 
     f_hz: Floats
@@ -226,7 +226,7 @@ class SourceData(Record):
     """``flight`` or ``replay``."""
     window: Signals
     """The analysis window's signals."""
-    spectra: Spectra
+    spectra: SpectraRecord
     """Their spectra, the measured responses and the bins used."""
 
 
@@ -373,7 +373,7 @@ class FlightResults(Record):
     one entry per condition flown by at least ``min_manoeuvres`` usable ones (empty: none repeats)."""
 
 
-__all__ = ["SCHEMA_VERSION", "IdentifiedParameter", "PriorConflict", "Record", "FreqResponse", "Crossing", "ZoneCheck", "MarginInterval", "RobustSet", "MarginSet",
-           "Issue", "Fit", "Estimate", "ResponseCoherence", "Spectra", "Signals", "SourceData", "LinearModel", "SegmentInfo", "IdealFit",
-           "Excitation", "ScoreTerms", "Quality", "SegmentResult", "RankEntry", "FusedEstimate", "FileRef",
+__all__ = ["SCHEMA_VERSION", "IdentifiedParameter", "PriorConflict", "Record", "FreqResponse", "CrossingRecord", "ZoneCheckRecord", "MarginInterval", "RobustSet", "MarginSet",
+           "IssueRecord", "Fit", "Estimate", "ResponseCoherence", "SpectraRecord", "Signals", "SourceData", "LinearModel", "SegmentInfo", "IdealFitRecord",
+           "ExcitationRecord", "ScoreTermsRecord", "Quality", "SegmentResult", "RankEntry", "FusedEstimate", "FileRef",
            "Provenance", "FlightVerdict", "FlightResults", "Bools", "Floats", "Num"]
