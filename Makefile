@@ -30,7 +30,7 @@ check-pango: $(STAMP)
 
 # The synthetic campaign is (re)made only in the default data/ directory, and again
 # whenever the simulator or its configuration changes; DATA=/your/logs is never written to.
-SIM_DEPS := $(wildcard pipeline/sim/*.py) pipeline/model/loop.py pipeline/io/flightlog.py \
+SIM_DEPS := $(wildcard pipeline/sim/*.py) pipeline/model/atmosphere.py pipeline/model/loop.py pipeline/io/flightlog.py \
             configs/campaign/default.toml configs/aircraft/lca-like.toml
 data/.campaign: $(STAMP) $(SIM_DEPS)
 	$(VENV)/bin/margins simulate --out data --seed $(SEED) --campaign configs/campaign/default.toml \

@@ -56,7 +56,7 @@ from pipeline.model.aircraft import (PARAM_NAMES, Aircraft, Bounds, Controller, 
                                      dynamic_pressure_kpa)
 from pipeline.model.loop import broken_loop  # noqa: E402
 from pipeline.estimate.margins import loop_margins  # noqa: E402
-from pipeline.sim import isa as atmosphere  # noqa: E402
+from pipeline.model.atmosphere import isa as atmosphere  # noqa: E402
 
 G = 9.80665
 FS = 80.0

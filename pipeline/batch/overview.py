@@ -20,7 +20,7 @@ Rules
   failed, or there is no test point at all; otherwise (only ``inconclusive`` or
   other verdict words besides ``cleared``) ``INCONCLUSIVE``.
 * The dynamic pressure of a test point is ``q = ½ ρ (M a)²`` in the ISA
-  (:func:`pipeline.sim.atmosphere.isa`) at its Mach and altitude, in kPa: a
+  (:func:`pipeline.model.atmosphere.isa`) at its Mach and altitude, in kPa: a
   derived number, not a column of margins.csv.
 * The normalised margin of a test point (:func:`normalised_margin`) is the
   smallest of ``gm_db / gm_db_min``, ``gm_lower_db / gm_lower_db_max`` and

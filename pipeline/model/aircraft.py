@@ -256,7 +256,7 @@ class GainSchedule:
 
 def dynamic_pressure_kpa(mach: float, alt_ft: float) -> float:
     """Dynamic pressure 0.5 rho V^2 in the ISA at (``mach``, pressure altitude ``alt_ft``), kPa."""
-    from ..sim.atmosphere import isa  # the one ISA of the product
+    from .atmosphere import isa  # the one ISA of the product
 
     rho, a = isa(alt_ft)
     return 0.5 * rho * (mach * a) ** 2 / 1000.0

@@ -5,7 +5,8 @@ What is simulated
 * The sampled-data closed loop of DESIGN.md §2 at the FCS rate, with the
   computation delay of any length and the continuous actuator and airframe
   propagated exactly (:mod:`.closed_loop`, :mod:`.frame_maps`).
-* Vertical Dryden turbulence and the ISA (:mod:`.atmosphere`).
+* Vertical Dryden turbulence and the ISA (:mod:`pipeline.model.atmosphere`, a floor below:
+  the aircraft's dynamic pressure uses the same ISA).
 * Optional actuator rate / position limits (then an approximate sub-step loop is
   used; the linear path is exact).
 * A "flight" aircraft that differs from the design table by a few percent in its
@@ -19,8 +20,8 @@ Settings are a :class:`SimConfig` (:mod:`.config`).  Nothing here plots.
 
 Public API, re-exported from the modules that define it.
 """
+from ..model.atmosphere import isa, true_airspeed_mps
 from .airframe import flight_aircraft, physical_derivatives, short_period_from_derivatives
-from .atmosphere import isa, true_airspeed_mps
 from .campaign import CAMPAIGN_FLIGHTS, load_campaign, write_campaign
 from .closed_loop import simulate_closed_loop
 from .config import SimConfig, sim_config_from

@@ -33,8 +33,8 @@ import numpy as np
 from scipy.signal import lfilter
 
 from ..model.aircraft import Aircraft, ShortPeriod, TransferFunction
+from ..model.atmosphere import dryden_gust, true_airspeed_mps
 from ..model.loop import airframe_ss, tf_ss, zoh_integrals
-from .atmosphere import dryden_gust, true_airspeed_mps
 from .config import SimConfig
 from .frame_maps import FrameMaps, frame_maps
 
