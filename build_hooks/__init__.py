@@ -1,7 +1,7 @@
 """Build step: record the git commit the package is built from (``pipeline/_commit.txt``).
 
 An installed package has no ``.git`` to ask, so the commit is written into the wheel
-at build time; :func:`pipeline.git_commit` reads it.  Outside a git checkout (e.g. a
+at build time; :func:`pipeline.version.git_commit` reads it.  Outside a git checkout (e.g. a
 source archive) nothing is recorded and the software reports ``unknown``.
 """
 from __future__ import annotations

@@ -13,9 +13,9 @@ import sys
 import traceback
 from pathlib import Path
 
-from . import __version__
 from .errors import EXIT_FAILED, EXIT_OK, EXIT_USAGE, MarginsError, UsageError, debug_enabled, exit_code
 from .record import flight_log_path, flight_number
+from .version import __version__
 
 
 log = logging.getLogger("pipeline")

@@ -18,6 +18,11 @@ def _path(package: str, *parts: str) -> Path:
     return Path(str(files(package).joinpath(*parts)))
 
 
+def package_dir() -> Path:
+    """The directory of the ``pipeline`` package that runs (installed or checked out), symlinks resolved."""
+    return Path(__file__).resolve().parent
+
+
 def templates_dir() -> Path:
     """The report templates and print stylesheet."""
     return _path("pipeline.templates")
@@ -48,5 +53,5 @@ def results_schema_path() -> Path:
     return _path("pipeline.results", "results.schema.json")
 
 
-__all__ = ["templates_dir", "configs_dir", "default_settings_path", "default_aircraft_dir", "default_campaign_path",
+__all__ = ["package_dir", "templates_dir", "configs_dir", "default_settings_path", "default_aircraft_dir", "default_campaign_path",
            "results_schema_path"]

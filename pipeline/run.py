@@ -21,7 +21,7 @@ import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from . import __version__, git_commit
+from .version import __version__, git_commit
 from .analyse import SegmentOutcome, Timer, analyse_segment
 from .console import plural
 from .errors import EXIT_FAILED, EXIT_OK, EXIT_USAGE, InternalError, MarginsError, ReportError, exit_code

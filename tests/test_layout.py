@@ -97,3 +97,29 @@ def test_every_subpackage_is_shipped_by_pyproject():
     found = {".".join(p.parent.relative_to(root).parts) for p in (root / "pipeline").rglob("__init__.py")
              if "__pycache__" not in p.parts}
     assert found <= listed, sorted(found - listed)
+
+
+def test_no_module_takes_names_from_the_top_package():
+    """The top package only re-exports (the version and commit are :mod:`pipeline.version`'s): a module
+    importing from ``pipeline`` itself would import upwards, through everything ``pipeline`` imports."""
+    bad = []
+    for name, p in _modules().items():
+        if name == "pipeline":
+            continue
+        for node in ast.walk(ast.parse(p.read_text())):
+            if isinstance(node, ast.ImportFrom):
+                pkg = (name if p.name == "__init__.py" else name.rpartition(".")[0]).split(".")
+                mod = ".".join(pkg[: len(pkg) - node.level + 1] + ([node.module] if node.module else [])) \
+                    if node.level else node.module
+                if mod == "pipeline":
+                    bad.append(f"{name}: from {'.' * node.level or 'pipeline'} import "
+                               + ", ".join(a.name for a in node.names))
+    assert not bad, bad
+
+
+def test_the_top_package_re_exports_the_version():
+    import pipeline
+    from pipeline import version
+
+    assert pipeline.__version__ is version.__version__ and pipeline.git_commit is version.git_commit
+    assert callable(pipeline.stability_margins)

@@ -20,7 +20,7 @@ import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import __version__
+from ..version import __version__
 from ..errors import EXIT_FAILED, EXIT_OK, UsageError
 from ..io.atomic import atomic_write
 from ..io.outdir import recover

@@ -23,7 +23,7 @@ import os
 import socket
 from pathlib import Path
 
-from .. import __version__, git_commit
+from ..version import __version__, git_commit
 from ..errors import MarginsError
 from ..io.atomic import atomic_write
 from ..results.table import CSV_COLUMNS

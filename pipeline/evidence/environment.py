@@ -20,7 +20,7 @@ import sys
 from importlib import metadata
 from pathlib import Path
 
-from .. import __version__, git_commit
+from ..version import __version__, git_commit
 
 DISTRIBUTION = "stability-margins"
 
@@ -34,10 +34,9 @@ def _tree(root: Path) -> list[Path]:
 
 def source_files() -> dict[str, Path]:
     """``{name in the pack under source/: installed file}`` of the software that runs, sorted."""
-    import pipeline
-    from ..resources import configs_dir, templates_dir
+    from ..resources import configs_dir, package_dir, templates_dir
 
-    pkg = Path(pipeline.__file__).resolve().parent
+    pkg = package_dir()
     out: dict[str, Path] = {}
     for root, prefix in ((pkg, "pipeline"), (templates_dir().resolve(), "pipeline/templates"),
                          (configs_dir().resolve(), "pipeline/configs")):
@@ -76,9 +75,9 @@ def _checkout_requirements() -> list[str]:
     metadata lags behind its ``pyproject.toml`` until it is reinstalled); none for an installed wheel."""
     import tomllib
 
-    import pipeline
+    from ..resources import package_dir
 
-    p = Path(pipeline.__file__).resolve().parent.parent / "pyproject.toml"
+    p = package_dir().parent / "pyproject.toml"
     try:
         proj = tomllib.loads(p.read_text(encoding="utf-8")).get("project", {})
     except (OSError, ValueError):

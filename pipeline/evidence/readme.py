@@ -1,7 +1,7 @@
 """The README inside a pack: what each file is and how to verify the pack."""
 from __future__ import annotations
 
-from .. import __version__
+from ..version import __version__
 from .rerun import ABS_TOL, REL_TOL
 
 _TOP = """# Evidence pack: flight {flight}

@@ -20,7 +20,7 @@ import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from .. import __version__
+from ..version import __version__
 from . import environment, stage
 
 REL_TOL = 1e-6  #: relative tolerance on every number of margins.csv when the environment differs

@@ -27,7 +27,7 @@ from pathlib import Path
 
 from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoescape
 
-from .. import __version__, git_commit
+from ..version import __version__, git_commit
 from ..batch.overview import CampaignOverview
 from ..io.atomic import atomic_write
 from ..resources import templates_dir
