@@ -3,6 +3,8 @@ no import cycle, the numerical floors never import plotting or templating."""
 import ast
 from pathlib import Path
 
+import pytest
+
 ROOT = Path(__file__).resolve().parents[1]
 PKG = ROOT / "pipeline"
 MAX_MODULE_LINES = 400
@@ -55,12 +57,15 @@ def test_modules_and_functions_are_small():
     assert not long_functions, long_functions
 
 
-def test_no_import_cycle():
-    mods = _modules()
-    graph = {n: {m for m in _imports(n, p, top_level_only=True) if m in mods and m != n} for n, p in mods.items()}
+def _import_graph(*, top_level_only: bool, within: str = "pipeline") -> dict[str, set[str]]:
+    mods = {n: p for n, p in _modules().items() if n == within or n.startswith(within + ".")}
+    graph = {n: {m for m in _imports(n, p, top_level_only=top_level_only) if m in mods and m != n}
+             for n, p in mods.items()}
     # a package's __init__ importing its own sub-modules is not a cycle through them
-    for n in graph:
-        graph[n] = {m for m in graph[n] if not m.startswith(n + ".")}
+    return {n: {m for m in ms if not m.startswith(n + ".")} for n, ms in graph.items()}
+
+
+def _assert_no_cycle(graph: dict[str, set[str]]) -> None:
     state: dict[str, int] = {}
     stack: list[str] = []
 
@@ -78,6 +83,17 @@ def test_no_import_cycle():
     for n in sorted(graph):
         if n not in state:
             visit(n)
+
+
+def test_no_import_cycle():
+    _assert_no_cycle(_import_graph(top_level_only=True))
+
+
+@pytest.mark.parametrize("package", ["pipeline.model", "pipeline.io", "pipeline.sim", "pipeline.jsbsim",
+                                     "pipeline.evidence"])
+def test_no_import_cycle_inside_a_package_even_through_deferred_imports(package):
+    """A function-level import defers a cycle to run time, it does not remove it."""
+    _assert_no_cycle(_import_graph(top_level_only=False, within=package))
 
 
 def test_numerical_floors_never_import_plotting_or_templating():

@@ -3,8 +3,8 @@
 The flight is run afresh inside a staging directory from copies of its inputs
 (:mod:`pipeline.evidence.stage`), then everything that makes the evidence is gathered into
 one deterministic zip (:mod:`pipeline.evidence.zipio`) with its manifest, optionally signed
-(:mod:`pipeline.evidence.signing`).  The layout is described in :mod:`pipeline.evidence.readme`
-and ``docs/evidence.md``.
+(:mod:`pipeline.evidence.signing`).  Its files and their names are :mod:`pipeline.evidence.layout`'s
+(``docs/evidence.md`` describes them).
 """
 from __future__ import annotations
 
@@ -16,16 +16,10 @@ from pathlib import Path
 
 from ..errors import MarginsError, ReportError, UsageError
 from ..io.outdir import check_output_dir
-from . import environment, readme, signing, stage
-from .zipio import MANIFEST, SIGNATURE, Entry, manifest, sha256_file, write_zip
+from . import environment, layout, readme, signing, stage
+from .zipio import Entry, manifest, sha256_file, write_zip
 
 log = logging.getLogger(__name__)
-
-RESULTS = "results"
-SOFTWARE = "environment/software.json"
-LOCK = "environment/requirements.lock"
-PLATFORM = "environment/platform.json"
-SCHEMA = f"{RESULTS}/results.schema.json"
 
 
 @dataclass
@@ -68,13 +62,13 @@ def find_inputs(flight: int, *, data_dir: Path, aircraft_dir: Path | None, confi
 
 
 def _copy_inputs(inp: Inputs, root: Path) -> None:
-    (root / stage.AIRCRAFT_DIR).mkdir(parents=True)
-    (root / stage.OVERRIDES_DIR).mkdir(parents=True)
-    shutil.copyfile(inp.log, root / stage.log_name(inp.flight))
-    shutil.copyfile(inp.aircraft, root / stage.AIRCRAFT_DIR / inp.aircraft.name)
-    shutil.copyfile(inp.settings, root / stage.SETTINGS)
+    (root / layout.AIRCRAFT_DIR).mkdir(parents=True)
+    (root / layout.OVERRIDES_DIR).mkdir(parents=True)
+    shutil.copyfile(inp.log, root / layout.log_name(inp.flight))
+    shutil.copyfile(inp.aircraft, root / layout.AIRCRAFT_DIR / inp.aircraft.name)
+    shutil.copyfile(inp.settings, root / layout.SETTINGS)
     if inp.overrides is not None:
-        shutil.copyfile(inp.overrides, root / stage.overrides_name(inp.flight))
+        shutil.copyfile(inp.overrides, root / layout.overrides_name(inp.flight))
 
 
 def _tree_entries(root: Path, prefix: str) -> dict[str, Entry]:
@@ -86,21 +80,21 @@ def _entries(inp: Inputs, outcome, *, no_inputs: bool, root: Path) -> dict[str, 
     """Every file of the pack but the manifest and its signature."""
     from ..resources import results_schema_path
 
-    e = _tree_entries(outcome.out_dir, RESULTS)
-    e[SCHEMA] = Entry(path=results_schema_path())
-    e.update(_tree_entries(root / stage.INPUTS, stage.INPUTS))
-    logn = stage.log_name(inp.flight)
+    e = _tree_entries(outcome.out_dir, layout.RESULTS)
+    e[layout.SCHEMA] = Entry(path=results_schema_path())
+    e.update(_tree_entries(root / layout.INPUTS, layout.INPUTS))
+    logn = layout.log_name(inp.flight)
     if no_inputs:
         sha, size = e.pop(logn).digest()
-        e[stage.log_ref_name(inp.flight)] = Entry(data=environment.json_bytes(
+        e[layout.log_ref_name(inp.flight)] = Entry(data=environment.json_bytes(
             {"file": Path(logn).name, "sha256": sha, "size": size,
              "note": "--no-inputs: the flight log is not in the pack; 'margins verify --data DIR' re-runs "
                      "from DIR/" + Path(logn).name + " once its SHA-256 and size match these"}))
-    e[SOFTWARE] = Entry(data=environment.json_bytes(environment.software_info()))
-    e[LOCK] = Entry(data=environment.lock_text().encode("utf-8"))
-    e[PLATFORM] = Entry(data=environment.json_bytes({**environment.platform_info(),
-                                                     "description": _platform_text()}))
-    e.update({f"source/{k}": Entry(path=p) for k, p in environment.source_files().items()})
+    e[layout.SOFTWARE] = Entry(data=environment.json_bytes(environment.software_info()))
+    e[layout.LOCK] = Entry(data=environment.lock_text().encode("utf-8"))
+    e[layout.PLATFORM] = Entry(data=environment.json_bytes({**environment.platform_info(),
+                                                            "description": _platform_text()}))
+    e.update({f"{layout.SOURCE}/{k}": Entry(path=p) for k, p in environment.source_files().items()})
     return e
 
 
@@ -150,16 +144,16 @@ def build_pack(flight: int, *, data_dir: Path, out_dir: Path, aircraft_dir: Path
         ih = input_hash(outcome.results)
         name = f"flight_{flight:03d}_{ih[:SHORT]}.zip"
         entries = _entries(inp, outcome, no_inputs=no_inputs, root=root)
-        entries["README.md"] = Entry(data=readme.text(flight, sorted(entries), signed=key is not None,
-                                                      no_inputs=no_inputs, pack_name=name).encode("utf-8"))
+        entries[layout.README] = Entry(data=readme.text(flight, sorted(entries), signed=key is not None,
+                                                        no_inputs=no_inputs, pack_name=name).encode("utf-8"))
         head = {"flight": flight, "input_hash": ih, "signed_by": signing.fingerprint(key.public_key()) if key else None,
                 "software": environment.software_info()}
         man = environment.json_bytes(manifest(entries, head))
-        entries[MANIFEST] = Entry(data=man)
+        entries[layout.MANIFEST] = Entry(data=man)
         if key is not None:
-            entries[SIGNATURE] = Entry(data=signing.sign(key, man))
+            entries[layout.SIGNATURE] = Entry(data=signing.sign(key, man))
         path = write_zip(Path(out_dir) / name, entries)
     return Pack(path, sha256_file(path), ih, outcome, head["signed_by"])
 
 
-__all__ = ["build_pack", "find_inputs", "Pack", "Inputs", "RESULTS", "SOFTWARE", "LOCK", "PLATFORM", "SCHEMA"]
+__all__ = ["build_pack", "find_inputs", "Pack", "Inputs"]

@@ -22,6 +22,7 @@ from pathlib import Path
 
 from ..version import __version__
 from . import environment, stage
+from .layout import LOCK, PLATFORM, SOFTWARE, SOURCE, log_name, log_ref_name
 
 REL_TOL = 1e-6  #: relative tolerance on every number of margins.csv when the environment differs
 ABS_TOL = 1e-6  #: absolute tolerance, in the column's unit (dB, deg, Hz, s, ft, ...)
@@ -41,7 +42,7 @@ class Environment:
 
 
 def _source_differences(files: dict[str, dict]) -> list[str]:
-    packed = {k[len("source/"):]: v["sha256"] for k, v in files.items() if k.startswith("source/")}
+    packed = {k[len(SOURCE) + 1:]: v["sha256"] for k, v in files.items() if k.startswith(f"{SOURCE}/")}
     here = environment.source_files()
     out = []
     changed = sorted(k for k in packed.keys() & here.keys()
@@ -58,8 +59,6 @@ def _source_differences(files: dict[str, dict]) -> list[str]:
 
 def compare_environment(root: Path, files: dict[str, dict]) -> Environment:
     """The checking environment against the one recorded in the unpacked pack ``root``."""
-    from .pack import LOCK, PLATFORM, SOFTWARE
-
     env = Environment()
     sw = json.loads((root / SOFTWARE).read_text(encoding="utf-8"))
     if sw.get("version") != __version__:
@@ -154,7 +153,7 @@ def provide_log(root: Path, flight: int, data: Path) -> str | None:
     """Put ``data/flight_<NNN>.parquet`` in the unpacked ``--no-inputs`` pack; None, or why it cannot."""
     from .zipio import Entry
 
-    ref = json.loads((root / stage.log_ref_name(flight)).read_text(encoding="utf-8"))
+    ref = json.loads((root / log_ref_name(flight)).read_text(encoding="utf-8"))
     src = Path(data) / ref["file"]
     if not src.is_file():
         return f"{src}: no such flight log"
@@ -162,7 +161,7 @@ def provide_log(root: Path, flight: int, data: Path) -> str | None:
     if (sha, size) != (ref["sha256"], ref["size"]):
         return (f"{src} is not this pack's flight log: SHA-256 {sha}, {size} bytes; the pack records "
                 f"{ref['sha256']}, {ref['size']} bytes")
-    shutil.copyfile(src, root / stage.log_name(flight))
+    shutil.copyfile(src, root / log_name(flight))
     return None
 
 

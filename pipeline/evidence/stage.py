@@ -1,6 +1,7 @@
 """A flight run inside a directory of its own, with relative paths only.
 
-The pack is built, and ``margins verify`` re-runs it, the same way: the inputs laid out as
+The pack is built, and ``margins verify`` re-runs it, the same way: the inputs laid out as the
+pack holds them (:mod:`pipeline.evidence.layout`):
 
     inputs/flight_<NNN>.parquet         the flight log
     inputs/aircraft/<name>.toml         the aircraft file the log names
@@ -24,24 +25,7 @@ import os
 from pathlib import Path
 
 from ..errors import UsageError
-
-INPUTS = "inputs"
-LOG_REF_SUFFIX = ".parquet.json"  #: with --no-inputs: inputs/flight_<NNN>.parquet.json (SHA-256 and size)
-SETTINGS = f"{INPUTS}/settings.toml"
-AIRCRAFT_DIR = f"{INPUTS}/aircraft"
-OVERRIDES_DIR = f"{INPUTS}/overrides"
-
-
-def log_name(flight: int) -> str:
-    return f"{INPUTS}/flight_{flight:03d}.parquet"
-
-
-def log_ref_name(flight: int) -> str:
-    return f"{INPUTS}/flight_{flight:03d}{LOG_REF_SUFFIX}"
-
-
-def overrides_name(flight: int) -> str:
-    return f"{OVERRIDES_DIR}/flight_{flight:03d}.toml"
+from .layout import AIRCRAFT_DIR, INPUTS, OVERRIDES_DIR, SETTINGS
 
 
 @contextlib.contextmanager
@@ -116,5 +100,4 @@ def run_inside(root: Path, flight: int, out: str, *, report: bool, debug: bool =
                           settings=settings, settings_file=ref, report=report, debug=debug)
 
 
-__all__ = ["inside", "aircraft_file", "aircraft_name", "staged_settings", "run_inside", "log_name", "log_ref_name",
-           "overrides_name", "INPUTS", "SETTINGS", "AIRCRAFT_DIR", "OVERRIDES_DIR"]
+__all__ = ["inside", "aircraft_file", "aircraft_name", "staged_settings", "run_inside"]

@@ -33,8 +33,9 @@ from pathlib import Path
 
 from ..errors import UsageError
 from . import rerun as rr
-from . import signing, stage
-from .zipio import MANIFEST, OWN, SIGNATURE, safe_name, sha256_file
+from . import signing
+from .layout import MANIFEST, MARGINS, OWN, SIGNATURE, log_ref_name
+from .zipio import safe_name, sha256_file
 
 
 @dataclass(frozen=True)
@@ -212,13 +213,12 @@ def check_signature(zf: zipfile.ZipFile, man: dict, pubkey: Path | None, res: Re
 def _rerun_and_compare(zf: zipfile.ZipFile, man: dict, data: Path | None, res: Result) -> None:
     """Step 3."""
     from ..errors import MarginsError
-    from .pack import RESULTS
 
     flight, files = int(man["flight"]), man["files"]
     with tempfile.TemporaryDirectory(prefix=f"verify-{flight:03d}-") as tmp:
         root = Path(tmp)
         rr.extract(zf, sorted(files), root)
-        if stage.log_ref_name(flight) in files:
+        if log_ref_name(flight) in files:
             if data is None:
                 res.fail(f"cannot re-run: the pack was made with --no-inputs and holds only the SHA-256 and size "
                          f"of flight_{flight:03d}.parquet; give --data DIR holding that log (or --no-rerun to check "
@@ -241,7 +241,7 @@ def _rerun_and_compare(zf: zipfile.ZipFile, man: dict, data: Path | None, res: R
         except MarginsError as exc:
             res.fail(f"the re-run from the packed inputs failed: {exc}")
             return
-        _report(rr.compare_csv((root / RESULTS / "margins.csv").read_bytes(), new, exact=env.same,
+        _report(rr.compare_csv((root / MARGINS).read_bytes(), new, exact=env.same,
                                version_same=env.version_same), env, res)
 
 

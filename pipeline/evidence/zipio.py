@@ -16,11 +16,8 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from ..io.atomic import atomic_write
+from .layout import OWN
 
-MANIFEST = "MANIFEST.json"
-SIGNATURE = "MANIFEST.sig"
-#: the pack's own files, not listed in the manifest
-OWN = (MANIFEST, SIGNATURE)
 FORMAT = "stability-margins evidence pack"
 FORMAT_VERSION = 1
 
@@ -109,5 +106,5 @@ def sha256_file(path: Path) -> str:
     return Entry(path=Path(path)).digest()[0]
 
 
-__all__ = ["ENTRY_MODE", "Entry", "manifest", "write_zip", "safe_name", "source_date_epoch", "zip_date", "sha256_file", "MANIFEST",
-           "SIGNATURE", "OWN", "FORMAT", "FORMAT_VERSION"]
+__all__ = ["ENTRY_MODE", "Entry", "manifest", "write_zip", "safe_name", "source_date_epoch", "zip_date", "sha256_file", "FORMAT",
+           "FORMAT_VERSION"]

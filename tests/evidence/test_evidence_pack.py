@@ -8,9 +8,10 @@ from pathlib import Path
 import pytest
 
 from pipeline.cli import main
+from pipeline.evidence.layout import MANIFEST, SIGNATURE
 from pipeline.evidence.pack import build_pack
 from pipeline.evidence.signing import keygen
-from pipeline.evidence.zipio import MANIFEST, SIGNATURE, zip_date
+from pipeline.evidence.zipio import zip_date
 from pipeline.errors import UsageError
 from pipeline.results.io import read_results
 from pipeline.trace import SHORT, input_hash

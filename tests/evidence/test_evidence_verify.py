@@ -9,8 +9,8 @@ import pytest
 
 from pipeline.cli import main
 from pipeline.evidence import rerun
+from pipeline.evidence.layout import MANIFEST, SIGNATURE
 from pipeline.evidence.verify import verify_pack
-from pipeline.evidence.zipio import MANIFEST, SIGNATURE
 
 ADIR = Path(__file__).resolve().parents[2] / "configs" / "aircraft"
 
