@@ -139,3 +139,19 @@ def test_the_top_package_re_exports_the_version():
 
     assert pipeline.__version__ is version.__version__ and pipeline.git_commit is version.git_commit
     assert callable(pipeline.stability_margins)
+
+
+@pytest.mark.parametrize("package", ["pipeline.model", "pipeline.io", "pipeline.sim", "pipeline.jsbsim",
+                                     "pipeline.evidence", "pipeline.live"])
+def test_no_private_name_is_imported_from_another_module(package):
+    """What a module shares is public and documented; a leading underscore means: this module's own."""
+    bad = []
+    for name, p in _modules().items():
+        if not (name == package or name.startswith(package + ".")):
+            continue
+        for node in ast.walk(ast.parse(p.read_text())):
+            if isinstance(node, ast.ImportFrom) and (node.level or (node.module or "").startswith("pipeline")):
+                private = [a.name for a in node.names if a.name.startswith("_") and not a.name.startswith("__")]
+                if private:
+                    bad.append(f"{name}:{node.lineno}: {'.' * node.level}{node.module or ''} {', '.join(private)}")
+    assert not bad, bad

@@ -109,7 +109,9 @@ class Flight:
 # --------------------------------------------------------------------------- helpers
 
 
-def _metadata(schema: pa.Schema, path: Path) -> dict[str, str]:
+def schema_metadata(schema: pa.Schema, path: Path) -> dict[str, str]:
+    """The log's schema metadata as text (pandas' own key left out); a :class:`FlightLogError` naming ``path``
+    when an entry is not UTF-8 or a key the contract needs (:data:`METADATA_KEYS`) is missing."""
     raw = schema.metadata or {}
     md = {}
     for k, v in raw.items():
@@ -128,7 +130,10 @@ def _metadata(schema: pa.Schema, path: Path) -> dict[str, str]:
     return md
 
 
-def _parse_metadata(md: dict[str, str], path: Path) -> tuple[int, str, float]:
+def parse_metadata(md: dict[str, str], path: Path) -> tuple[int, str, float]:
+    """``(flight, aircraft name, sample rate Hz)`` of :func:`schema_metadata`'s ``md``, checked (a flight
+    number that agrees with the file name ``flight_<NNN>.parquet``, a name, a positive rate); else a
+    :class:`FlightLogError`."""
     s = md["flight"].strip()
     try:
         flight = int(s)
@@ -290,8 +295,9 @@ def _check_sample_rate(t: np.ndarray, dts: np.ndarray, fs: float, ac, path: Path
             f"FCS rate {ac.sample_rate_hz:g} Hz of aircraft '{ac.name}' ({ac.path}) within 1 %")
 
 
-def _aircraft(name: str, aircraft_dir, path: Path):
-    """The aircraft the log names (a plain name, looked up in ``aircraft_dir`` only)."""
+def named_aircraft(name: str, aircraft_dir, path: Path):
+    """The aircraft the log ``path`` names, ``name`` (a plain name, looked up in ``aircraft_dir`` only), loaded;
+    a :class:`FlightLogError` for a name that is not a plain one, the aircraft file's own error naming the log too."""
     try:
         p = aircraft_path(name, aircraft_dir, name_only=True)
     except ValueError as exc:
@@ -336,9 +342,9 @@ def read_flight(path, *, aircraft_dir=None, channel_map: dict[str, str] | None =
     path = Path(path)
     blob, sha = _read_blob(path)
     schema = _parquet(blob, path, schema=True)
-    md = _metadata(schema, path)
-    flight, aircraft_name, fs = _parse_metadata(md, path)
-    ac = _aircraft(aircraft_name, aircraft_dir, path)
+    md = schema_metadata(schema, path)
+    flight, aircraft_name, fs = parse_metadata(md, path)
+    ac = named_aircraft(aircraft_name, aircraft_dir, path)
     cmap = dict(ac.channel_map if channel_map is None else channel_map)
     cols = [n for n in schema.names if extra_columns or n in CHANNELS or n in cmap]  # the contract's, and mapped
     df = _frame(_parquet(blob, path, cols), cmap, path, found=schema.names)

@@ -41,9 +41,9 @@ import numpy as np
 from ..estimate.margins import loop_margins
 from ..model.aircraft import Aircraft
 from ..model.discrete import StateSpace, discretize_delayed, zoh_integrals
-from ..model.loop import BrokenLoop, broken_loop, series, tf_ss
+from ..model.loop import BrokenLoop, broken_loop, series, tf_lfilter, tf_ss
 from ..sim.config import SimConfig
-from ..sim.flight import _LOG_COLUMNS, _block_stick, _margins_dict, block_truth, flight_seed
+from ..sim.flight import LOG_COLUMNS, MARGIN_KEYS, block_stick, block_truth, flight_seed, margins_dict
 from .fit import fit_short_period
 from .model import SIM_RATE_HZ, JSBSimAirframe, JSBSimError, Longitudinal
 
@@ -78,7 +78,7 @@ def fly_block(af: JSBSimAirframe, aircraft: Aircraft, seg: dict, stick: np.ndarr
 
     ``loop_gain`` scales the law's feedback (1: the law as designed); the stability tests raise it by a
     gain margin."""
-    from ..sim.closed_loop import _controller_ss, _feedback, _padded
+    from ..sim.closed_loop import controller_ss, controller_step
     from scipy.signal import lfilter
 
     gd = bool(seg["gear_down"])
@@ -96,9 +96,9 @@ def fly_block(af: JSBSimAirframe, aircraft: Aircraft, seg: dict, stick: np.ndarr
     act = tf_ss(aircraft.actuator)
     Pa, Ga = zoh_integrals(act.A, act.B, h)
     xa = np.zeros(act.A.shape[0])
-    ctl = _controller_ss(aircraft, gd, mach, alt)
+    ctl = controller_ss(aircraft, gd, mach, alt)
     xc = np.zeros(ctl.A.shape[0])
-    bs, as_ = _padded(aircraft.stick_filter.discrete(dt))
+    bs, as_ = tf_lfilter(aircraft.stick_filter.discrete(dt))
     p1 = lfilter(bs, as_, np.asarray(stick, dtype=float))
     K = len(stick)
     nq = config.q_noise_dps * rng.standard_normal(K)
@@ -111,7 +111,7 @@ def fly_block(af: JSBSimAirframe, aircraft: Aircraft, seg: dict, stick: np.ndarr
         nz = float(f["accelerations/Nz"])
         q_log[k], nz_log[k] = q, nz + nn[k]
         m_log[k], h_log[k] = f["velocities/mach"], f["position/h-sl-ft"]
-        p2[k], xc = _feedback(ctl, xc, q, nz - nz_trim + nn[k], p1[k], loop_gain)  # the simulator's law step
+        p2[k], xc = controller_step(ctl, xc, q, nz - nz_trim + nn[k], p1[k], loop_gain)  # the simulator's law step
         held[k * S + lag: (k + 1) * S + lag] = p2[k]
         for j in range(S):
             u = held[k * S + j]
@@ -135,7 +135,7 @@ def _window_condition(block: dict, fs: float, k0: int, truth: dict) -> tuple[flo
 def _linear_margins(aircraft: Aircraft, mach: float, alt_ft: float, gd: bool) -> dict:
     """The margins of the file's design table at a condition (the linear model's)."""
     design = aircraft.model_at(mach, alt_ft, gd)
-    return _margins_dict(loop_margins(broken_loop(aircraft, design, gd, mach=mach, alt_ft=alt_ft)))
+    return margins_dict(loop_margins(broken_loop(aircraft, design, gd, mach=mach, alt_ft=alt_ft)))
 
 
 def _truth_segment(aircraft: Aircraft, name: str, seg: dict, blk, lon: Longitudinal, af: JSBSimAirframe,
@@ -149,16 +149,16 @@ def _truth_segment(aircraft: Aircraft, name: str, seg: dict, blk, lon: Longitudi
     wm, wh = _window_condition(cols, aircraft.sample_rate_hz, k0, base)
     fit = fit_short_period(lon)
     try:
-        true_m, note = _margins_dict(loop_margins(true_loop(aircraft, af.linearise(wm, wh, gd)))), None
+        true_m, note = margins_dict(loop_margins(true_loop(aircraft, af.linearise(wm, wh, gd)))), None
     except JSBSimError as exc:  # the manoeuvre slowed the airframe where it has no trim: no truth there
-        true_m = {k: math.nan for k in ("gm_db", "wpc_hz", "gm_lower_db", "pm_deg", "wgc_hz")}
+        true_m = {k: math.nan for k in MARGIN_KEYS}
         note = f"no truth at the window's mean condition: {exc}"
     return {
         **base, "true_params": fit.sp.as_dict(), "design_params": aircraft.model_at(wm, wh, gd).as_dict(),
         "window_mach": wm, "window_alt_ft": wh, "truth_note": note,
         "true_margins": true_m,
         "linear_margins": _linear_margins(aircraft, wm, wh, gd),
-        "true_margins_trim": _margins_dict(loop_margins(true_loop(aircraft, lon))),
+        "true_margins_trim": margins_dict(loop_margins(true_loop(aircraft, lon))),
         "linear_margins_trim": _linear_margins(aircraft, mach, alt, gd),
         "fit_residual": fit.residual, "complex_nz_zeros": fit.complex_nz_zeros,
         "trim_alpha_deg": lon.alpha_deg, "trim_elevon_deg": lon.elevon_deg,
@@ -175,17 +175,17 @@ def fly_flight(aircraft: Aircraft, flight_no: int, segments: list[dict], *, airf
         raise ValueError(f"no segments for flight {flight_no}")
     rng = flight_seed(seed, flight_no)
     fs = aircraft.sample_rate_hz
-    cols: dict[str, list[np.ndarray]] = {key: [] for _, key in _LOG_COLUMNS}
+    cols: dict[str, list[np.ndarray]] = {key: [] for _, key in LOG_COLUMNS}
     k0, truth_segs = 0, []
     for i, s in enumerate(segs):
-        blk = _block_stick(rng, fs, float(s["duration_s"]), config, k0=k0, first=i == 0, last=i == len(segs) - 1)
+        blk = block_stick(rng, fs, float(s["duration_s"]), config, k0=k0, first=i == 0, last=i == len(segs) - 1)
         c, lon = fly_block(airframe, aircraft, s, blk.stick, config=config, rng=rng)
         for key, a in c.items():
             cols[key].append(a)
         truth_segs.append(_truth_segment(aircraft, f"F{int(flight_no)}_seg{i + 1}", s, blk, lon, airframe, c, k0))
         k0 += len(blk.stick)
     data = {"time_s": np.arange(k0, dtype=np.float64) / fs}
-    for name, key in _LOG_COLUMNS:
+    for name, key in LOG_COLUMNS:
         data[name] = np.concatenate(cols[key])
     data["gear_down"] = data["gear_down"].astype(bool)
     truth = {"flight": int(flight_no), "aircraft": aircraft.name, "seed": int(seed), "sample_rate_hz": float(fs),

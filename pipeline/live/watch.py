@@ -33,7 +33,7 @@ from ..analyse import Timer
 from ..errors import MarginsError
 from ..estimate.segments import find_segments, largest_input
 from ..estimate.verdict import HEADLINE_METHOD
-from ..io.flightlog import CHANNELS, FLOAT_CHANNELS, _aircraft, _metadata, _parse_metadata, checked_flight
+from ..io.flightlog import CHANNELS, FLOAT_CHANNELS, checked_flight, named_aircraft, parse_metadata, schema_metadata
 from ..results import fmt
 from ..settings import Settings
 from .stream import StreamError, read_batches
@@ -129,9 +129,9 @@ class Watcher:
     def start(self, schema: pa.Schema) -> None:
         """The stream's schema: flight, aircraft and rate from its metadata; the log file opened."""
         src = Path(self.name)
-        self.md = _metadata(schema, src)
-        self.flight, self.aircraft_name, self.fs = _parse_metadata(self.md, src)
-        self.aircraft = _aircraft(self.aircraft_name, self.aircraft_dir, src)
+        self.md = schema_metadata(schema, src)
+        self.flight, self.aircraft_name, self.fs = parse_metadata(self.md, src)
+        self.aircraft = named_aircraft(self.aircraft_name, self.aircraft_dir, src)
         self.result.flight = self.flight
         self.out.mkdir(parents=True, exist_ok=True)
         self.result.log_path = self.out / f"flight_{self.flight:03d}.parquet"

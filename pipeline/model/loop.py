@@ -113,6 +113,16 @@ def tf_ss(tf: TransferFunction) -> StateSpace:
                       np.atleast_2d(C).astype(float), np.atleast_2d(D).astype(float))
 
 
+def tf_lfilter(tf: TransferFunction) -> tuple[np.ndarray, np.ndarray]:
+    """``(b, a)`` of a discrete transfer function for :func:`scipy.signal.lfilter`: the numerator
+    left-padded with zeros to the denominator's length (the same filter, its delay kept)."""
+    num = np.asarray(tf.num, dtype=float)
+    den = np.asarray(tf.den, dtype=float)
+    if len(num) < len(den):
+        num = np.concatenate([np.zeros(len(den) - len(num)), num])
+    return num, den
+
+
 def series(first: StateSpace, second: StateSpace) -> StateSpace:
     """``second`` driven by the (single) output of ``first``."""
     n1, n2 = first.A.shape[0], second.A.shape[0]

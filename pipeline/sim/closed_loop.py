@@ -32,29 +32,23 @@ from typing import NamedTuple
 import numpy as np
 from scipy.signal import lfilter
 
-from ..model.aircraft import Aircraft, ShortPeriod, TransferFunction
+from ..model.aircraft import Aircraft, ShortPeriod
 from ..model.atmosphere import dryden_gust, true_airspeed_mps
-from ..model.loop import airframe_ss, tf_ss, zoh_integrals
+from ..model.loop import airframe_ss, tf_lfilter, tf_ss, zoh_integrals
 from .config import SimConfig
 from .frame_maps import FrameMaps, frame_maps
 
-__all__ = ["LoopState", "simulate_chunk", "simulate_closed_loop"]
+__all__ = ["LoopState", "ControllerSS", "controller_ss", "controller_step", "transfer_controller_state",
+           "simulate_chunk", "simulate_closed_loop"]
 
 #: deg per rad
 R2D = 180.0 / math.pi
 
 
-def _padded(tf: TransferFunction) -> tuple[np.ndarray, np.ndarray]:
-    """(num, den) of a z-domain TF as lfilter coefficients (num left-padded to len(den))."""
-    num = np.asarray(tf.num, dtype=float)
-    den = np.asarray(tf.den, dtype=float)
-    if len(num) < len(den):
-        num = np.concatenate([np.zeros(len(den) - len(num)), num])
-    return num, den
-
-
-class _Controller(NamedTuple):
-    """One state-space for the two feedback paths: input [q, Nz], output C_q q + C_nz Nz."""
+class ControllerSS(NamedTuple):
+    """The digital law's two feedback paths as one discrete state-space: input [q, Nz], output
+    C_q q + C_nz Nz (the q path's states first).  Made by :func:`controller_ss`, stepped by
+    :func:`controller_step`; the JSBSim flights (:mod:`pipeline.jsbsim.fly`) fly the same law with them."""
 
     A: np.ndarray
     B: np.ndarray  #: (n, 2)
@@ -63,8 +57,9 @@ class _Controller(NamedTuple):
     nq: int  #: states of the q path (the first ``nq``); the Nz path's follow
 
 
-def _controller_ss(aircraft: Aircraft, gear_down: bool, mach: float, alt_ft: float) -> _Controller:
-    """The discrete controller of ``gear_down`` at (``mach``, ``alt_ft``) as one :class:`_Controller`."""
+def controller_ss(aircraft: Aircraft, gear_down: bool, mach: float, alt_ft: float) -> ControllerSS:
+    """The aircraft's controller of ``gear_down`` at (``mach``, ``alt_ft``), discretised at its FCS rate,
+    as one :class:`ControllerSS`."""
     ctl = aircraft.controller(gear_down, mach, alt_ft)
     cq, cn = tf_ss(ctl.q.discrete(aircraft.dt)), tf_ss(ctl.nz.discrete(aircraft.dt))
     nq, nn = cq.A.shape[0], cn.A.shape[0]
@@ -74,10 +69,10 @@ def _controller_ss(aircraft: Aircraft, gear_down: bool, mach: float, alt_ft: flo
     B[:nq, 0], B[nq:, 1] = cq.B[:, 0], cn.B[:, 0]
     C = np.concatenate([cq.C[0], cn.C[0]])
     D = np.array([cq.D[0, 0], cn.D[0, 0]])
-    return _Controller(A, B, C, D, nq)
+    return ControllerSS(A, B, C, D, nq)
 
 
-def transfer_controller_state(xc: np.ndarray, old: _Controller, new: _Controller) -> np.ndarray:
+def transfer_controller_state(xc: np.ndarray, old: ControllerSS, new: ControllerSS) -> np.ndarray:
     """The controller state to go on with when the configuration (gear) changes from ``old`` to ``new``.
 
     Same state counts: ``xc`` as it is (the filters go on; a scheduled or reconfigured gain changes
@@ -106,7 +101,7 @@ class LoopState:
     u_hist: np.ndarray  #: P2 of the last N+1 frames, oldest first
     xg: np.ndarray | None  #: gust-filter state
     act: np.ndarray  #: limited path only: [limited elevon deg] (empty until used)
-    ctl: _Controller | None = None  #: the controller ``xc`` belongs to (None: unknown, taken as the next one)
+    ctl: ControllerSS | None = None  #: the controller ``xc`` belongs to (None: unknown, taken as the next one)
 
 
 class _Exogenous(NamedTuple):
@@ -144,14 +139,16 @@ def _sensor_noise(rng, config: SimConfig, K: int, on: bool) -> tuple[np.ndarray,
     return nq, nn
 
 
-def _feedback(ctl: _Controller, xc: np.ndarray, mq, mn, p1k, g: float):
-    """One controller frame on the measured ``mq``, ``mn``: ``(P2, next controller state)``."""
+def controller_step(ctl: ControllerSS, xc: np.ndarray, mq, mn, p1k, g: float):
+    """One frame of the law: from the measured q ``mq`` (deg/s) and Nz ``mn`` (g), the state ``xc`` and the
+    stick path's ``p1k`` (deg), ``(P2 = p1k - g (C_q q + C_nz Nz), the next controller state)``; ``g``
+    scales the feedback (the loop gain)."""
     fb = ctl.C @ xc + ctl.D[0] * mq + ctl.D[1] * mn
     xc = ctl.A @ xc + ctl.B[:, 0] * mq + ctl.B[:, 1] * mn
     return p1k - g * fb, xc
 
 
-def _run_linear(fm: FrameMaps, ctl: _Controller, ex: _Exogenous, g: float, x: np.ndarray, xc: np.ndarray,
+def _run_linear(fm: FrameMaps, ctl: ControllerSS, ex: _Exogenous, g: float, x: np.ndarray, xc: np.ndarray,
                 hist: np.ndarray, off: int):
     """The exact linear path: ``(x, xc, q_true, nz_true, p2)``; ``hist[off + k]`` receives P2[k]."""
     K = len(ex.p1)
@@ -164,7 +161,7 @@ def _run_linear(fm: FrameMaps, ctl: _Controller, ex: _Exogenous, g: float, x: np
         yn = Cn_row @ x + ex.yg[k, 1]
         mq = yq + ex.nq[k]
         mn = yn + ex.nn[k]
-        u, xc = _feedback(ctl, xc, mq, mn, ex.p1[k], g)
+        u, xc = controller_step(ctl, xc, mq, mn, ex.p1[k], g)
         hist[off + k] = u
         q_true[k], nz_true[k], p2[k] = yq, yn, u
         x = Phi @ x + Go * hist[off + k - N - 1] + Gn * hist[off + k - N] + ex.W[k]
@@ -183,7 +180,7 @@ def _limited_propagators(aircraft: Aircraft, sp: ShortPeriod, fm: FrameMaps):
     return act, af, props
 
 
-def _run_limited(aircraft: Aircraft, sp: ShortPeriod, fm: FrameMaps, config: SimConfig, ctl: _Controller,
+def _run_limited(aircraft: Aircraft, sp: ShortPeriod, fm: FrameMaps, config: SimConfig, ctl: ControllerSS,
                  ex: _Exogenous, g: float, x: np.ndarray, xc: np.ndarray, act0: np.ndarray, hist: np.ndarray,
                  off: int):
     """Sub-step loop with actuator rate/position limits on the elevon (approximate, first order).
@@ -205,7 +202,7 @@ def _run_limited(aircraft: Aircraft, sp: ShortPeriod, fm: FrameMaps, config: Sim
         yq = float(af.C[0] @ xf) + ex.yg[k, 0]
         yn = float(af.C[1] @ xf) + float(af.D[1, 0]) * delta + ex.yg[k, 1]
         mq, mn = yq + ex.nq[k], yn + ex.nn[k]
-        u, xc = _feedback(ctl, xc, mq, mn, ex.p1[k], g)
+        u, xc = controller_step(ctl, xc, mq, mn, ex.p1[k], g)
         hist[off + k] = u
         q_true[k], nz_true[k], p2[k] = yq, yn, u
         for Lp, old, j, Ea, Ga, Ef, Gf, Gg in props:
@@ -220,7 +217,7 @@ def _run_limited(aircraft: Aircraft, sp: ShortPeriod, fm: FrameMaps, config: Sim
     return np.concatenate([xa, xf]), xc, np.array([delta]), q_true, nz_true, p2
 
 
-def _initial_state(fm: FrameMaps, ctl: _Controller, stick_den: np.ndarray) -> LoopState:
+def _initial_state(fm: FrameMaps, ctl: ControllerSS, stick_den: np.ndarray) -> LoopState:
     """Trim: every state zero, no gust state yet, no limited elevon yet."""
     n = fm.Phi.shape[0]
     return LoopState(np.zeros(n), np.zeros(ctl.A.shape[0]), np.zeros(len(stick_den) - 1), np.zeros(fm.N + 1),
@@ -251,9 +248,9 @@ def simulate_chunk(aircraft: Aircraft, sp: ShortPeriod, *, gear_down: bool, stic
         raise ValueError("substeps must be >= 1")
     g = config.loop_gain if loop_gain is None else float(loop_gain)
     fm = frame_maps(aircraft, sp, S)
-    ctl = _controller_ss(aircraft, gear_down, mach, alt_ft)
+    ctl = controller_ss(aircraft, gear_down, mach, alt_ft)
     # stick filter (open loop: P1 does not depend on the loop)
-    bs, as_ = _padded(aircraft.stick_filter.discrete(dt))
+    bs, as_ = tf_lfilter(aircraft.stick_filter.discrete(dt))
     if state is None:
         state = _initial_state(fm, ctl, as_)
     xc0 = state.xc if state.ctl is None else transfer_controller_state(state.xc, state.ctl, ctl)

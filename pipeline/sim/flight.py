@@ -19,11 +19,13 @@ from .closed_loop import LoopState, simulate_chunk
 from .config import SimConfig
 from .pilot import Manoeuvre, pilot_3211, pilot_corrections, pilot_doublet, pilot_pulse, quiet_trim
 
-__all__ = ["flight_seed", "simulate_flight"]
+__all__ = ["flight_seed", "simulate_flight", "block_stick", "block_truth", "margins_dict", "BlockStick", "LOG_COLUMNS",
+           "MARGIN_KEYS"]
 
-#: The log's channels as (DataFrame column, per-block record key), in contract order after time_s.
-_LOG_COLUMNS = (("stick_pitch", "stick"), ("p1_deg", "p1_deg"), ("p2_deg", "p2_deg"), ("q_dps", "q_dps"),
-                ("nz_g", "nz_g"), ("mach", "mach"), ("alt_ft", "alt_ft"), ("gear_down", "gear"))
+#: The log's channels as (DataFrame column, per-block record key), in contract order after time_s
+#: (the built-in and the JSBSim flights, :mod:`pipeline.jsbsim.fly`, assemble their logs by it).
+LOG_COLUMNS = (("stick_pitch", "stick"), ("p1_deg", "p1_deg"), ("p2_deg", "p2_deg"), ("q_dps", "q_dps"),
+               ("nz_g", "nz_g"), ("mach", "mach"), ("alt_ft", "alt_ft"), ("gear_down", "gear"))
 
 
 def flight_seed(seed: int, flight_no: int) -> np.random.Generator:
@@ -31,9 +33,13 @@ def flight_seed(seed: int, flight_no: int) -> np.random.Generator:
     return np.random.default_rng(np.random.SeedSequence([int(seed), int(flight_no)]))
 
 
-def _margins_dict(m) -> dict[str, float]:
-    """The truth's margins of a :class:`pipeline.estimate.margins.Margins`, as plain floats."""
-    return {k: float(getattr(m, k)) for k in ("gm_db", "wpc_hz", "gm_lower_db", "pm_deg", "wgc_hz")}
+#: The margins a truth sidecar records (``true_margins``, ``linear_margins``), in order.
+MARGIN_KEYS = ("gm_db", "wpc_hz", "gm_lower_db", "pm_deg", "wgc_hz")
+
+
+def margins_dict(m) -> dict[str, float]:
+    """The truth's margins (:data:`MARGIN_KEYS`) of a :class:`pipeline.estimate.margins.Margins`, as plain floats."""
+    return {k: float(getattr(m, k)) for k in MARGIN_KEYS}
 
 
 def _smoothstep(n: int) -> np.ndarray:
@@ -67,8 +73,8 @@ class _Stick:
 
 
 @dataclass
-class _Block:
-    """What one test block's stick gives the rest of the flight."""
+class BlockStick:
+    """What one test block's stick gives the rest of the flight (:func:`block_stick`)."""
 
     stick: np.ndarray
     others: list
@@ -114,9 +120,11 @@ def _the_3211(rng: np.random.Generator, fs: float, dur: float, config: SimConfig
     return man
 
 
-def _block_stick(rng: np.random.Generator, fs: float, dur: float, config: SimConfig, *, k0: int, first: bool,
-                 last: bool) -> _Block:
-    """The stick of one test block whose Table-1 window is ``dur`` s, starting at frame ``k0``."""
+def block_stick(rng: np.random.Generator, fs: float, dur: float, config: SimConfig, *, k0: int, first: bool,
+                last: bool) -> BlockStick:
+    """The stick of one test block whose Table-1 window is ``dur`` s, starting at frame ``k0``: a transition
+    (from take-off when ``first``), quiet trim, other pilot activity, quiet, the 3-2-1-1, quiet settling, and
+    when ``last`` the return to base, drawn from ``rng`` in that order."""
     st = _Stick(fs, k0)
     # transition (from take-off for the first block)
     t_tr = float(rng.uniform(25.0, 40.0) if first else rng.uniform(35.0, 60.0))
@@ -145,10 +153,10 @@ def _block_stick(rng: np.random.Generator, fs: float, dur: float, config: SimCon
         t_end = float(rng.uniform(15.0, 25.0))
         st.add(pilot_corrections(rng, fs=fs, duration_s=t_end, rms=config.correction_rms * 1.5,
                                  bandwidth_hz=config.correction_bandwidth_hz), "corrections", 0.0, t_end)
-    return _Block(np.concatenate(st.parts), st.others, n_tr, t_end, man, start_s, end_s, pre)
+    return BlockStick(np.concatenate(st.parts), st.others, n_tr, t_end, man, start_s, end_s, pre)
 
 
-def _mach_alt(rng: np.random.Generator, blk: _Block, n: int, fs: float, mach: float, alt: float,
+def _mach_alt(rng: np.random.Generator, blk: BlockStick, n: int, fs: float, mach: float, alt: float,
               prev_cond: tuple[float, float], config: SimConfig) -> tuple[np.ndarray, np.ndarray]:
     """Mach / altitude: ramp over the transition, then constant (+ measurement noise)."""
     m_arr = np.full(n, mach)
@@ -167,19 +175,19 @@ def _mach_alt(rng: np.random.Generator, blk: _Block, n: int, fs: float, mach: fl
     return m_arr, h_arr
 
 
-def _truth_segment(aircraft: Aircraft, name: str, seg: dict, blk: _Block, sp: ShortPeriod,
+def _truth_segment(aircraft: Aircraft, name: str, seg: dict, blk: BlockStick, sp: ShortPeriod,
                    design: ShortPeriod) -> dict:
     """The truth of one test point (see :func:`simulate_flight`)."""
     gd = bool(seg["gear_down"])
     mach, alt = float(seg["mach"]), float(seg["alt_ft"])
     # the law flown at the point (scheduled at its nominal condition, as in the simulation)
-    ml = _margins_dict(loop_margins(broken_loop(aircraft, design, gd, mach=mach, alt_ft=alt)))
-    mt = _margins_dict(loop_margins(broken_loop(aircraft, sp, gd, mach=mach, alt_ft=alt)))
+    ml = margins_dict(loop_margins(broken_loop(aircraft, design, gd, mach=mach, alt_ft=alt)))
+    mt = margins_dict(loop_margins(broken_loop(aircraft, sp, gd, mach=mach, alt_ft=alt)))
     return {**block_truth(name, seg, blk), "true_params": sp.as_dict(), "design_params": design.as_dict(),
             "true_margins": mt, "linear_margins": ml}
 
 
-def block_truth(name: str, seg: dict, blk: _Block) -> dict:
+def block_truth(name: str, seg: dict, blk: BlockStick) -> dict:
     """The truth of a test block that does not depend on the airframe: its times, the Table-1 window, the
     condition, the 3-2-1-1 and the other inputs (shared with the JSBSim flights, :mod:`pipeline.jsbsim.fly`)."""
     dur = float(seg["duration_s"])
@@ -194,7 +202,7 @@ def block_truth(name: str, seg: dict, blk: _Block) -> dict:
 
 def _fly_block(aircraft: Aircraft, seg: dict, *, rng: np.random.Generator, config: SimConfig, k0: int,
                first: bool, last: bool, prev_cond: tuple[float, float],
-               state: LoopState | None) -> tuple[dict, _Block, ShortPeriod, ShortPeriod, LoopState]:
+               state: LoopState | None) -> tuple[dict, BlockStick, ShortPeriod, ShortPeriod, LoopState]:
     """Fly one test block: ``(log columns, block, flight airframe, design airframe, loop state)``."""
     fs = aircraft.sample_rate_hz
     gd = bool(seg["gear_down"])
@@ -210,7 +218,7 @@ def _fly_block(aircraft: Aircraft, seg: dict, *, rng: np.random.Generator, confi
                              accept=stable, denominator_pct=den)
     else:
         sp = flight_aircraft(design, rng, config.mismatch_pct)
-    blk = _block_stick(rng, fs, float(seg["duration_s"]), config, k0=k0, first=first, last=last)
+    blk = block_stick(rng, fs, float(seg["duration_s"]), config, k0=k0, first=first, last=last)
     res, state = simulate_chunk(aircraft, sp, gear_down=gd, stick=blk.stick, mach=mach, alt_ft=alt,
                                 config=config, rng=rng, loop_gain=None, turbulence=True, noise=True, state=state)
     n = len(blk.stick)
@@ -225,7 +233,7 @@ def _log_frame(cols: dict[str, list[np.ndarray]], K: int, fs: float):
     import pandas as pd
 
     data = {"time_s": np.arange(K, dtype=np.float64) / fs}
-    for name, key in _LOG_COLUMNS:
+    for name, key in LOG_COLUMNS:
         data[name] = np.concatenate(cols[key])
     data["nz_g"] = 1.0 + data["nz_g"]
     data["gear_down"] = data["gear_down"].astype(bool)
@@ -265,7 +273,7 @@ def simulate_flight(aircraft: Aircraft, flight_no: int, segments: list[dict], *,
     rng = flight_seed(seed, flight_no)
     fs = aircraft.sample_rate_hz
     state = None
-    cols: dict[str, list[np.ndarray]] = {key: [] for _, key in _LOG_COLUMNS}
+    cols: dict[str, list[np.ndarray]] = {key: [] for _, key in LOG_COLUMNS}
     k0 = 0  # frames written so far
     prev_cond = (float(segs[0]["mach"]) - 0.04, float(segs[0]["alt_ft"]) - 1500.0)
     truth_segs = []

@@ -184,7 +184,7 @@ def test_a_gear_change_between_controllers_of_different_orders_is_bumpless(tmp_p
     """The gear-down q path of a first order, the gear-up one of a second: the chunk after the change goes on
     from the state of the one before (it used to crash), each path's state output carrying over without a jump."""
     from pipeline.io.aircraft_file import load_aircraft
-    from pipeline.sim.closed_loop import _controller_ss, simulate_chunk, transfer_controller_state
+    from pipeline.sim.closed_loop import controller_ss, simulate_chunk, transfer_controller_state
 
     from pathlib import Path
 
@@ -196,7 +196,7 @@ def test_a_gear_change_between_controllers_of_different_orders_is_bumpless(tmp_p
     (tmp_path / "mixed.toml").write_text(head + first + rest)
     mixed = load_aircraft("mixed", tmp_path)
     mach, alt = 0.4, 11000.0
-    up, down = (_controller_ss(mixed, g, mach, alt) for g in (False, True))
+    up, down = (controller_ss(mixed, g, mach, alt) for g in (False, True))
     assert (up.nq, down.nq) == (2, 1) and up.A.shape != down.A.shape  # the case: different state counts
     kw = dict(mach=mach, alt_ft=alt, config=SimConfig(), loop_gain=None, turbulence=False, noise=False,
               rng=np.random.default_rng(0))
