@@ -155,3 +155,12 @@ def test_no_private_name_is_imported_from_another_module(package):
                 if private:
                     bad.append(f"{name}:{node.lineno}: {'.' * node.level}{node.module or ''} {', '.join(private)}")
     assert not bad, bad
+
+
+@pytest.mark.parametrize("package", ["model", "io", "sim", "jsbsim", "evidence"])
+def test_a_package_says_what_each_of_its_modules_does(package):
+    """Its docstring has a line ``* :mod:`.name` -- what it does`` per module, each module once."""
+    doc = ast.get_docstring(ast.parse((PKG / package / "__init__.py").read_text())) or ""
+    listed = [line.split("`")[1][1:] for line in doc.splitlines() if line.startswith("* :mod:`.")]
+    modules = sorted(p.stem for p in (PKG / package).glob("*.py") if p.stem != "__init__")
+    assert sorted(listed) == modules and len(set(listed)) == len(listed), (listed, modules)

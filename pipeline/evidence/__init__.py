@@ -5,9 +5,13 @@ flight's results and reports, the exact inputs and configuration, the software t
 commit, source, locked dependencies, platform) and a ``MANIFEST.json`` of every file's SHA-256 and
 size, optionally signed with Ed25519 (``MANIFEST.sig``).  ``docs/evidence.md`` is the user's page.
 
-* :mod:`.pack` builds a pack; :mod:`.stage` runs the flight with relative paths in a directory of its own;
-* :mod:`.zipio` writes the deterministic zip and the manifest; :mod:`.environment` gathers the software,
-  its dependencies and the platform; :mod:`.readme` is the README inside the pack;
-* :mod:`.verify` checks the files and the signature; :mod:`.rerun` re-derives and compares the numbers;
-* :mod:`.signing` makes keys, signs and checks.
+* :mod:`.layout` -- the pack's file layout: every file's name in the zip and what it is (the README's table).
+* :mod:`.stage` -- the flight run in a directory of its own, relative paths only (the pack's run, verify's re-run).
+* :mod:`.environment` -- what ran: the software, its locked dependencies, the platform.
+* :mod:`.zipio` -- the deterministic zip and the manifest.
+* :mod:`.signing` -- Ed25519 keys: make them, sign, check.
+* :mod:`.readme` -- the README inside the pack: what each file is, how to verify the pack.
+* :mod:`.pack` -- builds a pack (``margins evidence``).
+* :mod:`.rerun` -- re-derives a pack's numbers and compares its ``margins.csv`` (bit for bit, or within a tolerance).
+* :mod:`.verify` -- checks a pack: its files, its signature, then the re-run (``margins verify``).
 """

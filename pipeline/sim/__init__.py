@@ -1,22 +1,18 @@
 """The flight simulator (DESIGN.md §6): the project's stand-in for the paper's ELS and the aircraft.
 
-What is simulated
------------------
-* The sampled-data closed loop of DESIGN.md §2 at the FCS rate, with the
-  computation delay of any length and the continuous actuator and airframe
-  propagated exactly (:mod:`.closed_loop`, :mod:`.frame_maps`).
-* Vertical Dryden turbulence and the ISA (:mod:`pipeline.model.atmosphere`, a floor below:
-  the aircraft's dynamic pressure uses the same ISA).
-* Optional actuator rate / position limits (then an approximate sub-step loop is
-  used; the linear path is exact).
-* A "flight" aircraft that differs from the design table by a few percent in its
-  physical derivatives (:mod:`.airframe`).
-* Hand-flown pilot inputs (3-2-1-1, doublets, pulses, corrections, quiet trim:
-  :mod:`.pilot`) and whole-flight logs with a truth sidecar (:mod:`.flight`,
-  :mod:`.campaign`), Parquet per DESIGN.md §5.
-* Generated campaigns of N flights inside the base campaign's envelope (:mod:`.plan`).
+* :mod:`.config` -- the simulator's settings: :class:`SimConfig` and its ``[simulator]`` TOML table.
+* :mod:`.airframe` -- the "flight" airframe: the design table's short period, a few percent off in its physics.
+* :mod:`.frame_maps` -- exact per-frame propagators of the continuous actuator x airframe (the delay of any length).
+* :mod:`.closed_loop` -- the sampled-data loop at the FCS rate with turbulence and sensor noise (exact when linear).
+* :mod:`.pilot` -- hand-flown pilot inputs: the 3-2-1-1, doublets, pulses, small corrections and quiet trim.
+* :mod:`.flight` -- a whole test flight: test blocks of hand-flown inputs, one log and its truth.
+* :mod:`.campaign` -- the campaign file, and the flight logs (Parquet, DESIGN.md §5) with their truth sidecars.
+* :mod:`.plan` -- generated campaigns of N flights inside the base campaign's envelope.
+* :mod:`.cli` -- ``margins simulate``: the command line's side of the simulator.
 
-Settings are a :class:`SimConfig` (:mod:`.config`).  Nothing here plots.
+The ISA and the vertical Dryden turbulence are :mod:`pipeline.model.atmosphere`'s (a floor below: the
+aircraft's dynamic pressure uses the same ISA); actuator rate / position limits, when set, take an
+approximate sub-step loop instead of the exact linear one.  Nothing here plots.
 
 Public API, re-exported from the modules that define it.
 """
