@@ -1,6 +1,7 @@
 """Building an evidence pack: its layout and manifest, a deterministic zip (two packs of the same inputs
 are byte-identical), no absolute path inside, the key pair of ``margins keygen``, the command line."""
 import json
+import re
 import stat
 import zipfile
 from pathlib import Path
@@ -8,6 +9,7 @@ from pathlib import Path
 import pytest
 
 from pipeline.cli import main
+from pipeline.evidence import layout
 from pipeline.evidence.layout import MANIFEST, SIGNATURE
 from pipeline.evidence.pack import build_pack
 from pipeline.evidence.signing import keygen
@@ -27,6 +29,23 @@ def _names(p):
         return [i.filename for i in zf.infolist()]
 
 
+def check_layout(path: Path, flight: int, *, signed: bool) -> None:
+    """Every file of the pack is one of the layout's (:mod:`pipeline.evidence.layout`), its README's table lists
+    exactly the layout's files the pack holds, in order, and every file always there is."""
+    names = _names(path)
+    outside = [n for n in names if layout.file_of(n, flight) is None]
+    assert not outside, f"files of the pack not in the layout: {outside}"
+    listed = layout.listed(flight, [n for n in names if n not in (layout.README, *layout.OWN)], signed=signed)
+    with zipfile.ZipFile(path) as zf:
+        rows = re.findall(r"^\| `([^`]+)` \|", zf.read(layout.README).decode("utf-8"), flags=re.M)
+    assert rows == [f.name(flight) for f in listed]
+    assert all(any(f.holds(n, flight) for f in listed) for n in names)  # every file has its row
+    for f in layout.FILES:  # and every file always there is (the override file: when there is one)
+        if f.when == layout.ALWAYS and f.shown != f"{layout.OVERRIDES_DIR}/":
+            assert any(f.holds(n, flight) for n in names), f.shown
+    assert (layout.SIGNATURE in names) == signed
+
+
 def test_pack_layout_and_manifest(pack, tmp_path):
     names = _names(pack.path)
     assert names == sorted(names)
@@ -38,6 +57,7 @@ def test_pack_layout_and_manifest(pack, tmp_path):
               "source/pipeline/configs/aircraft/lca-like.toml", "source/pipeline/results/results.schema.json"):
         assert n in names, n
     assert SIGNATURE not in names and not any("__pycache__" in n or n.endswith(".pyc") for n in names)
+    check_layout(pack.path, 10, signed=False)
     with zipfile.ZipFile(pack.path) as zf:
         man = json.loads(zf.read(MANIFEST))
         assert sorted(man["files"]) == sorted(set(names) - {MANIFEST})
@@ -80,6 +100,7 @@ def test_no_inputs_pack_holds_the_log_hash_only(no_inputs_pack, campaign_dir):
         assert "--no-inputs" in zf.read("README.md").decode()
     log = (campaign_dir / "flight_010.parquet").read_bytes()
     assert (ref["sha256"], ref["size"]) == (hashlib.sha256(log).hexdigest(), len(log))
+    check_layout(no_inputs_pack.path, 10, signed=False)  # the README lists the log's hash, not the log
 
 
 def test_signed_pack_has_the_signature_and_names_the_key(signed_pack, keys):
@@ -88,6 +109,7 @@ def test_signed_pack_has_the_signature_and_names_the_key(signed_pack, keys):
     with zipfile.ZipFile(signed_pack.path) as zf:
         assert SIGNATURE in zf.namelist()
         assert json.loads(zf.read(MANIFEST))["signed_by"] == fingerprint(load_public_key(keys[1]))
+    check_layout(signed_pack.path, 10, signed=True)
 
 
 def test_keygen_writes_a_private_key_only_its_owner_reads_and_never_overwrites(tmp_path):
@@ -136,6 +158,7 @@ def test_full_packs_from_the_command_line_print_their_sha256_verify_and_are_byte
     names = _names(p)
     assert {"results/report.html", "results/report.pdf", SIGNATURE} <= set(names)
     assert any(n.startswith("results/figures/") and n.endswith(".png") for n in names)
+    check_layout(p, 10, signed=True)  # the report's rows too
     assert main(["verify", str(p), "--pubkey", str(keys[1])]) == 0
     out = capsys.readouterr().out
     assert "VERIFIED." in out and "signature: valid" in out and "bit for bit" in out

@@ -1,66 +1,14 @@
-"""The pack's layout (:mod:`pipeline.evidence.layout`) is the one list of its files: every file a pack holds is
-one of the layout's, the README's table lists exactly the layout's files that the pack holds, in its order, and
-the table of ``docs/evidence.md`` names the same files in the same order."""
+"""The pack's layout (:mod:`pipeline.evidence.layout`) is the one list of its files: the README's table is made
+from it, and the table of ``docs/evidence.md`` names the same files in the same order.  That every file a pack
+holds is one of the layout's, and that its README lists exactly those, is checked on the packs themselves
+(``test_evidence_pack.py``: :func:`check_layout`)."""
 import re
-import zipfile
 from pathlib import Path
 
-import pytest
-
 from pipeline.evidence import layout
-from pipeline.evidence.pack import build_pack
 
 ROOT = Path(__file__).resolve().parents[2]
 FLIGHT = 10
-
-
-def _names(path: Path) -> list[str]:
-    with zipfile.ZipFile(path) as zf:
-        return zf.namelist()
-
-
-def _readme_rows(path: Path) -> list[str]:
-    """The first cells of the README's table of files, in order."""
-    with zipfile.ZipFile(path) as zf:
-        text = zf.read(layout.README).decode("utf-8")
-    return re.findall(r"^\| `([^`]+)` \|", text, flags=re.M)
-
-
-def _check(path: Path, *, signed: bool) -> None:
-    names = _names(path)
-    outside = [n for n in names if layout.file_of(n, FLIGHT) is None]
-    assert not outside, f"files of the pack not in the layout: {outside}"
-    listed = layout.listed(FLIGHT, [n for n in names if n not in (layout.README, *layout.OWN)], signed=signed)
-    assert _readme_rows(path) == [f.name(FLIGHT) for f in listed]
-    assert all(any(f.holds(n, FLIGHT) for f in listed) for n in names)  # every file has its row
-    for f in layout.FILES:  # and every row that is always there has its files (an override file: if any)
-        if f.when == layout.ALWAYS and f.shown != f"{layout.OVERRIDES_DIR}/":
-            assert any(f.holds(n, FLIGHT) for n in names), f.shown
-    assert (layout.SIGNATURE in names) == signed
-
-
-def test_a_pack_holds_the_layout_and_its_readme_lists_it(pack):
-    _check(pack.path, signed=False)
-    assert layout.log_name(FLIGHT) in _names(pack.path) and layout.log_ref_name(FLIGHT) not in _names(pack.path)
-
-
-def test_a_signed_pack_lists_its_signature(signed_pack):
-    _check(signed_pack.path, signed=True)
-    assert layout.SIGNATURE in _readme_rows(signed_pack.path)
-
-
-def test_a_no_inputs_pack_lists_the_log_hash_instead_of_the_log(no_inputs_pack):
-    _check(no_inputs_pack.path, signed=False)
-    rows = _readme_rows(no_inputs_pack.path)
-    assert layout.log_ref_name(FLIGHT) in rows and layout.log_name(FLIGHT) not in rows
-
-
-@pytest.mark.slow
-def test_a_full_pack_holds_the_layout_and_lists_its_report(campaign_dir, tmp_path, keys):
-    p = build_pack(FLIGHT, data_dir=campaign_dir, out_dir=tmp_path, aircraft_dir=ROOT / "configs" / "aircraft",
-                   sign_key=keys[0])
-    _check(p.path, signed=True)
-    assert {"results/report.html", "results/report.pdf", "results/figures/"} <= set(_readme_rows(p.path))
 
 
 def test_the_table_follows_the_layout():
