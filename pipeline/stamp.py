@@ -19,7 +19,7 @@ import json
 import os
 from pathlib import Path
 
-from . import __version__, git_commit
+from .version import __version__, git_commit
 from .errors import EXIT_OK
 from .io.atomic import atomic_write
 from .io.overrides import override_path

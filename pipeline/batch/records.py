@@ -23,7 +23,7 @@ import os
 import socket
 from pathlib import Path
 
-from .. import __version__
+from ..version import __version__
 from ..errors import MarginsError
 from ..io.atomic import atomic_write
 from ..estimate.verdict import Aggregate

@@ -19,7 +19,7 @@ Rules
   (:mod:`pipeline.results.campaign`; its rule, over the flights' stored verdicts:
   :func:`pipeline.estimate.verdict.campaign_verdict`); nothing here decides one.
 * The dynamic pressure of a test point is ``q = ½ ρ (M a)²`` in the ISA
-  (:func:`pipeline.sim.atmosphere.isa`) at its Mach and altitude, in kPa: a
+  (:func:`pipeline.model.atmosphere.isa`) at its Mach and altitude, in kPa: a
   derived number, not a column of margins.csv.
 * The normalised margin of a test point (:func:`normalised_margin`) is the
   smallest of ``gm_db / gm_db_min``, ``gm_lower_db / gm_lower_db_max`` and
