@@ -1,12 +1,30 @@
 """Stability margins of fly-by-wire aircraft from piloted 3-2-1-1 inputs.
 
-The stages are sub-packages, each importing only those below it:
-``model`` (aircraft definition, exact sampled-data loop) → ``io`` (flight log,
-TOML, overrides, atomic files) → ``estimate`` (spectra, segments, quality,
-methods, margins) → ``results`` (the typed results model) and ``sim`` (the
-simulator) → ``report`` (figures, HTML, PDF) → ``run`` (one flight, the stages
-in order) → ``cli`` and ``batch`` (campaigns).  The version and the commit are
-:mod:`pipeline.version`'s (re-exported here), the bottom floor every module takes them from.
+The house has floors, bottom first; a module imports only from its own floor and those below it (every
+import counted, deferred and type-only ones too; ``tests/test_layout.py`` holds the same list):
+
+1. the foundation: ``version`` (version, commit), ``errors`` (the error kinds and exit codes),
+   ``resources`` (package data), ``threads``, ``text`` (shared words), ``trace`` (settings and input
+   hashes), ``record`` (what a flight's run returns), ``console`` (the console's words);
+2. ``model``: the aircraft definition and the exact sampled-data loop;
+3. ``io``: the flight log, the aircraft file, TOML, overrides, atomic files, the data checks;
+4. ``estimate``: segments, spectra, input quality, margins, methods, clearance (the verdict's rule);
+5. ``sim``: the simulator (pilot, closed loop, campaign writer) that plays the aircraft;
+6. ``settings``: every run setting, one typed table each;
+7. ``results``: the typed, versioned results (``results.json``, ``margins.csv``, ``campaign.json``, the overview's model);
+8. ``fusion``: manoeuvres at one flight condition fused, over results;
+9. ``analyse``: one segment, the stages in order (the unit of a flight's run, a campaign and a watch);
+10. ``report``: figures, HTML and PDF, the campaign overview page;
+11. ``stamp``: what a flight's outputs were made from, ``runs.jsonl``;
+12. ``run``: one flight (``margins run``);
+13. ``batch``: a campaign of flights, locally or on Dask (``margins campaign``);
+14. ``evidence``: certification evidence packs (``margins evidence``, ``margins verify``);
+15. ``live``: telemetry streams and ``margins watch``;
+16. ``jsbsim``: flights and aircraft files from JSBSim models;
+17. ``cli`` (and ``__main__``): the command line.
+
+Here, re-exported: ``__version__`` and ``git_commit`` (:mod:`pipeline.version`) and ``stability_margins``
+(any python-control system's margins in this project's conventions).
 """
 from __future__ import annotations
 

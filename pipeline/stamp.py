@@ -24,7 +24,7 @@ from .errors import EXIT_OK
 from .io.atomic import atomic_write
 from .io.overrides import override_path
 from .record import FlightRecord, flight_log_path
-from .resources import configs_dir, default_aircraft_dir, templates_dir
+from .resources import configs_dir, default_aircraft_dir, package_dir, templates_dir
 from .trace import settings_hash
 
 
@@ -64,10 +64,8 @@ def tree_files(root: Path) -> list[Path]:
 
 def software_hash() -> str:
     """Hash of the software: every file of the installed package, its templates and packaged configs."""
-    import pipeline
-
     h = hashlib.sha256(__version__.encode())
-    pkg = Path(pipeline.__file__).resolve().parent
+    pkg = package_dir()
     for root in dict.fromkeys([pkg, templates_dir().resolve(), configs_dir().resolve()]):
         for p in tree_files(root):
             h.update(str(p.relative_to(root)).encode())

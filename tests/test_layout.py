@@ -55,52 +55,147 @@ def test_modules_and_functions_are_small():
     assert not long_functions, long_functions
 
 
-def test_no_import_cycle():
+#: the floors of the house, bottom first: a module imports only from its own floor's rooms or those below
+#: (every import counted, deferred and type-only ones too).  The same order as pipeline/__init__.py says it.
+FLOORS = (
+    ("version", "errors", "resources", "threads", "text", "trace", "record", "console"),  # the foundation
+    ("model",), ("io",), ("estimate",), ("sim",), ("settings",), ("results",), ("fusion",), ("analyse",),
+    ("report",), ("stamp",), ("run",), ("batch",), ("evidence",), ("live",), ("jsbsim",), ("cli", "__main__"),
+)
+FLOOR = {room: i for i, rooms in enumerate(FLOORS) for room in rooms}
+
+
+def _graph() -> dict[str, set[str]]:
+    """Every module's imports of the package's modules (a package's ``__init__`` importing its own
+    sub-modules aside), all of them: top-level, deferred into functions, under ``TYPE_CHECKING``."""
     mods = _modules()
-    graph = {n: {m for m in _imports(n, p, top_level_only=True) if m in mods and m != n} for n, p in mods.items()}
-    # a package's __init__ importing its own sub-modules is not a cycle through them
-    for n in graph:
-        graph[n] = {m for m in graph[n] if not m.startswith(n + ".")}
+    graph = {}
+    for n, p in mods.items():
+        got = set()
+        for m in _imports(n, p, top_level_only=False):
+            while m and m not in mods:  # ``from .x import name``: the module x
+                m = m.rpartition(".")[0]
+            if m and m != n and not m.startswith(n + "."):
+                got.add(m)
+        graph[n] = got
+    return graph
+
+
+def _cycle(graph: dict[str, set[str]]) -> list[str] | None:
     state: dict[str, int] = {}
     stack: list[str] = []
 
     def visit(n):
         state[n] = 1
         stack.append(n)
-        for m in sorted(graph[n]):
+        for m in sorted(graph.get(n, ())):
             if state.get(m) == 1:
-                raise AssertionError("import cycle: " + " -> ".join(stack[stack.index(m):] + [m]))
-            if m not in state:
-                visit(m)
+                return stack[stack.index(m):] + [m]
+            if m not in state and (found := visit(m)):
+                return found
         stack.pop()
         state[n] = 2
+        return None
 
     for n in sorted(graph):
-        if n not in state:
-            visit(n)
+        if n not in state and (found := visit(n)):
+            return found
+    return None
 
 
-def test_estimate_has_no_cycle_nor_private_import_even_deferred():
-    """Inside pipeline.estimate deferred (function-level) and ``if TYPE_CHECKING:`` imports count as imports:
-    no cycle through them, and no module imports another's private name."""
-    mods = {n: p for n, p in _modules().items() if n.startswith("pipeline.estimate.")}
-    found = {n: _imports(n, p, top_level_only=False) for n, p in mods.items()}
-    private = sorted(f"{n}: {m}" for n, ms in found.items() for m in ms
-                     if m.rpartition(".")[0] in mods and m.rpartition(".")[0] != n and m.rpartition(".")[2].startswith("_"))
+def _rooms_of(graph: dict[str, set[str]], package: str) -> dict[str, set[str]]:
+    """The graph between the direct children (modules and sub-packages) of ``package``."""
+    def child(m):
+        rest = m[len(package) + 1:] if m.startswith(package + ".") else None
+        return rest.split(".")[0] if rest else None
+
+    out: dict[str, set[str]] = {}
+    for n, ms in graph.items():
+        a = child(n)
+        if a is None:
+            continue
+        out.setdefault(a, set())
+        out[a].update(b for b in map(child, ms) if b is not None and b != a)
+    return out
+
+
+def test_no_import_cycle():
+    """No circle between modules, between the rooms of the house (pipeline's sub-packages and top modules), nor
+    between the rooms inside any room, counting every import (deferred and type-only ones too)."""
+    graph = _graph()
+    assert (c := _cycle(graph)) is None, "import cycle: " + " -> ".join(c)
+    packages = {n for n, p in _modules().items() if p.name == "__init__.py"}
+    for pkg in sorted(packages):
+        assert (c := _cycle(_rooms_of(graph, pkg))) is None, f"import cycle between the rooms of {pkg}: " + " -> ".join(c)
+
+
+def test_no_import_runs_up_the_floors():
+    graph = _graph()
+    rooms = set(_rooms_of(graph, "pipeline"))
+    assert rooms <= set(FLOOR), f"rooms on no floor: {sorted(rooms - set(FLOOR))}"
+    up = []
+    for n, ms in sorted(graph.items()):
+        for m in sorted(ms):
+            a, b = n.split(".")[1:2], m.split(".")[1:2]
+            if not b:  # the package itself (its __init__): the top, imported by nothing inside
+                up.append(f"{n} -> {m}")
+            elif a and a != b and FLOOR[a[0]] < FLOOR[b[0]]:
+                up.append(f"{n} -> {m}")
+    assert not up, "imports running up the floors: " + "; ".join(up)
+
+
+def test_the_package_says_its_floors_in_order():
+    """pipeline/__init__.py names every floor's rooms, in the order of :data:`FLOORS`."""
+    import pipeline
+
+    doc = pipeline.__doc__
+    where = [doc.find(f"``{rooms[0]}``") for rooms in FLOORS]
+    assert -1 not in where, [rooms[0] for rooms, w in zip(FLOORS, where) if w == -1]
+    assert where == sorted(where), "pipeline/__init__.py lists the floors in another order"
+
+
+def test_no_private_name_imported_across_modules():
+    """No module imports another's ``_private`` name (deferred and type-only imports too), nor reaches one as an
+    attribute of a module it imported (``mod._name``)."""
+    mods = _modules()
+    private = []
+    for n, p in mods.items():
+        tree = ast.parse(p.read_text())
+        for m in _imports(n, p, top_level_only=False):
+            owner, _, name = m.rpartition(".")
+            if owner in mods and owner != n and name.startswith("_") and not name.startswith("__"):
+                private.append(f"{n}: {m}")
+        aliases = {a.asname or a.name for node in ast.walk(tree) if isinstance(node, (ast.Import, ast.ImportFrom))
+                   for a in node.names if f"{n.rpartition('.')[0]}.{a.name}" in mods or a.name in mods}
+        private += [f"{n}: {node.value.id}.{node.attr}" for node in ast.walk(tree)
+                    if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id in aliases
+                    and node.attr.startswith("_") and not node.attr.startswith("__")]
     assert not private, private
-    graph = {n: {m for m in ms if m in mods and m != n} for n, ms in found.items()}
-    done: set[str] = set()
 
-    def visit(n, path):
-        if n in path:
-            raise AssertionError("import cycle: " + " -> ".join(path[path.index(n):] + [n]))
-        if n not in done:
-            for m in sorted(graph[n]):
-                visit(m, path + [n])
-            done.add(n)
 
-    for n in sorted(graph):
-        visit(n, [])
+def test_the_top_package_re_exports_the_version():
+    import pipeline
+    from pipeline import version
+
+    assert pipeline.__version__ is version.__version__ and pipeline.git_commit is version.git_commit
+    assert callable(pipeline.stability_margins)
+
+
+def test_every_package_says_what_each_of_its_modules_does():
+    """Each package's docstring has a line ``* :mod:`.name`: what it does`` per module and sub-package, each
+    once (``pipeline`` itself: its floors, :func:`test_the_package_says_its_floors_in_order`)."""
+    bad = {}
+    for init in sorted(PKG.rglob("__init__.py")):
+        if init.parent == PKG:
+            continue
+        doc = ast.get_docstring(ast.parse(init.read_text())) or ""
+        listed = [line.split("`")[1][1:] for line in doc.splitlines() if line.lstrip().startswith("* :mod:`.")]
+        here = sorted([p.stem for p in init.parent.glob("*.py") if p.stem != "__init__"]
+                      + [p.parent.name for p in init.parent.glob("*/__init__.py")])
+        if sorted(listed) != here or len(set(listed)) != len(listed):
+            bad[str(init.relative_to(ROOT))] = (listed, here)
+    assert not bad, bad
+
 
 def test_numerical_floors_never_import_plotting_or_templating():
     for name, p in _modules().items():
