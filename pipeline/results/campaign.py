@@ -8,8 +8,9 @@ store them), its headline, and the software that made it::
      "counts": {"cleared": 11, "not cleared": 1}, "flights": {"6": "cleared", "7": "not cleared", …},
      "software": "stability-margins 0.1.0"}
 
-``flights`` (the aggregate's members) lists every flight of the campaign by number, ``failed`` for a flight
-without current results.  Keys sorted, UTF-8, one trailing newline: the same campaign gives the same bytes.
+``flights`` (the aggregate's members) lists every flight of the campaign in ascending number, ``failed`` for
+a flight without current results.  Keys in this order, UTF-8, one trailing newline: the same campaign gives
+the same bytes.
 The overview, the console and ``campaign.csv``'s campaign row read this verdict; none makes its own.
 """
 from __future__ import annotations
@@ -49,8 +50,8 @@ def campaign_of(out: Path, flights: Iterable[int], *, failed: Iterable[int] = ()
 def campaign_json(verdict: Aggregate, *, software: str) -> bytes:
     """The bytes of ``campaign.json`` (the module's notes)."""
     d = {"verdict": verdict.verdict, "reason": verdict.reason, "headline": verdict.headline,
-         "counts": verdict.counts, "flights": verdict.members, "software": software}
-    return (json.dumps(d, ensure_ascii=False, indent=1, sort_keys=True) + "\n").encode("utf-8")
+         "counts": dict(sorted(verdict.counts.items())), "flights": verdict.members, "software": software}
+    return (json.dumps(d, ensure_ascii=False, indent=1) + "\n").encode("utf-8")
 
 
 def read_campaign_json(out: Path) -> Aggregate:
