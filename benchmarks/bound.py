@@ -35,7 +35,7 @@ SMOOTH = 2
 def _seed_noise(case, settings):
     """``(aircraft, spectra, true parameters, the model, its noise (2, n_f), window length s)`` of one seed's
     flight data."""
-    from pipeline.estimate.method_iv import _ClosedLoop
+    from pipeline.estimate.methods.method_iv import _ClosedLoop
     from pipeline.io.aircraft_file import load_aircraft
     from pipeline.model.aircraft import PARAM_NAMES
 
@@ -66,8 +66,8 @@ def _gradient(fun, x: np.ndarray, rel: float = 1e-6) -> np.ndarray:
 
 def point_bound(world: str, segment: str, seeds: int, cache: str | None) -> dict:
     """The oracle bound of each margin at one test point (its flight data over ``seeds`` seeds)."""
-    from pipeline.estimate.intervals import margin_gradients
-    from pipeline.estimate.margins import loop_margins
+    from pipeline.estimate.margins.intervals import margin_gradients
+    from pipeline.estimate.margins.classical import loop_margins
     from pipeline.model.loop import LoopFactory
     from pipeline.settings import Settings
 

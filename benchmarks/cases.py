@@ -77,7 +77,7 @@ def collect(world: str, seed: int) -> list[Case]:
     """Every labelled segment of ``world``'s campaign simulated with ``seed``."""
     from pipeline.analyse import _replay, window
     from pipeline.io.flightlog import read_flight
-    from pipeline.estimate.segments import find_segments
+    from pipeline.estimate.segments.label import find_segments
     from pipeline.settings import Settings
     from pipeline.sim import write_campaign
     from pipeline.sim.campaign import load_campaign
@@ -122,7 +122,7 @@ def cached_cases(world: str, seed: int, cache: str | None) -> list[Case]:
 
 def case_spectra(case: Case, source: str, methods):
     """The segment spectra the estimators see for ``source`` of ``case`` (``methods``: the ``[methods]`` settings)."""
-    from pipeline.estimate.methods import SegmentSignals, segment_spectra
+    from pipeline.estimate.methods.paper import SegmentSignals, segment_spectra
 
     w = case.windows[source]
     sig = SegmentSignals.from_window(fs=case.fs, p1=w["p1"], p2=w["p2"], q=w["q"], nz=w["nz"],

@@ -23,7 +23,7 @@ def envelope_check(aircraft, n_mach: int, n_alt: int, req: dict = REQ) -> tuple[
     """``(points checked, points that miss)`` of ``aircraft``'s linear-model margins over an ``n_mach`` x ``n_alt``
     grid of each undercarriage configuration's declared envelope; a miss is ``(gear_down, mach, alt_ft, gm_db,
     gm_lower_db, pm_deg, closed_loop_stable)``."""
-    from pipeline.estimate.margins import loop_margins
+    from pipeline.estimate.margins.classical import loop_margins
     from pipeline.model.loop import broken_loop
 
     bad, n = [], 0

@@ -45,9 +45,9 @@ SOURCES = ("flight", "replay")
 
 def _estimate(case, source: str, settings) -> dict:
     """Methods III and IV on one case's ``source``: margins, intervals, usability, linear-model margins."""
-    from pipeline.estimate.method_iv import method_iv
-    from pipeline.estimate.methods import method_iii
-    from pipeline.estimate.qualify import extrapolation, identified_band
+    from pipeline.estimate.methods.method_iv import method_iv
+    from pipeline.estimate.methods.paper import method_iii
+    from pipeline.estimate.clearance.qualifiers import extrapolation, identified_band
     from pipeline.estimate.status import Status
     from pipeline.io.aircraft_file import load_aircraft
 
@@ -82,8 +82,8 @@ def _estimate(case, source: str, settings) -> dict:
 
 
 def _verdict(r, model_gm_lower_db, requirement) -> str:
-    """The product's verdict of one estimate (:func:`pipeline.estimate.verdict.verdict`, as margins.csv has it)."""
-    from pipeline.estimate.verdict import verdict
+    """The product's verdict of one estimate (:func:`pipeline.estimate.clearance.verdict.verdict`, as margins.csv has it)."""
+    from pipeline.estimate.clearance.verdict import verdict
 
     m = r.margins
 
@@ -139,9 +139,9 @@ def _fusion_trial(args) -> list[dict]:
     """One airframe, eight 3-2-1-1s, Method IV on each: (n, fused error, fused sd) for n = 1, 2, 4, 8."""
     trial, cache = args
     from pipeline.fusion.fuse import inverse_variance, sigma_of
-    from pipeline.estimate.margins import loop_margins
-    from pipeline.estimate.method_iv import method_iv
-    from pipeline.estimate.methods import SegmentSignals, segment_spectra
+    from pipeline.estimate.margins.classical import loop_margins
+    from pipeline.estimate.methods.method_iv import method_iv
+    from pipeline.estimate.methods.paper import SegmentSignals, segment_spectra
     from pipeline.io.aircraft_file import load_aircraft
     from pipeline.model.loop import broken_loop
     from pipeline.settings import Settings

@@ -34,7 +34,7 @@ from .version import __version__, git_commit
 def __getattr__(name: str):
     # pipeline.stability_margins: imported on first use (python-control costs ~1 s to import)
     if name == "stability_margins":
-        from .estimate.lti import stability_margins
+        from .estimate.margins.lti import stability_margins
 
         return stability_margins
     raise AttributeError(f"module 'pipeline' has no attribute {name!r}")

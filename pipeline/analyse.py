@@ -20,15 +20,15 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import SegmentError
-from .estimate.all_methods import METHODS, run_methods
-from .estimate.margins import loop_margins
-from .estimate.methods import SegmentSignals, segment_spectra
-from .estimate.qualify import (extrapolation, identified_band, model_response, sign_band_min_hz, table_edge,
+from .estimate.methods.run_all import METHODS, run_methods
+from .estimate.margins.classical import loop_margins
+from .estimate.methods.paper import SegmentSignals, segment_spectra
+from .estimate.clearance.qualifiers import (extrapolation, identified_band, model_response, sign_band_min_hz, table_edge,
                                too_short)
 from .estimate.timing import collect, timed
-from .estimate.quality import SegmentQuality, grade_segment
-from .estimate.robust import robust_margins
-from .estimate.segments import Segment
+from .estimate.quality.grade import SegmentQuality, grade_segment
+from .estimate.margins.robust import robust_margins
+from .estimate.segments.label import Segment
 from .estimate.status import Issue, Status
 from .io.flightlog import Flight
 from .io.plausibility import check_window
@@ -243,7 +243,7 @@ def segment_outcome(flight: Flight, aircraft: Aircraft, seg, *, settings: Settin
 
 
 def _internal(flight, aircraft, seg, settings: Settings, why: str) -> SegmentOutcome:
-    from .estimate.margins import Margins
+    from .estimate.margins.classical import Margins
 
     lin = build.linear(aircraft.model_at(seg.mach, seg.alt_ft, seg.gear_down).as_dict(), Margins(*(float("nan"),) * 6))
     return SegmentOutcome(seg, failed_result(seg, lin, settings, Issue(Status.INTERNAL_ERROR, why)), failed=why)

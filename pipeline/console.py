@@ -9,7 +9,7 @@ margins.csv's ``verdict_reason``, and a last line with the verdict, the counts a
 
 Only words here (``margins run`` itself: :func:`pipeline.run.run_command`).  Nothing is decided here: each
 line says a stored verdict (a test point's ``verdict``, a flight's ``results.verdict``, a campaign's
-``campaign.json``, all made by :mod:`pipeline.estimate.verdict`) and its stored counts.
+``campaign.json``, all made by :mod:`pipeline.estimate.clearance.verdict`) and its stored counts.
 """
 from __future__ import annotations
 

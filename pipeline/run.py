@@ -25,8 +25,8 @@ from .version import __version__, git_commit
 from .analyse import SegmentOutcome, Timer, segment_outcome
 from .text import plural
 from .errors import EXIT_FAILED, EXIT_OK, EXIT_USAGE, InternalError, MarginsError, ReportError, exit_code
-from .estimate.quality import rank_segments
-from .estimate.segments import find_segments
+from .estimate.quality.grade import rank_segments
+from .estimate.segments.label import find_segments
 from .estimate.status import Status
 from .io.atomic import atomic_write
 from .io.flightlog import Flight, read_flight

@@ -1,7 +1,7 @@
 """Words shared by the verdict's sentences, the console and the log row: :func:`plural`, :func:`names`.
 
 At the bottom floor (imports nothing of the package), so that the verdict
-(:mod:`pipeline.estimate.verdict`), the console (:mod:`pipeline.console`) and the
+(:mod:`pipeline.estimate.clearance.verdict`), the console (:mod:`pipeline.console`) and the
 per-flight log row (:mod:`pipeline.run`) say a count the same way.
 """
 from __future__ import annotations

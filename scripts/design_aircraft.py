@@ -55,7 +55,7 @@ from pipeline.model.aircraft import (PARAM_NAMES, Aircraft, Bounds, Controller, 
                                      GainSchedule, ModelTable, ShortPeriod, TransferFunction,
                                      dynamic_pressure_kpa)
 from pipeline.model.loop import broken_loop  # noqa: E402
-from pipeline.estimate.margins import loop_margins  # noqa: E402
+from pipeline.estimate.margins.classical import loop_margins  # noqa: E402
 from pipeline.model.atmosphere import isa as atmosphere  # noqa: E402
 
 G = 9.80665

@@ -1,7 +1,7 @@
 """campaign.json for a hand-written campaign.csv: what the campaign runner stores and build_overview reads."""
 import csv
 
-from pipeline.estimate.verdict import campaign_verdict, flight_verdict, point_verdict
+from pipeline.estimate.clearance.verdict import campaign_verdict, flight_verdict, point_verdict
 from pipeline.results.campaign import CAMPAIGN_JSON, campaign_json
 
 

@@ -38,7 +38,13 @@ def test_light_modules_import_no_numerics():
 
 def test_settings_tables_still_importable_from_their_modules():
     # the classes are re-exported where they were defined before (one class, not a copy)
-    from pipeline.estimate import config, margins, methods, quality, segments, spectra, verdict
+    from pipeline.estimate import config
+    from pipeline.estimate.margins import classical as margins
+    from pipeline.estimate.methods import paper as methods
+    from pipeline.estimate.quality import grade as quality
+    from pipeline.estimate.segments import label as segments
+    from pipeline.estimate.spectra import transform as spectra
+    from pipeline.estimate.clearance import verdict
     from pipeline.io import plausibility, plausibility_config
 
     assert methods.MethodConfig is config.MethodConfig

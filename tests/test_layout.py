@@ -63,6 +63,9 @@ FLOORS = (
     ("report",), ("stamp",), ("run",), ("batch",), ("evidence",), ("live",), ("jsbsim",), ("cli", "__main__"),
 )
 FLOOR = {room: i for i, rooms in enumerate(FLOORS) for room in rooms}
+#: the floors inside ``estimate``, as pipeline/estimate/__init__.py lists them (the margins below the methods)
+ESTIMATE_FLOORS = (("config", "status", "timing"), ("segments",), ("spectra",), ("quality",), ("margins",),
+                   ("methods",), ("clearance",))
 
 
 def _graph() -> dict[str, set[str]]:
@@ -142,6 +145,11 @@ def test_no_import_runs_up_the_floors():
             elif a and a != b and FLOOR[a[0]] < FLOOR[b[0]]:
                 up.append(f"{n} -> {m}")
     assert not up, "imports running up the floors: " + "; ".join(up)
+    inner = {room: i for i, rooms in enumerate(ESTIMATE_FLOORS) for room in rooms}
+    est = _rooms_of(graph, "pipeline.estimate")
+    assert set(est) == set(inner), sorted(set(est) ^ set(inner))
+    up = [f"estimate.{a} -> estimate.{b}" for a, bs in sorted(est.items()) for b in sorted(bs) if inner[b] >= inner[a]]
+    assert not up, "imports running up the floors inside estimate: " + "; ".join(up)
 
 
 def test_the_package_says_its_floors_in_order():

@@ -11,7 +11,7 @@ import pytest
 
 from pipeline.io.aircraft_file import load_aircraft
 from pipeline.model.loop import broken_loop
-from pipeline.estimate.margins import loop_margins
+from pipeline.estimate.margins.classical import loop_margins
 from pipeline.run import run_flight
 from pipeline.sim import write_campaign
 

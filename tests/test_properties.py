@@ -143,7 +143,7 @@ def test_a_non_finite_setting_is_refused_at_load(tmp_path_factory, where, value)
 
 
 def test_the_verdict_refuses_a_non_finite_requirement():
-    from pipeline.estimate.verdict import RequirementConfig, verdict
+    from pipeline.estimate.clearance.verdict import RequirementConfig, verdict
 
     r = RequirementConfig.model_construct(gm_db_min=float("nan"), gm_lower_db_max=-6.0, pm_deg_min=45.0)
     with pytest.raises(ValueError, match="gm_db_min is not a finite number"):

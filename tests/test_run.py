@@ -350,7 +350,7 @@ def test_version_help_and_no_abbreviations(capsys):
 def test_a_methods_internal_error_counts_as_failed(campaign_dir, tmp_path, monkeypatch):
     """A segment that ran but whose Method IV fit failed (an internal error in its rows) is counted in the log row
     and the exit code: it used to read "0 failed", exit 0."""
-    from pipeline.estimate import method_iv
+    from pipeline.estimate.methods import method_iv
     from pipeline.run import process_flight
 
     def broken(*a, **kw):

@@ -49,7 +49,7 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT))
 
-from pipeline.estimate.margins import loop_margins  # noqa: E402
+from pipeline.estimate.margins.classical import loop_margins  # noqa: E402
 from pipeline.io.aircraft_file import load_aircraft  # noqa: E402
 from pipeline.model.loop import broken_loop  # noqa: E402
 

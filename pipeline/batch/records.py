@@ -26,7 +26,7 @@ from pathlib import Path
 from ..version import __version__
 from ..errors import MarginsError
 from ..io.atomic import atomic_write
-from ..estimate.verdict import Aggregate
+from ..estimate.clearance.verdict import Aggregate
 from ..results.campaign import CAMPAIGN_JSON, CAMPAIGN_METHOD, campaign_json
 from ..results.table import CSV_COLUMNS
 

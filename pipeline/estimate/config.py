@@ -4,9 +4,9 @@
 (``[methods.zone]``), :class:`MethodConfig` (``[methods]``), :class:`QualityConfig`
 (``[quality]``), :class:`SegmentConfig` (``[segments]``) and :class:`RequirementConfig`
 (``[requirement]``) are defined here rather than next to the numerics that use them
-(:mod:`~pipeline.estimate.spectra`, :mod:`~pipeline.estimate.margins`,
-:mod:`~pipeline.estimate.methods`, :mod:`~pipeline.estimate.quality`,
-:mod:`~pipeline.estimate.segments`, :mod:`~pipeline.estimate.verdict`), which
+(:mod:`~pipeline.estimate.spectra.transform`, :mod:`~pipeline.estimate.margins.classical`,
+:mod:`~pipeline.estimate.methods.paper`, :mod:`~pipeline.estimate.quality.grade`,
+:mod:`~pipeline.estimate.segments.label`, :mod:`~pipeline.estimate.clearance.verdict`), which
 re-export them, so that :mod:`pipeline.settings` (and a campaign that only plans
 and hashes its inputs) can be imported without numpy, scipy, pandas or pyarrow.
 This module imports pydantic and the settings base only; numpy is imported by the
@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 
 def wrap180(x):
     """Degrees ``x`` (scalar or array) wrapped into (-180, 180], as an ndarray: the phase convention of the
-    exclusion zone (:meth:`ExclusionZone.metric`) and of the phase margins (:mod:`pipeline.estimate.margins`)."""
+    exclusion zone (:meth:`ExclusionZone.metric`) and of the phase margins (:mod:`pipeline.estimate.margins.classical`)."""
     import numpy as np
 
     return 180.0 - np.mod(180.0 - np.asarray(x, dtype=float), 360.0)
@@ -110,7 +110,7 @@ class EstimatorConfig(Section):
 
     Method IV fits the closed-loop responses from P1 (q/P1 and Nz/P1 of the
     exact sampled-data loop), each bin weighted by the noise measured in it, with
-    a weak prior from the design table (:mod:`pipeline.estimate.method_iv`).
+    a weak prior from the design table (:mod:`pipeline.estimate.methods.method_iv`).
     """
 
     iterations: int = Field(3, ge=0, le=50)
@@ -151,7 +151,7 @@ class MethodConfig(Section):
     """Settings of Methods I-IV (the ``[methods]`` settings table); the paper's by default for I-III.
 
     The cut-offs are the only ones of the product: the input-quality grading
-    reports the bins these settings select (:func:`pipeline.estimate.spectra.cutoff_masks`).
+    reports the bins these settings select (:func:`pipeline.estimate.spectra.transform.cutoff_masks`).
     """
 
     spectrum: SpectrumConfig = SpectrumConfig()
@@ -178,7 +178,7 @@ class QualityConfig(Section):
     """Settings of the input-quality grading (the ``[quality]`` settings table; defaults: the paper's).
 
     The spectra (band, transform, trim) and the cut-offs are not here: the grading
-    uses those of ``[methods]`` (:class:`pipeline.estimate.methods.MethodConfig`),
+    uses those of ``[methods]`` (:class:`pipeline.estimate.methods.paper.MethodConfig`),
     the very numbers Method III uses.
     """
 

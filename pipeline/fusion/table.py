@@ -1,5 +1,5 @@
 """Fused points as rows of ``campaign.csv``, with their verdicts (:mod:`pipeline.fusion.fuse`; the verdict's rule:
-:func:`pipeline.estimate.verdict.fused_verdict`)."""
+:func:`pipeline.estimate.clearance.verdict.fused_verdict`)."""
 from __future__ import annotations
 
 from typing import Iterable
@@ -9,8 +9,8 @@ from .fuse import VALUES, FUSED_COLUMNS, MARGINS, FusedPoint
 
 def fused_verdict(p: FusedPoint, requirement) -> tuple[str, str]:
     """``(verdict, why)`` of a fused point against ``requirement``
-    (:func:`pipeline.estimate.verdict.fused_verdict` of its margins, interval and members' qualifiers)."""
-    from ..estimate.verdict import fused_verdict as rule
+    (:func:`pipeline.estimate.clearance.verdict.fused_verdict` of its margins, interval and members' qualifiers)."""
+    from ..estimate.clearance.verdict import fused_verdict as rule
 
     iv = {k: (getattr(p, k + "_lo"), getattr(p, k + "_hi")) for k in MARGINS}
     iv["level"] = p.level or 0.95

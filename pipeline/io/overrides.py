@@ -8,7 +8,7 @@ missing keys, types, finite times, ``end_s`` after ``start_s``, the window aroun
 input) and names the file and the key in every :class:`~pipeline.errors.SegmentOverrideError`.
 
 The overrides are applied, and their segment names checked against the detection, by
-:func:`pipeline.estimate.segments.find_segments`.
+:func:`pipeline.estimate.segments.label.find_segments`.
 """
 from __future__ import annotations
 

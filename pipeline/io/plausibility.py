@@ -273,8 +273,8 @@ def check_window(*, t, p1, p2, q, nz, stick, config: PlausibilityConfig, path: s
     path : str or path-like or None
         The log, named at the start of each reason (``"<path>: channel 'q_dps': …"``, as
         :meth:`pipeline.io.flightlog.Flight.span_is_clean` does); ``None``: no file named.
-    model : pipeline.estimate.qualify.ModelResponse, optional
-        The window against the aircraft's design model (:func:`pipeline.estimate.qualify.model_response`):
+    model : pipeline.estimate.clearance.qualifiers.ModelResponse, optional
+        The window against the aircraft's design model (:func:`pipeline.estimate.clearance.qualifiers.model_response`):
         q below ``q_model_min_frac`` of the model's q/P2 ratio is refused, and a channel whose correlation
         with the model's prediction is below ``sign_min_corr`` (q and Nz from P2, P1 from the stick) is
         logged with a reversed sign.  None: only the absolute floor ``q_p2_min_ratio`` applies, no sign check.

@@ -72,7 +72,7 @@ class PlausibilityConfig(Section):
     sign_min_corr: float = Field(-0.2, ge=-1.0, le=1.0)
     """Signs: the correlation of q and of Nz with the design model's response to the window's P2 (above twice the
     design airframe's short-period frequency, where the sign is the control power's, not the static stability's:
-    :func:`pipeline.estimate.qualify.sign_band_min_hz`), and of P1 with the stick through the aircraft's stick
+    :func:`pipeline.estimate.clearance.qualifiers.sign_band_min_hz`), and of P1 with the stick through the aircraft's stick
     filter, must be at least this (-1 to 1): the response has the model's sign.  Measured on the default campaign:
     q 1.00, Nz 0.86-0.97, P1 1.00; the same channels reversed: the negatives.  A correlation near zero says
     nothing about the sign: the JSBSim F-15 (its elevon barely moves Nz directly; flown 42 in aft of its table's

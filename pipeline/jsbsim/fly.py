@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..estimate.margins import loop_margins
+from ..estimate.margins.classical import loop_margins
 from ..model.aircraft import Aircraft
 from ..model.discrete import StateSpace, discretize_delayed, zoh_integrals
 from ..model.loop import BrokenLoop, broken_loop, series, tf_lfilter, tf_ss

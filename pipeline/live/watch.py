@@ -3,7 +3,7 @@
 Each record batch of the stream (:mod:`pipeline.live.stream`) is checked against the contract,
 appended to ``OUT/flight_<NNN>.parquet`` and to a ring buffer of the last ``keep_s`` seconds.
 Every ``detect_every_s`` of stream time the buffer is searched for 3-2-1-1s
-(:func:`pipeline.estimate.segments.find_segments`, as a batch run does); a segment found is kept
+(:func:`pipeline.estimate.segments.label.find_segments`, as a batch run does); a segment found is kept
 pending, and the batch that ends its analysis window (its settling time has passed) searches again
 and analyses it at once
 (:func:`pipeline.analyse.analyse_segment`: Methods I-IV, flight data and replay) and one line is
@@ -31,8 +31,8 @@ import pyarrow.parquet as pq
 
 from ..analyse import Timer, segment_outcome
 from ..errors import MarginsError
-from ..estimate.segments import find_segments, largest_input
-from ..estimate.verdict import HEADLINE_METHOD
+from ..estimate.segments.label import find_segments, largest_input
+from ..estimate.clearance.verdict import HEADLINE_METHOD
 from ..io.flightlog import CHANNELS, FLOAT_CHANNELS, checked_flight, named_aircraft, parse_metadata, schema_metadata
 from ..results import fmt
 from ..settings import Settings

@@ -1,6 +1,6 @@
 """Small helpers on 1-D sampled signals: runs of a mask, gap filling, smoothing, level crossings.
 
-Used by the 3-2-1-1 detection (:mod:`pipeline.estimate.detect`) and the flight-log checks
+Used by the 3-2-1-1 detection (:mod:`pipeline.estimate.segments.detect`) and the flight-log checks
 (:mod:`pipeline.io.flightlog`).  This module imports nothing of the package (the lowest
 floor), so that any module can use it.  Times ``t`` are increasing sample times; a level
 crossing is interpolated linearly between the two samples either side of it.

@@ -13,7 +13,7 @@ encodes them without metadata, so the same campaign gives the same PNG bytes.
 * :func:`fig_margins_vs_condition`: gm_db, gm_lower_db and pm_deg (rows) against
   Mach, altitude and dynamic pressure (columns): the flight-data headline-method
   estimates as points with their intervals, one marker per flight, each coloured by
-  that margin against its own requirement (:func:`~pipeline.estimate.verdict.margin_met`:
+  that margin against its own requirement (:func:`~pipeline.estimate.clearance.verdict.margin_met`:
   met, missed, interval straddling it; grey without a value); the linear model at each
   test point as a bar (never a line: the test points are not a sequence); the
   requirement as a horizontal line.
@@ -34,7 +34,7 @@ from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 
 from ..results.overview import PointRow
-from ..estimate.verdict import HEADLINE_METHOD, RequirementConfig, margin_met
+from ..estimate.clearance.verdict import HEADLINE_METHOD, RequirementConfig, margin_met
 from .style import C_FLIGHT, C_III, C_LIN, C_UNUSED, PRINTED_AS, legend, new_figure, note, num, printed, styled
 
 C_INCONCLUSIVE = "#c99700"  #: a test point whose interval straddles a requirement
@@ -119,7 +119,7 @@ def _margin(points: Sequence[PointRow], margin: str, *, linear: bool) -> np.ndar
                          else None) for p in points], dtype=float)
 
 
-#: a margin against its own requirement (:func:`~pipeline.estimate.verdict.margin_met`): colour, legend words
+#: a margin against its own requirement (:func:`~pipeline.estimate.clearance.verdict.margin_met`): colour, legend words
 MET = {"met": ("#2e7d32", "the margin meets its requirement"), "missed": (C_III, "the margin misses it"),
        "straddles": (C_INCONCLUSIVE, "its interval straddles it")}
 #: one marker per flight (in the order of the flights; repeated beyond eight flights)

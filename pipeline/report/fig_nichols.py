@@ -23,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from matplotlib.figure import Figure
 
-from ..estimate.margins import ExclusionZone
+from ..estimate.margins.classical import ExclusionZone
 from ..results.schema import CrossingRecord, FreqResponse, SegmentResult, ZoneCheckRecord
 from .style import (C_FLIGHT, C_III, C_LB, C_LIN, C_REPLAY, C_UB, C_ZONE, GAIN_LIM_DB, NICHOLS_F_MAX_HZ,
                     PHASE_LIM_DEG, PRINTED_AS, branch, fresp, has_curve, legend, method_unavailable, new_figure,

@@ -14,7 +14,7 @@ printed by :func:`pipeline.results.fmt.number`, as margins.csv prints them).
 from __future__ import annotations
 
 from ..estimate.config import RequirementConfig
-from ..estimate.verdict import HEADLINE_METHOD
+from ..estimate.clearance.verdict import HEADLINE_METHOD
 from ..results import fmt
 from ..results.schema import FlightResults, SegmentResult
 from ..trace import SHORT
@@ -70,7 +70,7 @@ def verdict_reasons(seg: SegmentResult, req: RequirementConfig | None = None) ->
     """Why a test point is not cleared, one clause per requirement it misses, e.g.
     ``lower gain margin -3.40 dB, the requirement is ≤ -6.00 dB``; empty for a cleared test point.
 
-    These are the results' own words (:func:`pipeline.estimate.verdict.verdict`, the test point's
+    These are the results' own words (:func:`pipeline.estimate.clearance.verdict.verdict`, the test point's
     ``verdict_reason``): the same in margins.csv, the campaign overview and the console.  ``req`` is
     accepted for the callers' convenience and not used: the verdict was made against the settings
     the results carry.
@@ -112,7 +112,7 @@ def verdict_rows(results: FlightResults) -> list[dict]:
 
 
 def verdict_summary(results: FlightResults) -> dict:
-    """The flight's stored verdict (``results.verdict``, :func:`pipeline.estimate.verdict.flight_verdict`) as
+    """The flight's stored verdict (``results.verdict``, :func:`pipeline.estimate.clearance.verdict.flight_verdict`) as
     page 1 shows it: the word in capitals, the counts and the headline sentence."""
     v = results.verdict
     return {"word": v.verdict.upper(), "cleared": v.verdict == "cleared", "n": sum(v.counts.values()),

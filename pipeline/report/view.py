@@ -16,13 +16,13 @@ never by parsing the words.
 """
 from __future__ import annotations
 
-from ..estimate.margins import ExclusionZone
+from ..estimate.margins.classical import ExclusionZone
 from ..estimate.status import Status
 from ..results import fmt
 from ..results.schema import Estimate, FileRef, FlightResults, MarginSet, Quality, SegmentResult
 from ..results.table import row as csv_row
 from ..settings import Settings
-from ..estimate.verdict import HEADLINE_METHOD
+from ..estimate.clearance.verdict import HEADLINE_METHOD
 from .front import HEADERS, title_block, verdict_rows, verdict_summary
 
 #: the sources of a segment, in report order
@@ -186,7 +186,7 @@ MODEL_ROWS = (("upper gain margin (dB)", "gm_db", True), ("lower gain margin (dB
 
 def model_table(seg: SegmentResult, source: str) -> dict | None:
     """Tables 2a / 4a: Methods IV and III beside the linear model on one source, the classical margins with their
-    confidence intervals, the disk-based margins and the delay margin (:mod:`pipeline.estimate.robust`), each
+    confidence intervals, the disk-based margins and the delay margin (:mod:`pipeline.estimate.margins.robust`), each
     method's status and how its intervals were computed."""
     ests = {m: seg.estimate(source, m) for m in ("III", "IV")}
     if all(e is None for e in ests.values()):

@@ -11,16 +11,16 @@ import dataclasses
 
 import numpy as np
 
-from ..estimate.intervals import Interval
-from ..estimate.margins import Margins
-from ..estimate.robust import RobustMargins
-from ..estimate.methods import MethodResult
-from ..estimate.methods import Spectra as SpectraArrays
-from ..estimate.quality import SegmentQuality
-from ..estimate.segments import Segment
+from ..estimate.margins.intervals import Interval
+from ..estimate.margins.classical import Margins
+from ..estimate.margins.robust import RobustMargins
+from ..estimate.methods.paper import MethodResult
+from ..estimate.methods.paper import Spectra as SpectraArrays
+from ..estimate.quality.grade import SegmentQuality
+from ..estimate.segments.label import Segment
 from ..estimate.status import Issue as StatusIssue
 from ..estimate.status import ordered, status_text, usable
-from ..estimate.verdict import RequirementConfig, flight_verdict, point_verdict, verdict
+from ..estimate.clearance.verdict import RequirementConfig, flight_verdict, point_verdict, verdict
 from . import schema as rm
 from .quality import ExcitationRecord, IdealFitRecord, Quality, ScoreTermsRecord, SegmentInfo
 
@@ -73,7 +73,7 @@ def estimate(source: str, r: MethodResult, *, fit_plant: tuple[np.ndarray, np.nd
     """One method's estimate.
 
     ``fit_plant``: the fitted model's (H_q, H_nz) on the fit's dense grid; ``qualifiers``: per-margin
-    flags and the issues that go with them (:mod:`pipeline.estimate.qualify`).
+    flags and the issues that go with them (:mod:`pipeline.estimate.clearance.qualifiers`).
     """
     fit = None
     if r.fit is not None:
@@ -97,7 +97,7 @@ def estimate(source: str, r: MethodResult, *, fit_plant: tuple[np.ndarray, np.nd
 
 
 def identified(i) -> rm.IdentifiedParameter:
-    """One parameter of an identified model (:class:`pipeline.estimate.methods.Identified`)."""
+    """One parameter of an identified model (:class:`pipeline.estimate.methods.paper.Identified`)."""
     t = i.table
     ends = sorted((i.lo / t, i.hi / t)) if t else (None, None)
     return rm.IdentifiedParameter(name=i.name, value=i.value, table=t, lo=i.lo, hi=i.hi,
@@ -116,10 +116,10 @@ def failed_estimate(source: str, method: str, issue: StatusIssue) -> rm.Estimate
 def spectra(sp: SpectraArrays, fit=None, *, n_avg: int | None = None) -> rm.SpectraRecord:
     """Segment spectra, the measured responses and the bins used (and the fit at those bins); with
     ``n_avg``, the coherence and random errors of the measured responses
-    (:func:`pipeline.estimate.coherence.method_responses_quality`)."""
+    (:func:`pipeline.estimate.spectra.coherence.method_responses_quality`)."""
     coh = []
     if n_avg is not None:
-        from ..estimate.coherence import method_responses_quality
+        from ..estimate.spectra.coherence import method_responses_quality
 
         coh = [rm.ResponseCoherence(response=k, n_avg=q.n_avg, coherence=q.coherence, gain_error_db=q.gain_error_db,
                                     phase_error_deg=q.phase_error_deg)
@@ -193,7 +193,7 @@ def with_verdicts(res: rm.SegmentResult, requirement: RequirementConfig) -> rm.S
 
 def flight_verdict_of(segments: list[rm.SegmentResult]) -> rm.FlightVerdict:
     """The flight's verdict over its segments' (test points') verdicts, by the one rule
-    (:func:`pipeline.estimate.verdict.flight_verdict`)."""
+    (:func:`pipeline.estimate.clearance.verdict.flight_verdict`)."""
     a = flight_verdict((s.segment.name, s.verdict) for s in segments)
     return rm.FlightVerdict(verdict=a.verdict, reason=a.reason, counts=a.counts, members=a.members)
 

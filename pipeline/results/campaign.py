@@ -1,7 +1,7 @@
 """The campaign's verdict, stored: ``OUT/campaign.json``, and the flights' stored verdicts it is made of.
 
-``campaign.json`` holds the campaign's :class:`~pipeline.estimate.verdict.Aggregate` (the one rule,
-:func:`pipeline.estimate.verdict.campaign_verdict`, over the flights' verdicts as their ``results.json``
+``campaign.json`` holds the campaign's :class:`~pipeline.estimate.clearance.verdict.Aggregate` (the one rule,
+:func:`pipeline.estimate.clearance.verdict.campaign_verdict`, over the flights' verdicts as their ``results.json``
 store them), its headline, and the software that made it::
 
     {"verdict": "not cleared", "reason": "1 of 12 test points not cleared", "headline": "NOT CLEARED: …",
@@ -20,7 +20,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from ..errors import ResultsFileError
-from ..estimate.verdict import Aggregate, campaign_verdict
+from ..estimate.clearance.verdict import Aggregate, campaign_verdict
 
 #: the file name of the campaign's verdict, in the campaign's output directory
 CAMPAIGN_JSON = "campaign.json"

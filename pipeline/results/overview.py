@@ -12,12 +12,12 @@ them through :func:`pipeline.results.fmt.number` with the digits of margins.csv.
 Rules
 -----
 * A test point is a (flight, segment); its verdict is that of the headline
-  method (:data:`~pipeline.estimate.verdict.HEADLINE_METHOD`) on flight data (the
+  method (:data:`~pipeline.estimate.clearance.verdict.HEADLINE_METHOD`) on flight data (the
   row ``source="flight"``, ``method="IV"``); without such a row it is ``not
   cleared`` ("no Method IV estimate on flight data"), as in the flight's results.
 * The campaign's verdict is the one stored in ``OUT/campaign.json``
   (:mod:`pipeline.results.campaign`; its rule, over the flights' stored verdicts:
-  :func:`pipeline.estimate.verdict.campaign_verdict`); nothing here decides one.
+  :func:`pipeline.estimate.clearance.verdict.campaign_verdict`); nothing here decides one.
 * The dynamic pressure of a test point is ``q = ½ ρ (M a)²`` in the ISA
   (:func:`pipeline.model.atmosphere.isa`) at its Mach and altitude, in kPa: a
   derived number, not a column of margins.csv.
@@ -36,7 +36,7 @@ from dataclasses import dataclass, field, replace
 from pathlib import Path
 from urllib.parse import quote
 
-from ..estimate.verdict import HEADLINE_METHOD, Aggregate, RequirementConfig, point_verdict
+from ..estimate.clearance.verdict import HEADLINE_METHOD, Aggregate, RequirementConfig, point_verdict
 from ..estimate.config import FusionConfig
 from .campaign import CAMPAIGN_METHOD, read_campaign_json
 

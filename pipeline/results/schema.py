@@ -151,7 +151,7 @@ class Estimate(Record):
     verdict: Literal["cleared", "not cleared", "inconclusive"] = "not cleared"
     """Against the requirement (``[requirement]`` and the exclusion zone): ``cleared``, ``not cleared``, or
     ``inconclusive`` when a margin's confidence interval straddles its requirement or a qualifier bars a
-    clearance (``on bound``, ``unmodelled``, ``structure``: :mod:`pipeline.estimate.verdict`)."""
+    clearance (``on bound``, ``unmodelled``, ``structure``: :mod:`pipeline.estimate.clearance.verdict`)."""
     verdict_reason: str = ""
     """Why, in words (e.g. ``lower gain margin -3.40 dB, the requirement is ≤ -6.00 dB``)."""
 
@@ -326,7 +326,7 @@ class Provenance(Record):
 
 
 class FlightVerdict(Record):
-    """The flight's verdict over its test points (:func:`pipeline.estimate.verdict.flight_verdict`, the one
+    """The flight's verdict over its test points (:func:`pipeline.estimate.clearance.verdict.flight_verdict`, the one
     rule of every level), stored so that the report, the console, the live page and the campaign only read it."""
 
     verdict: Literal["cleared", "not cleared", "inconclusive"]

@@ -142,7 +142,7 @@ class MarginInterval(Record):
 
 
 class RobustSet(Record):
-    """Modern margins beside the classical ones, of a model's exact loop (:mod:`pipeline.estimate.robust`)."""
+    """Modern margins beside the classical ones, of a model's exact loop (:mod:`pipeline.estimate.margins.robust`)."""
 
     disk_alpha: Num = None
     """Symmetric disk margin alpha = 1 / max |S - 1/2| (Seiler, Packard & Gahinet 2020), no unit."""

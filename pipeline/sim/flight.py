@@ -11,7 +11,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
-from ..estimate.margins import loop_margins
+from ..estimate.margins.classical import loop_margins
 from ..model.aircraft import Aircraft, ShortPeriod
 from ..model.loop import broken_loop
 from .airframe import flight_aircraft, offset_aircraft
@@ -38,7 +38,7 @@ MARGIN_KEYS = ("gm_db", "wpc_hz", "gm_lower_db", "pm_deg", "wgc_hz")
 
 
 def margins_dict(m) -> dict[str, float]:
-    """The truth's margins (:data:`MARGIN_KEYS`) of a :class:`pipeline.estimate.margins.Margins`, as plain floats."""
+    """The truth's margins (:data:`MARGIN_KEYS`) of a :class:`pipeline.estimate.margins.classical.Margins`, as plain floats."""
     return {k: float(getattr(m, k)) for k in MARGIN_KEYS}
 
 

@@ -49,7 +49,7 @@ def test_a_pack_verifies_bit_for_bit(campaign_dir, tmp_path, capsys):
 @pytest.mark.parametrize("name", ["results/margins.csv", "results/results.json", "results/results.schema.json",
                                   "inputs/flight_010.parquet", "inputs/aircraft/lca-like.toml",
                                   "inputs/settings.toml", "environment/requirements.lock",
-                                  "environment/platform.json", "source/pipeline/estimate/margins.py", "README.md"])
+                                  "environment/platform.json", "source/pipeline/estimate/margins/classical.py", "README.md"])
 def test_one_altered_byte_fails_and_names_the_file(pack, rewrite, name):
     with zipfile.ZipFile(pack.path) as zf:
         data = zf.read(name)

@@ -23,7 +23,7 @@ def test_the_overrides_directory_is_never_a_default():
     # no configuration read from the current directory unless the user named it
     import inspect
 
-    from pipeline.estimate.segments import find_segments
+    from pipeline.estimate.segments.label import find_segments
 
     for f in (override_path, find_segments):
         assert inspect.signature(f).parameters["overrides_dir"].default is inspect.Parameter.empty, f.__name__

@@ -9,7 +9,7 @@ import pandas as pd
 import pytest
 
 from pipeline.analyse import Timer, analyse_segment, window
-from pipeline.estimate.segments import find_segments
+from pipeline.estimate.segments.label import find_segments
 from pipeline.io.flightlog import read_flight, write_flight
 from pipeline.io.plausibility import PlausibilityConfig, check_window, limit_spans
 from pipeline.settings import Settings
@@ -101,7 +101,7 @@ def _window(n=1200, seed=1):
 def cw(w, path="data/flight_008.parquet", q_model_ratio=5.0, **cfg):
     """The window checks; the "design model" of the synthetic window is its own law, q = 5 P2 (its signs
     are checked on the campaign's logs, against the aircraft file's model: test_window_checks_on_a_campaign_log)."""
-    from pipeline.estimate.qualify import ModelResponse
+    from pipeline.estimate.clearance.qualifiers import ModelResponse
 
     model = None if q_model_ratio is None else ModelResponse(q_model_ratio, 1.0, 1.0, 1.0)
     return check_window(**w, config=PlausibilityConfig(**cfg), path=path, model=model)
@@ -238,7 +238,7 @@ def _flight(p: Path):
 
 def _check(f, seg):
     """The window checks as the run makes them: the pitch-rate floor and the signs from the aircraft file's model."""
-    from pipeline.estimate.qualify import model_response
+    from pipeline.estimate.clearance.qualifiers import model_response
     from pipeline.model.loop import broken_loop
 
     from pipeline.io.aircraft_file import load_aircraft

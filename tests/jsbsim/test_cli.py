@@ -6,7 +6,7 @@ import pytest
 
 pytest.importorskip("jsbsim")
 
-from pipeline.estimate.margins import loop_margins  # noqa: E402
+from pipeline.estimate.margins.classical import loop_margins  # noqa: E402
 from pipeline.io.aircraft_file import load_aircraft  # noqa: E402
 from pipeline.model.loop import broken_loop  # noqa: E402
 

@@ -11,7 +11,7 @@ import pytest
 
 pytest.importorskip("jsbsim")
 
-from pipeline.estimate.margins import loop_margins  # noqa: E402
+from pipeline.estimate.margins.classical import loop_margins  # noqa: E402
 from pipeline.io.aircraft_file import load_aircraft  # noqa: E402
 from pipeline.jsbsim.fly import fly_block, true_loop  # noqa: E402
 from pipeline.jsbsim.model import JSBSimAirframe, working_copy  # noqa: E402

@@ -11,7 +11,7 @@ import pandas as pd
 import pyarrow.parquet as pq
 import pytest
 
-from pipeline.estimate.verdict import HEADLINE_METHOD
+from pipeline.estimate.clearance.verdict import HEADLINE_METHOD
 from pipeline.live.stream import FollowFile, write_stream
 from pipeline.live.watch import watch
 from pipeline.results import fmt
@@ -221,7 +221,7 @@ def test_live_thresholds_are_those_of_the_flight_so_far_not_of_the_buffer(campai
     """150 s after the flight's only 3-2-1-1 has left the buffer, corrections at 0.15 of its size draw the
     shape: the batch run takes them as corrections (``min_amp_frac``), and so does the live view, whose
     thresholds are relative to the largest input flown so far, not to what is left in its buffer."""
-    from pipeline.estimate.segments import find_segments
+    from pipeline.estimate.segments.label import find_segments
     from pipeline.io.flightlog import read_flight, write_flight
 
     df, md = _log(campaign_dir, 10)

@@ -9,7 +9,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from pipeline.estimate.margins import loop_margins
+from pipeline.estimate.margins.classical import loop_margins
 from pipeline.io.aircraft_file import load_aircraft
 from pipeline.model.aircraft import Controller, GainSchedule, ModelTable, PARAM_NAMES, TransferFunction
 from pipeline.model.loop import broken_loop

@@ -1,7 +1,7 @@
 """Segments of flight 8 changed into the cases the report must survive (no Method III, bad data,
 no replay, a requirement one segment misses), built with the results model's own records."""
 from pipeline.estimate.status import Issue, Status, status_text
-from pipeline.estimate.verdict import HEADLINE_METHOD
+from pipeline.estimate.clearance.verdict import HEADLINE_METHOD
 from pipeline.results import fmt
 from pipeline.results.build import failed_estimate, with_flight_verdict, with_verdicts
 from pipeline.results.schema import FreqResponse, MarginSet, SegmentResult

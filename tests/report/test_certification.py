@@ -12,7 +12,7 @@ import pytest
 
 from pipeline.results.overview import build_overview
 from campaign_cases import store_verdict
-from pipeline.estimate.verdict import HEADLINE_METHOD, RequirementConfig
+from pipeline.estimate.clearance.verdict import HEADLINE_METHOD, RequirementConfig
 from pipeline.report import figures
 from pipeline.report import pdf as report_pdf
 from pipeline.report.fig_nichols import MARK_F_HZ, frequency_points

@@ -7,7 +7,7 @@ import pytest
 from matplotlib.colors import to_hex
 
 from pipeline.results.overview import RowMargins, PointRow
-from pipeline.estimate.verdict import margin_met
+from pipeline.estimate.clearance.verdict import margin_met
 from pipeline.report.fig_campaign import MET, ORDINATES, fig_margins_vs_condition, flight_marks
 from pipeline.settings import Settings
 

@@ -89,7 +89,7 @@ def test_nichols_axes_in_degrees_and_db(results8):
 
 
 def test_exclusion_zone_from_the_settings(results8):
-    from pipeline.estimate.margins import ExclusionZone
+    from pipeline.estimate.margins.classical import ExclusionZone
 
     seg = results8.segments[0]
     ax = figures.fig_nichols(seg, "flight", zone=ExclusionZone(gain_db=12.0, phase_deg=30.0)).axes[0]
@@ -207,7 +207,7 @@ def test_importing_the_figures_changes_nothing(tmp_path):
     code = textwrap.dedent("""
         import sys, warnings, matplotlib
         # the rest of the pipeline first (python-control installs warnings filters of its own)
-        import pipeline.results.schema, pipeline.estimate.margins, pipeline.settings, pipeline.io.atomic
+        import pipeline.results.schema, pipeline.estimate.margins.classical, pipeline.settings, pipeline.io.atomic
         rc = lambda: {k: matplotlib.rcParams._get(k) for k in matplotlib.rcParams}
         before, filters = rc(), list(warnings.filters)
         import pipeline.report.figures, pipeline.report.render, pipeline.report.style

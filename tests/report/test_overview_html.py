@@ -11,7 +11,7 @@ from page_text import visible_parts
 from pipeline.results.overview import FlightState, build_overview
 from campaign_cases import store_verdict
 from pipeline.errors import ReportError
-from pipeline.estimate.verdict import HEADLINE_METHOD
+from pipeline.estimate.clearance.verdict import HEADLINE_METHOD
 from pipeline.report import overview as report_overview
 from pipeline.report import pdf as report_pdf
 from pipeline.report.fig_campaign import fig_campaign_envelope, fig_identified_vs_condition, fig_margins_vs_condition

@@ -8,7 +8,7 @@ import pytest
 
 from pipeline.results.overview import (FlightState, build_overview as _build, dynamic_pressure_kpa,
                                      normalised_margin, RowMargins, report_link, segment_anchor)
-from pipeline.estimate.verdict import HEADLINE_METHOD, RequirementConfig
+from pipeline.estimate.clearance.verdict import HEADLINE_METHOD, RequirementConfig
 from campaign_cases import store_verdict
 from pipeline.results.table import CSV_COLUMNS
 

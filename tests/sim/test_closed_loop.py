@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy.signal import lsim
 
-from pipeline.estimate.margins import loop_margins
+from pipeline.estimate.margins.classical import loop_margins
 from pipeline.model.aircraft import G0
 from pipeline.model.loop import broken_loop
 from pipeline.sim import SimConfig, flight_aircraft, pilot_3211, pilot_doublet, simulate_closed_loop
