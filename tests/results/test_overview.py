@@ -84,6 +84,8 @@ def test_verdict_words_new_and_failed(campaign):
     assert o.counts == {"cleared": 2, "not cleared": 1}
     assert (o.new.added, o.new.changed, o.new.unchanged, o.new.failed, o.new.run) == ([11], [6], [7], [11], [6, 11])
     assert [(f.state.flight, f.n_points, f.n_cleared) for f in o.flights] == [(6, 2, 1), (7, 1, 1), (11, 0, 0)]
+    # each flight's verdict as campaign.json stores it (the failed one has none: "failed")
+    assert [f.verdict for f in o.flights] == ["not cleared", "cleared", "failed"]
 
 
 def test_a_failed_flight_in_the_failures_with_its_reason(campaign):
