@@ -68,7 +68,7 @@ from ..margins.classical import Margins, loop_margins
 from .results import FitResult, MethodResult
 from ..margins.robust import robust_margins
 from ..status import Issue, Status
-from .structure import fit_whiteness
+from .structure import chi2_1_quantile, fit_whiteness
 from ..timing import timed
 from .weights import whitener
 
@@ -273,13 +273,6 @@ def _complex_note(q: NzQuadratic, how: str) -> Issue:
     z = q.nz_zeros[0]
     return Issue(Status.STRUCTURE, f"Nz zeros complex ({z.real:.3g} ± {abs(z.imag):.3g}j 1/s): the general Nz "
                                    f"numerator fitted {how}")
-
-
-def chi2_1_quantile(p: float) -> float:
-    """Quantile of chi-squared with 1 degree of freedom (the square of a normal quantile)."""
-    from scipy.special import ndtri
-
-    return float(ndtri(0.5 + 0.5 * p) ** 2)
 
 
 def _dof(config: MethodConfig) -> float | None:

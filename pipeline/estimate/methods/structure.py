@@ -135,4 +135,12 @@ def fit_whiteness(data: tuple[np.ndarray, np.ndarray], predicted: tuple[np.ndarr
     return whiteness(w, lags=c.whiteness_lags, alpha=c.whiteness_alpha)
 
 
-__all__ = ["Whiteness", "whiteness", "portmanteau", "fit_whiteness", "NEGLIGIBLE_MISFIT", "CHANNELS"]
+def chi2_1_quantile(p: float) -> float:
+    """Quantile of chi-squared with 1 degree of freedom (the square of a normal quantile): the threshold of
+    Method IV's likelihood-ratio test of the paper's Nz zeros against the general numerator."""
+    from scipy.special import ndtri
+
+    return float(ndtri(0.5 + 0.5 * p) ** 2)
+
+
+__all__ = ["Whiteness", "whiteness", "portmanteau", "fit_whiteness", "chi2_1_quantile", "NEGLIGIBLE_MISFIT", "CHANNELS"]
