@@ -40,7 +40,9 @@ channels whose responses differ by two orders) alike.  Method IV instead:
 5. **says how well it knows**: the posterior covariance ``s^2 (J'J)^-1`` through
    the exact margins gives each margin's interval
    (:mod:`pipeline.estimate.margins.intervals`), with Student-t ends on ``4 smooth_bins``
-   degrees of freedom (the real residuals each noise estimate rests on).
+   degrees of freedom (the real residuals each noise estimate rests on); and stores the noise it
+   measured: the weights' covariance of the final fit's residuals as a power spectral density
+   (:func:`~pipeline.estimate.methods.weights.measured_noise`), the noise model of a test planner.
 
 The fitted loop's margins come from the exact loop as for Method III
 (:func:`pipeline.estimate.margins.classical.loop_margins`), bounds, ``on bound`` and the
@@ -70,7 +72,7 @@ from ..margins.robust import robust_margins
 from ..status import Issue, Status
 from .structure import chi2_1_quantile, fit_whiteness
 from ..timing import timed
-from .weights import whitener
+from .weights import measured_noise, whitener
 
 #: the method's name in margins.csv
 NAME = "IV"
@@ -383,7 +385,8 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
     fit = FitResult(kind.from_vector(sol.x), kind.from_vector(st.x0), lo, hi, float(np.sqrt(np.sum(sol.fun[:n_data] ** 2))),
                     float(np.sqrt(np.sum(resid(np.clip(st.x0, lo, hi))[:n_data] ** 2))), len(sp.f_hz), len(sp.f_hz),
                     on_bound, int(sol.nfev), hq, hn, _bound_beta(loop_of, lo, f_dense_hz), _bound_beta(loop_of, hi, f_dense_hz),
-                    f_dense_hz, _identified(st, cov, conflict, config), conflict)
+                    f_dense_hz, _identified(st, cov, conflict, config), conflict,
+                    measured_noise(sp, model(sol.x), config.iv))  # the noise model, as the weights measure it
     with timed("robust"):
         rob = robust_margins(loop, m)
     return MethodResult(NAME, m, f_dense_hz, loop.freqresp(f_dense_hz), m.issues, fit, iv, rob)

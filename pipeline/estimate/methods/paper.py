@@ -69,6 +69,9 @@ class Spectra:
     p2_db: np.ndarray  #: P2 level, dB re its band peak
     q_bins: np.ndarray  #: bool mask: P2 above the q cut-off
     nz_bins: np.ndarray  #: bool mask: P2 above the Nz cut-off
+    #: the analysis window's length ``n dt``, s (None: not known): a bin's ``E|X|^2`` over it is the two-sided
+    #: power spectral density (:func:`pipeline.estimate.methods.weights.noise_psd`)
+    window_s: float | None = None
 
     @property
     def H_q(self) -> np.ndarray:
@@ -88,7 +91,7 @@ def segment_spectra(sig: SegmentSignals, config: MethodConfig = MethodConfig()) 
     _, NZ = spectrum(sig.nz, fs=sig.fs, config=c)
     lvl = db_rel_peak(P2)
     return Spectra(f, P1, P2, Q, NZ, lvl, *cutoff_masks(lvl, q_cutoff_db=config.q_cutoff_db,
-                                                        nz_cutoff_db=config.nz_cutoff_db))
+                                                        nz_cutoff_db=config.nz_cutoff_db), window_s=len(sig.q) / sig.fs)
 
 
 def method_i(sp: Spectra, config: MethodConfig = MethodConfig()) -> MethodResult:

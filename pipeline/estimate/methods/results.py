@@ -3,7 +3,8 @@
 * :class:`MethodResult`: the outcome of one method (I-IV) on one segment: its margins, beta, status issues,
   and for the model-based Methods III and IV their fit, intervals and disk/delay margins;
 * :class:`FitResult`: Method III's (or IV's) fit;
-* :class:`Identified`: one parameter of Method IV's identified model against its design-table value.
+* :class:`Identified`: one parameter of Method IV's identified model against its design-table value;
+* :class:`NoiseDensity`: the noise spectrum of (q, Nz) Method IV measured from its fit's residuals.
 
 Made by :mod:`pipeline.estimate.methods.paper` (Methods I-III), :mod:`pipeline.estimate.methods.method_iv` and
 :func:`pipeline.estimate.methods.prior.identified_model`, run together by :mod:`pipeline.estimate.methods.run_all`;
@@ -70,6 +71,25 @@ class FitResult:
     identified: tuple["Identified", ...] = ()
     #: Method IV: the prior-data conflict test of its first fit (None: no prior, or Method III)
     conflict: object | None = None
+    #: Method IV: the noise spectrum measured from its final fit's residuals (None: Method III, or the window's
+    #: length unknown)
+    noise: "NoiseDensity | None" = None
+
+
+@dataclass(frozen=True)
+class NoiseDensity:
+    """The noise power spectral density of (q, Nz) per frequency bin of Method IV's band: the 2x2 covariance its
+    weights whiten by (:func:`pipeline.estimate.methods.weights.noise_psd`), measured from its final fit's
+    residuals, over the analysis window's length.
+
+    Two-sided: a white noise of density ``S`` sampled at ``fs`` has variance ``S fs``; the one-sided density is
+    ``2 S``.  ``s_qn = E[e_q conj(e_nz)] / T`` of the residual spectra ``e`` (unit x s) and the window length
+    ``T`` (s), shrunk by ``channel_correlation`` as the weights are."""
+
+    f_hz: np.ndarray  #: the band's bins, Hz
+    s_qq: np.ndarray  #: q's noise density, (deg/s)^2/Hz
+    s_nn: np.ndarray  #: Nz's noise density, g^2/Hz
+    s_qn: np.ndarray  #: their cross-spectral density ``E[e_q conj(e_nz)] / T`` (complex), (deg/s) g/Hz
 
 
 @dataclass(frozen=True)
@@ -91,4 +111,4 @@ class Identified:
         return self.value / self.table if self.table != 0 else math.nan
 
 
-__all__ = ["MethodResult", "FitResult", "Identified"]
+__all__ = ["MethodResult", "FitResult", "Identified", "NoiseDensity"]
