@@ -16,6 +16,7 @@ from ..estimate.margins.classical import Margins
 from ..estimate.margins.robust import RobustMargins
 from ..estimate.methods.paper import MethodResult
 from ..estimate.methods.paper import Spectra as SpectraArrays
+from ..estimate.methods.results import NoiseDensity
 from ..estimate.quality.grade import SegmentQuality
 from ..estimate.segments.label import Segment
 from ..estimate.status import Issue as StatusIssue
@@ -87,13 +88,24 @@ def estimate(source: str, r: MethodResult, *, fit_plant: tuple[np.ndarray, np.nd
                      identified=[identified(i) for i in f.identified] or None,
                      conflict=None if f.conflict is None else rm.PriorConflict(
                          chi2=f.conflict.chi2, dof=f.conflict.dof, p=f.conflict.p,
-                         released=[i.name for i in f.identified if i.released]))
+                         released=[i.name for i in f.identified if i.released]),
+                     noise=noise_spectrum(f.noise))
     flags, extra = qualifiers
     all_issues = ordered(list(r.issues) + list(extra))
     return rm.Estimate(source=source, method=r.method, status=status_text(all_issues), issues=issues(all_issues),
                        usable=usable(all_issues),
                        margins=margin_set(r.margins, flags, interval=r.interval, robust=r.robust),
                        beta=rm.FreqResponse.of(r.f_hz, r.beta), fit=fit)
+
+
+def noise_spectrum(n: NoiseDensity | None) -> rm.NoiseSpectrum | None:
+    """Method IV's measured noise density (:class:`pipeline.estimate.methods.results.NoiseDensity`), its
+    cross-density split into real and imaginary parts."""
+    if n is None:
+        return None
+    s_qn = np.asarray(n.s_qn, dtype=complex)
+    return rm.NoiseSpectrum(f_hz=np.asarray(n.f_hz, dtype=float), s_qq=np.asarray(n.s_qq, dtype=float),
+                            s_nn=np.asarray(n.s_nn, dtype=float), s_qn_re=s_qn.real, s_qn_im=s_qn.imag)
 
 
 def identified(i) -> rm.IdentifiedParameter:
@@ -167,7 +179,7 @@ def quality(q: SegmentQuality) -> Quality:
     return Quality(**d)
 
 
-__all__ = ["margin_set", "issues", "estimate", "failed_estimate", "spectra", "signals", "linear", "segment_info",
+__all__ = ["margin_set", "issues", "estimate", "noise_spectrum", "failed_estimate", "spectra", "signals", "linear", "segment_info",
            "quality", "with_verdicts", "flight_verdict_of", "with_flight_verdict"]
 
 

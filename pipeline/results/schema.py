@@ -36,8 +36,8 @@ from pydantic import Field
 
 from ..settings import Settings
 from .quality import ExcitationRecord, IdealFitRecord, Quality, ScoreTermsRecord, SegmentInfo
-from .types import (Bools, CrossingRecord, Floats, FreqResponse, IssueRecord, MarginInterval, MarginSet, Num, Record, RobustSet,
-                    ZoneCheckRecord)
+from .types import (Bools, CrossingRecord, Floats, FreqResponse, IssueRecord, MarginInterval, MarginSet, NoiseSpectrum, Num,
+                    Record, RobustSet, ZoneCheckRecord)
 
 #: Version of the results schema written by this software.
 SCHEMA_VERSION = 2
@@ -127,6 +127,9 @@ class Fit(Record):
     """Method IV: the identified model, each parameter with its interval and its ratio to the table."""
     conflict: PriorConflict | None = None
     """Method IV: the prior-data conflict test (None: no prior)."""
+    noise: NoiseSpectrum | None = None
+    """Method IV: the noise spectrum of (q, Nz) it measured from its final fit's residuals, on flight data and
+    replay alike (None: Method III)."""
 
 
 class Estimate(Record):
@@ -374,6 +377,6 @@ class FlightResults(Record):
 
 
 __all__ = ["SCHEMA_VERSION", "IdentifiedParameter", "PriorConflict", "Record", "FreqResponse", "CrossingRecord", "ZoneCheckRecord", "MarginInterval", "RobustSet", "MarginSet",
-           "IssueRecord", "Fit", "Estimate", "ResponseCoherence", "SpectraRecord", "Signals", "SourceData", "LinearModel", "SegmentInfo", "IdealFitRecord",
+           "IssueRecord", "NoiseSpectrum", "Fit", "Estimate", "ResponseCoherence", "SpectraRecord", "Signals", "SourceData", "LinearModel", "SegmentInfo", "IdealFitRecord",
            "ExcitationRecord", "ScoreTermsRecord", "Quality", "SegmentResult", "RankEntry", "FusedEstimate", "FileRef",
            "Provenance", "FlightVerdict", "FlightResults", "Bools", "Floats", "Num"]

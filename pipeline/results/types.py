@@ -1,4 +1,4 @@
-"""Building blocks of the results model: numbers, arrays, responses, margins, status entries.
+"""Building blocks of the results model: numbers, arrays, responses, noise spectra, margins, status entries.
 
 See :mod:`pipeline.results.schema` for the conventions (missing numbers are ``None``,
 floats rounded to 10 decimals, phases unwrapped, the sign conventions).
@@ -83,6 +83,26 @@ class FreqResponse(Record):
         if ok.any():
             ph[ok] = np.degrees(np.unwrap(np.radians(ph[ok])))
         return cls(f_hz=np.asarray(f_hz, dtype=float), gain_db=g, phase_deg=ph)
+
+
+class NoiseSpectrum(Record):
+    """The noise power spectral density of (q, Nz) per frequency bin of Method IV's band, measured from its final
+    fit's residuals as its weights are (docs/conventions.md, Method IV's noise model): each bin's 2x2 noise
+    covariance of the residuals' finite Fourier transforms ``e`` (the smoothed leave-one-out power and
+    cross-spectrum), divided by the analysis window's length ``T = n dt``.  Two-sided: a white noise of variance
+    ``sigma^2`` sampled at ``fs`` has the density ``sigma^2 / fs`` (the one-sided density is twice the value)."""
+
+    f_hz: Floats
+    """Frequencies of the bins (every bin of the band), Hz."""
+    s_qq: Floats
+    """Pitch rate's noise density ``E|e_q|^2 / T``, (deg/s)²/Hz."""
+    s_nn: Floats
+    """Normal acceleration's noise density ``E|e_nz|^2 / T``, g²/Hz."""
+    s_qn_re: Floats
+    """Real part of the cross-spectral density ``E[e_q conj(e_nz)] / T``, (deg/s)·g/Hz: the smoothed estimate
+    times ``[methods.iv] channel_correlation``, as the weights use it."""
+    s_qn_im: Floats
+    """Imaginary part of the cross-spectral density, (deg/s)·g/Hz (positive: the common noise reaches q first)."""
 
 
 class CrossingRecord(Record):
@@ -210,5 +230,5 @@ class IssueRecord(Record):
     """Details in words."""
 
 
-__all__ = ["Num", "Floats", "Bools", "Record", "FreqResponse", "CrossingRecord", "ZoneCheckRecord",
+__all__ = ["Num", "Floats", "Bools", "Record", "FreqResponse", "NoiseSpectrum", "CrossingRecord", "ZoneCheckRecord",
            "MarginInterval", "RobustSet", "MarginSet", "IssueRecord"]

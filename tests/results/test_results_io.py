@@ -94,5 +94,26 @@ def test_margins_csv_rows_follow_the_model(flight10):
         assert e.usable == r["status"].startswith(("ok", "on bound", "extrapolated"))
 
 
+def test_only_method_iv_stores_a_noise_spectrum_on_its_band(flight10):
+    """``fit.noise``: Method IV's estimates (flight and replay) on every bin of their source's spectra, densities
+    positive; every other estimate without one."""
+    o, _ = flight10
+    seen = 0
+    for s in o.results.segments:
+        for e in s.estimates:
+            noise = e.fit.noise if e.fit is not None else None
+            if e.method != "IV":
+                assert noise is None, (s.segment.name, e.source, e.method)
+                continue
+            seen += 1
+            assert noise.f_hz == s.source_data(e.source).spectra.f_hz
+            assert min(noise.s_qq) > 0 and min(noise.s_nn) > 0
+            assert len(noise.s_qq) == len(noise.s_nn) == len(noise.s_qn_re) == len(noise.s_qn_im) == len(noise.f_hz)
+            # a covariance: the cross-density never exceeds the geometric mean of the two powers
+            assert all(re * re + im * im <= qq * nn * (1 + 1e-6) for re, im, qq, nn in
+                       zip(noise.s_qn_re, noise.s_qn_im, noise.s_qq, noise.s_nn))
+    assert seen == 2 * len(o.results.segments) > 0  # flight data and replay of every segment
+
+
 def test_results_doc_is_generated_from_the_model():
     assert (ROOT / "docs" / "results.md").read_text() == markdown()
