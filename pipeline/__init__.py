@@ -11,7 +11,7 @@ import counted, deferred and type-only ones too; ``tests/test_layout.py`` holds 
 4. ``estimate``: segments, spectra, input quality, margins, methods, clearance (the verdict's rule);
 5. ``sim``: the simulator (pilot, closed loop, campaign writer) that plays the aircraft;
 6. ``settings``: every run setting, one typed table each;
-7. ``results``: the typed, versioned results (``results.json``, ``margins.csv``, ``campaign.json``, the overview's model);
+7. ``results``: the typed, versioned results (``results.json``, ``margins.csv``, ``campaign.json``, ``noise.json``, the overview's model);
 8. ``fusion``: manoeuvres at one flight condition fused, over results;
 9. ``analyse``: one segment, the stages in order (the unit of a flight's run, a campaign and a watch);
 10. ``report``: figures, HTML and PDF, the campaign overview page;

@@ -158,11 +158,13 @@ def _publish_overview(out: Path, p: Plan, records: dict[int, FlightRecord], *, s
     Returns ``(ok, overview)``: False if the overview failed; the overview (None if it could not be built) is
     built in any case, for the console's verdict.
     """
+    from ..results.noise import NOISE_JSON  # (numpy: not at the command line's start)
+
     out = Path(out)
     known = _known(p, records)
     stamp_file = out / ".overview.stamp"
     stamp = _overview_stamp(p, known, report)
-    wanted = [out / "campaign.csv", out / CAMPAIGN_JSON] + ([out / "index.html"] if report else [])
+    wanted = [out / "campaign.csv", out / CAMPAIGN_JSON, out / NOISE_JSON] + ([out / "index.html"] if report else [])
     try:
         unchanged = not records and all(w.is_file() for w in wanted) and stamp_file.read_text().strip() == stamp
     except OSError:

@@ -8,8 +8,9 @@
   writes them too).
 * ``OUT/campaign.csv`` and ``OUT/campaign.parquet``: every margins row of every
   flight, with the flight number first, the fused rows, the campaign's verdict
-  row; ``OUT/campaign.json``: the campaign's verdict; written atomically whenever
-  a flight was processed or the files are missing.
+  row; ``OUT/campaign.json``: the campaign's verdict; ``OUT/noise.json``: Method IV's
+  flight-data noise spectrum of every test point (:mod:`pipeline.results.noise`); written
+  atomically whenever a flight was processed or the files are missing.
 """
 from __future__ import annotations
 
@@ -90,11 +91,13 @@ def write_campaign_table(out: Path, flights: list[int], *, fusion=None, requirem
     flights joined by ``+`` (in the parquet file, where ``flight`` is an integer column, it is empty); then,
     with ``verdict`` (the campaign's, :func:`pipeline.results.campaign.campaign_of`), the campaign's own row
     (``method`` ``campaign``, ``flight`` every flight joined by ``+``, its ``verdict`` and ``verdict_reason``)
-    and ``campaign.json`` (:mod:`pipeline.results.campaign`)."""
+    and ``campaign.json`` (:mod:`pipeline.results.campaign`); and ``noise.json``, the test points' noise
+    spectra of ``flights`` (:mod:`pipeline.results.noise`)."""
     import pandas as pd
 
     from ..fusion.fuse import estimates_from_rows, fuse
     from ..fusion.table import fused_rows
+    from ..results.noise import NOISE_JSON, noise_json, noise_points
 
     out = Path(out)
     rows = []
@@ -127,6 +130,7 @@ def write_campaign_table(out: Path, flights: list[int], *, fusion=None, requirem
     paths.append(atomic_write(out / "campaign.parquet", lambda p: df.to_parquet(p, index=False)))
     if verdict is not None:
         paths.append(atomic_write(out / CAMPAIGN_JSON, campaign_json(verdict, software=f"stability-margins {__version__}")))
+    paths.append(atomic_write(out / NOISE_JSON, noise_json(noise_points(out, flights))))
     return paths
 
 

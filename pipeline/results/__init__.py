@@ -9,5 +9,6 @@
 * :mod:`.io` -- ``results.json``: write, read back (refusing other schema versions), its JSON Schema.
 * :mod:`.doc` -- ``docs/results.md`` generated from the schema itself.
 * :mod:`.campaign` -- the campaign's stored verdict, ``campaign.json``, from the flights' stored verdicts.
+* :mod:`.noise` -- the campaign's noise model, ``noise.json``: Method IV's measured noise of every test point.
 * :mod:`.overview` -- the campaign overview's model, read from ``campaign.csv`` and ``campaign.json``.
 """

@@ -1,4 +1,5 @@
-"""``docs/results.md``: the results file documented from the model itself (so it cannot drift).
+"""``docs/results.md``: the results file, and the campaign's ``noise.json``, documented from the models themselves
+(so they cannot drift).
 
 ``python -m pipeline.results.doc > docs/results.md`` regenerates it; a test checks it is current.
 """
@@ -9,6 +10,7 @@ import typing
 from pydantic import BaseModel
 
 from . import schema as rm
+from .noise import NOISE_JSON, NoisePoint
 from .schema import SCHEMA_VERSION, FlightResults
 
 _INTRO = f"""# `results.json` (schema version {SCHEMA_VERSION})
@@ -70,18 +72,34 @@ def _models(root: type[BaseModel]) -> list[type[BaseModel]]:
     return seen
 
 
+_NOISE_INTRO = f"""## `noise.json`, the campaign's noise model
+
+`margins campaign` writes `OUT/{NOISE_JSON}` beside `campaign.csv`: for every test point of the flights with
+current results, the noise spectrum Method IV measured on its flight data (the `fit.noise` of its flight `IV`
+estimate above, a [NoiseSpectrum](#noisespectrum): two-sided densities, [conventions.md](conventions.md#method-ivs-noise-model))
+with the point's flight condition, for a test planner. A JSON list of `NoisePoint` objects, one a line, keys
+in the order below; flights in ascending number, each flight's test points in time order; a failed segment,
+and a flight that failed in the run, are left out. Numbers as `results.json` stores them (rounded to 10
+decimals: a density of 1e-8 keeps 3 significant digits); the same campaign gives a byte-identical file.
+`pipeline.results.noise.read_noise_json(out)` reads it back.
+"""
+
+
+def _table(m: type[BaseModel], level: str = "##") -> list[str]:
+    """A model's section: its docstring, then one row per field."""
+    out = [f"{level} {m.__name__}\n", " ".join((m.__doc__ or "").split()) + "\n",
+           "| field | type | meaning |", "|---|---|---|"]
+    for name, f in m.model_fields.items():
+        desc = " ".join((f.description or "").split()).replace("|", "\\|")
+        out.append(f"| `{name}` | {_type(f.annotation)} | {desc} |")
+    return out + [""]
+
+
 def markdown() -> str:
     out = [_INTRO]
     for m in _models(FlightResults):
-        out.append(f"## {m.__name__}\n")
-        doc = " ".join((m.__doc__ or "").split())
-        out.append(doc + "\n")
-        out.append("| field | type | meaning |")
-        out.append("|---|---|---|")
-        for name, f in m.model_fields.items():
-            desc = " ".join((f.description or "").split()).replace("|", "\\|")
-            out.append(f"| `{name}` | {_type(f.annotation)} | {desc} |")
-        out.append("")
+        out += _table(m)
+    out += [_NOISE_INTRO] + _table(NoisePoint, "###")
     return "\n".join(out).rstrip() + "\n"
 
 

@@ -1,7 +1,9 @@
 """The campaign: a flight is redone exactly when something its results depend on changed."""
+import json
 import shutil
 from pathlib import Path
 
+from pipeline.results.noise import NOISE_JSON, read_noise_json
 from pipeline.stamp import flight_stamp, software_hash
 from pipeline.cli import main
 from pipeline.settings import Settings, with_overrides_dir
@@ -94,7 +96,10 @@ def test_run_log_campaign_table_force_and_lock(campaign_dir, tmp_path, capsys):
     args = ["campaign", "--data", str(data), "--out", str(out), "--no-report"]
     assert main(args) == 0
     assert main(args) == 0 and "flight  10: up to date" in capsys.readouterr().out
+    noise = (out / NOISE_JSON).read_bytes()
     assert main(args + ["--force"]) == 0 and "flight  10: 1 segment," in capsys.readouterr().out
+    assert (out / NOISE_JSON).read_bytes() == noise  # the same inputs, the same bytes
+    _check_noise_json(out, (6, 10))
     runs = [json.loads(x) for x in (out / "runs.jsonl").read_text().splitlines()]
     assert sorted(r["flight"] for r in runs) == [6, 6, 10, 10] and {r["status"] for r in runs} == {"ok"}
     table = pd.read_parquet(out / "campaign.parquet")
@@ -144,3 +149,37 @@ def test_a_failed_flight_is_retried_only_when_its_stamp_changes_or_the_machine_f
         assert plan([10], **kw).change[10] == "retried"
     last(status="failed", kind="flight-log error", stamp="another")  # its inputs or the software changed
     assert plan([10], **kw).change[10] == "changed"
+
+
+def _check_noise_json(out: Path, flights) -> None:
+    """``OUT/noise.json`` is one object a line per test point, in flight then time order, equal to the flight data's
+    Method IV ``fit.noise`` of each flight's results.json, with the point's condition."""
+    from pipeline.results.io import read_results
+
+    points = read_noise_json(out)
+    want = [(n, s.segment, s.estimate("flight", "IV").fit.noise) for n in flights
+            for s in read_results(out / f"flight_{n:03d}" / "results.json").segments if s.failed is None]
+    assert len(points) == len(want) > 0
+    for p, (n, seg, noise) in zip(points, want):
+        assert (p.flight, p.segment, p.mach, p.alt_ft, p.gear_down) == (n, seg.name, seg.mach, seg.alt_ft, seg.gear_down)
+        assert noise is not None and p.spectrum == noise
+    text = (out / NOISE_JSON).read_text(encoding="utf-8")
+    assert list(json.loads(text)[0]) == ["flight", "segment", "mach", "alt_ft", "gear_down", "f_hz", "s_qq", "s_nn",
+                                         "s_qn_re", "s_qn_im"]
+    assert len(text.splitlines()) == 2 + len(points)
+
+
+def test_noise_json_leaves_a_failed_flight_out(campaign_dir, tmp_path, capsys):
+    """A flight that fails is left out of ``noise.json``, though its previous results stay in its directory."""
+    data, out = tmp_path / "data", tmp_path / "out"
+    data.mkdir()
+    for n in (6, 10):
+        shutil.copy(campaign_dir / f"flight_{n:03d}.parquet", data)
+    args = ["campaign", "--data", str(data), "--out", str(out), "--no-report"]
+    assert main(args) == 0
+    _check_noise_json(out, (6, 10))
+    (data / "flight_010.parquet").write_bytes(b"not a log")  # flight 10 fails now
+    assert main(args) == 1 and (out / "flight_010" / "results.json").is_file()
+    assert [p.flight for p in read_noise_json(out)] == [6, 6]
+    _check_noise_json(out, (6,))
+    capsys.readouterr()
