@@ -35,14 +35,14 @@ SMOOTH = 2
 def _seed_noise(case, settings):
     """``(aircraft, spectra, true parameters, the model, its noise (2, n_f), window length s)`` of one seed's
     flight data."""
-    from pipeline.estimate.methods.method_iv import _ClosedLoop
+    from pipeline.estimate.methods.closed_loop import ClosedLoop
     from pipeline.io.aircraft_file import load_aircraft
     from pipeline.model.aircraft import PARAM_NAMES
 
     ac = load_aircraft(case.aircraft_name, case.aircraft_dir)
     sp = case_spectra(case, "flight", settings.methods)
     xt = np.array([case.truth["true_params"][k] for k in PARAM_NAMES])
-    model = _ClosedLoop(ac, sp, case.gear_down, case.mach, case.alt_ft)
+    model = ClosedLoop(ac, sp, case.gear_down, case.mach, case.alt_ft)
     pq, pn = model(xt)
     return ac, sp, xt, model, np.stack([sp.Q - pq, sp.NZ - pn]), len(case.windows["flight"]["p1"]) / case.fs
 

@@ -12,7 +12,8 @@ channels whose responses differ by two orders) alike.  Method IV instead:
    plant ``H_q(X), H_nz(X)`` (actuator, hold, delay: :mod:`pipeline.model.loop`)
    and the known control law give ``beta = C_q H_q + C_nz H_nz`` and the
    predicted outputs ``Q = H_q/(1 + beta) P1``, ``NZ = H_nz/(1 + beta) P1``; the
-   residuals ``Q - Q(X)``, ``NZ - NZ(X)`` are then the noise alone (output error);
+   residuals ``Q - Q(X)``, ``NZ - NZ(X)`` are then the noise alone (output error;
+   the model: :class:`~pipeline.estimate.methods.closed_loop.ClosedLoop`);
 2. **weights each bin by the noise actually present in it**: the first fit's
    residuals, smoothed over the neighbouring bins (``smooth_bins`` each side, the
    bin itself left out), give each bin's 2x2 noise covariance of (q, Nz): each
@@ -58,8 +59,8 @@ from scipy.optimize import least_squares
 
 from ...model.aircraft import NZQ_NAMES, PARAM_NAMES, Aircraft, NzQuadratic, ShortPeriod
 from ...model.loop import LoopFactory
-from ...model.modal import ModalPlant
 from ..config import EstimatorConfig, MethodConfig
+from .closed_loop import ClosedLoop
 from .fitting import StackedResiduals
 from ..margins.intervals import gauss_newton_cov, model_interval, widened
 from .prior import (RELEASED, Conflict, PriorForm, general_bounds, identified_model, physical_bounds, prior_conflict,
@@ -76,26 +77,7 @@ from .weights import whitener
 NAME = "IV"
 
 
-class _ClosedLoop:
-    """Predicted Q and NZ spectra from P1 for parameters X (the exact plant and the known law)."""
-
-    def __init__(self, aircraft: Aircraft, sp, gear_down: bool, mach: float, alt_ft: float, nz_form: str = "zeros"):
-
-        ctl = aircraft.controller(gear_down, mach, alt_ft)
-        self.f = sp.f_hz
-        self.cq = ctl.q.discrete(aircraft.dt).freqresp(self.f, aircraft.dt)
-        self.cn = ctl.nz.discrete(aircraft.dt).freqresp(self.f, aircraft.dt)
-        self.plant = ModalPlant(aircraft, nz_form=nz_form)  # the exact P2 -> (q, Nz) response of X, as III's
-        self.P1 = sp.P1
-
-    def __call__(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Predicted (Q, NZ) for ``x`` or a stack ``(k, 7)`` of vectors (then ``(k, n_f)`` each)."""
-        hq, hn = self.plant(x, self.f)
-        s = self.P1 / (1.0 + self.cq * hq + self.cn * hn)
-        return hq * s, hn * s
-
-
-def _fit(sp, model: _ClosedLoop, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, c: EstimatorConfig, *,
+def _fit(sp, model: ClosedLoop, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, c: EstimatorConfig, *,
          prior_sd: np.ndarray | None, scale: np.ndarray, weights=None, x_start: np.ndarray | None = None):
     """The reweighted MAP fit; ``(solution, residual function, number of data residuals, weights)``.
 
@@ -143,7 +125,7 @@ class _Structure(NamedTuple):
     form: str  #: "zeros" (the paper's) or "coefficients" (the general Nz numerator)
     sol: object  #: scipy's least-squares result
     resid: StackedResiduals
-    model: _ClosedLoop
+    model: ClosedLoop
     x0: np.ndarray  #: prior centre (the table) in the form's parameters
     lo: np.ndarray  #: physical lower bounds (:func:`physical_bounds`)
     hi: np.ndarray  #: physical upper bounds
@@ -174,7 +156,7 @@ def _general_form(aircraft: Aircraft, cond: tuple, x0: ShortPeriod, box, c: Esti
     return prior_form(gv, aircraft.bounds.around_general(g), physical_bounds(gv, c.bound_factor), c), True
 
 
-def _fit_form(sp, model: _ClosedLoop, f: PriorForm, c: EstimatorConfig, **kw):
+def _fit_form(sp, model: ClosedLoop, f: PriorForm, c: EstimatorConfig, **kw):
     """:func:`_fit` with a form's prior and bounds."""
     return _fit(sp, model, f.x0, f.lo, f.hi, c, prior_sd=f.prior_sd, scale=f.scale, **kw)
 
@@ -200,21 +182,21 @@ def _structure(sp, aircraft: Aircraft, cond: tuple, x0: ShortPeriod, box, c: Est
     """
     gf, from_table = _general_form(aircraft, cond, x0, box, c, general_table)
     if c.nz_structure == "auto" and from_table:
-        gmodel = _ClosedLoop(aircraft, sp, *cond, nz_form="coefficients")
+        gmodel = ClosedLoop(aircraft, sp, *cond, nz_form="coefficients")
         gsol, gresid, _, _ = _fit_form(sp, gmodel, gf, c)
         q = NzQuadratic.from_vector(gsol.x)
         note = _complex_note(q, "about the aircraft file's general table") if q.complex_zeros else None
         return _Structure("coefficients", gsol, gresid, gmodel, *gf, NZQ_NAMES, note)
     xv = x0.as_vector()
     pf = prior_form(xv, box, physical_bounds(xv, c.bound_factor), c)
-    model = _ClosedLoop(aircraft, sp, *cond)
+    model = ClosedLoop(aircraft, sp, *cond)
     sol, resid, n_data, W = _fit_form(sp, model, pf, c)
     paper = _Structure("zeros", sol, resid, model, *pf, PARAM_NAMES, None)
     glo, ghi = gf.lo, gf.hi
     s2_min = 0.0 if glo[5] <= 0.0 <= ghi[5] else min(glo[5] ** 2, ghi[5] ** 2)
     if c.nz_structure == "paper" or s2_min >= 4.0 * ghi[6]:  # or the bounds admit no complex pair
         return paper
-    gmodel = _ClosedLoop(aircraft, sp, *cond, nz_form="coefficients")
+    gmodel = ClosedLoop(aircraft, sp, *cond, nz_form="coefficients")
     start = np.clip(NzQuadratic.of(ShortPeriod.from_vector(sol.x)).as_vector(), glo, ghi)
     fixed, _, _, _ = _fit_form(sp, gmodel, gf, c, weights=W, x_start=start)
     lr = float(np.sum(sol.fun[:n_data] ** 2) - np.sum(fixed.fun[:n_data] ** 2))
