@@ -14,6 +14,8 @@ wrong type or an out-of-range value is an error naming the file and the key::
     [methods.zone]      the Nichols requirement
     [requirement]       the margins that clear a test point (verdicts)
     [report]            report output
+    [fusion]            manoeuvres at one flight condition fused
+    [plan]              margins plan: the manoeuvre recommended per test point
 
 Every stage reads its part of the one :class:`Settings`; in particular the
 input-quality grading and Method III use the same spectrum settings and the
@@ -67,6 +69,28 @@ class ReportSettings(Section):
     """Resolution of the report's figures, dots per inch."""
 
 
+class PlanSettings(Section):
+    """The ``[plan]`` table: how ``margins plan`` chooses a test point's 3-2-1-1 (docs/plan.md).
+
+    No flight's results are computed from it: it is left out of the settings hash (:mod:`pipeline.trace`),
+    so that changing it reruns no flight and leaves ``margins.csv`` as it was."""
+
+    dnz_max_g: float = Field(1.5, gt=0.0, le=10.0)
+    """Largest normal load-factor increment from trim, g, that a recommended 3-2-1-1 may reach (its predicted
+    peak by the design model, linear): the recommended amplitude is the largest within it.  Used where the
+    aircraft file has no ``[limits] dnz_max_g``.  1.5 g keeps an identification input in the linear range (the
+    aerodynamics are not linear over a ±2 g manoeuvre: docs/conventions.md); the default campaign's
+    1-stick-unit inputs reach 1.1-2.9 g."""
+    pulse_step_s: float = Field(0.05, gt=0.0, le=0.5)
+    """Step of the pulse widths T tried for the recommendation, s, from ``[segments] min_pulse_s`` to
+    ``max_pulse_s`` (the widths the detector finds)."""
+    noise_mach_tol: float = Field(0.05, ge=0.0)
+    """With ``--noise-from``: a flown test point's measured noise counts for a planned one within this |ΔMach|
+    (and ``noise_alt_tol_ft``, the same gear)."""
+    noise_alt_tol_ft: float = Field(5000.0, ge=0.0)
+    """With ``--noise-from``: ... and within this |Δaltitude|, ft."""
+
+
 class Settings(Section):
     """Every setting of a run (typed defaults: the paper's)."""
 
@@ -86,6 +110,8 @@ class Settings(Section):
     """Report output (``[report]``)."""
     fusion: FusionConfig = FusionConfig()
     """Manoeuvres at the same flight condition fused into one estimate in a campaign (``[fusion]``)."""
+    plan: PlanSettings = PlanSettings()
+    """How ``margins plan`` chooses a test point's manoeuvre (``[plan]``; not in the settings hash)."""
 
 
 def load_settings(path: str | Path | None = None) -> Settings:
@@ -122,7 +148,7 @@ def sha256_file(path: Path) -> str:
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
-__all__ = ["Settings", "RunSettings", "ReportSettings", "load_settings", "with_overrides_dir", "settings_source",
+__all__ = ["Settings", "RunSettings", "ReportSettings", "PlanSettings", "load_settings", "with_overrides_dir", "settings_source",
            "sha256_file"]
 
 

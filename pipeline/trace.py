@@ -5,7 +5,8 @@
   one setting that is a place, not a value, ``[run] overrides_dir``, is left out: where the
   override file lies is no input (``margins evidence`` runs from a copy in ``inputs/overrides``,
   a relative and an absolute path name the same directory); the override file itself is, by
-  its content, in the input hash.
+  its content, in the input hash.  Nor is ``[plan]``, the test planner's table: no flight's results
+  are computed from it.
 * **input hash**: SHA-256 over everything a flight's results are derived from, by content:
   the flight log, the aircraft TOML, the settings used, the segment override file (or its
   absence) and the software version.  No path and no working directory enters it, so
@@ -24,12 +25,15 @@ import hashlib
 SHORT = 12
 #: The settings that say where a file lies, not how to compute: never hashed (pydantic's ``exclude``).
 PLACES = {"run": {"overrides_dir"}}
+#: What the settings hash leaves out: the places, and ``[plan]`` (``margins plan``'s own, from which no flight's
+#: results are computed)
+UNHASHED = {**PLACES, "plan": True}
 
 
 def settings_hash(settings) -> str:
     """SHA-256 (hex) of the canonical JSON of the settings used (a :class:`pipeline.settings.Settings`),
-    without ``[run] overrides_dir`` (a location: see the module's docstring)."""
-    return hashlib.sha256(settings.model_dump_json(exclude=PLACES).encode("utf-8")).hexdigest()
+    without ``[run] overrides_dir`` (a location: see the module's docstring) and ``[plan]`` (:data:`UNHASHED`)."""
+    return hashlib.sha256(settings.model_dump_json(exclude=UNHASHED).encode("utf-8")).hexdigest()
 
 
 def recorded(settings):
@@ -52,4 +56,4 @@ def input_hash(results) -> str:
     return hashlib.sha256("".join(x + "\n" for x in lines).encode("utf-8")).hexdigest()
 
 
-__all__ = ["settings_hash", "input_hash", "recorded", "SHORT", "PLACES"]
+__all__ = ["settings_hash", "input_hash", "recorded", "SHORT", "PLACES", "UNHASHED"]

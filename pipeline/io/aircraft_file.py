@@ -199,6 +199,14 @@ class BoundsTable(Section):
         return self
 
 
+class LimitsTable(Section):
+    """The ``[limits]`` table (optional): limits of the aircraft a planned test input must respect."""
+
+    dnz_max_g: float | None = Field(None, gt=0.0, le=10.0)
+    """Largest normal load-factor increment from trim, g, that a planned 3-2-1-1 may reach (``margins plan`` caps
+    the recommended amplitude by it); absent: the settings' ``[plan] dnz_max_g``."""
+
+
 class AircraftInfo(Section):
     """The ``[aircraft]`` table: what the file describes, in words."""
 
@@ -257,6 +265,8 @@ class AircraftFile(Section):
     """Declared flight envelope per configuration (optional)."""
     jsbsim: JSBSimTable | None = None
     """Provenance of an aircraft built from a JSBSim model (optional, informative)."""
+    limits: LimitsTable = LimitsTable()
+    """Limits a planned test input must respect (optional)."""
 
     @model_validator(mode="after")
     def _actuator(self):
@@ -340,7 +350,8 @@ def load_aircraft(name_or_path: str | Path, aircraft_dir: str | Path | None = No
         stick_filter=f.stick_filter.tf("s"), models={c: getattr(f.model, c).table() for c in ("gear_up", "gear_down")},
         bounds=Bounds(**f.bounds.model_dump()), channel_map=dict(f.channels), raw=raw,
         schedules={c: t.schedule() for c in ("gear_up", "gear_down") if (t := getattr(f.schedule, c)) is not None},
-        envelopes={c: t.envelope() for c in ("gear_up", "gear_down") if (t := getattr(f.envelope, c)) is not None})
+        envelopes={c: t.envelope() for c in ("gear_up", "gear_down") if (t := getattr(f.envelope, c)) is not None},
+        dnz_max_g=f.limits.dnz_max_g)
 
 
 __all__ = ["AIRCRAFT_NAME", "AircraftFile", "load_aircraft", "aircraft_path"]

@@ -345,6 +345,7 @@ class Aircraft:
     raw: dict = field(default_factory=dict, repr=False)  #: the TOML as read
     schedules: dict[str, GainSchedule] = field(default_factory=dict)  #: per configuration; absent: fixed law
     envelopes: dict[str, Envelope] = field(default_factory=dict)  #: declared flight envelope per configuration
+    dnz_max_g: float | None = None  #: largest Nz increment from trim a planned test input may reach, g (None: not set)
 
     @property
     def dt(self) -> float:

@@ -112,3 +112,13 @@ def test_unknown_keys_anywhere_are_errors_with_a_hint(tmp_path, old, new, match)
     assert old in src
     with pytest.raises(AircraftConfigError, match=match):
         load_aircraft(_write(tmp_path, src.replace(old, new, 1)))
+
+
+def test_the_optional_load_factor_limit_is_read(tmp_path):
+    """``[limits] dnz_max_g`` (margins plan's amplitude cap) is optional: absent in the packaged files, read where
+    given, refused when not positive."""
+    assert load_aircraft("lca-like", ADIR).dnz_max_g is None
+    src = (ADIR / "lca-like.toml").read_text()
+    assert load_aircraft(_write(tmp_path, src + "\n[limits]\ndnz_max_g = 2.5\n")).dnz_max_g == 2.5
+    with pytest.raises(AircraftConfigError, match=r"limits\.dnz_max_g"):
+        load_aircraft(_write(tmp_path, src + "\n[limits]\ndnz_max_g = -1\n"))
