@@ -13,15 +13,16 @@ import counted, deferred and type-only ones too; ``tests/test_layout.py`` holds 
 6. ``settings``: every run setting, one typed table each;
 7. ``results``: the typed, versioned results (``results.json``, ``margins.csv``, ``campaign.json``, the overview's model);
 8. ``fusion``: manoeuvres at one flight condition fused, over results;
-9. ``analyse``: one segment, the stages in order (the unit of a flight's run, a campaign and a watch);
-10. ``report``: figures, HTML and PDF, the campaign overview page;
-11. ``stamp``: what a flight's outputs were made from, ``runs.jsonl``;
-12. ``run``: one flight (``margins run``);
-13. ``batch``: a campaign of flights, locally or on Dask (``margins campaign``);
-14. ``evidence``: certification evidence packs (``margins evidence``, ``margins verify``);
-15. ``live``: telemetry streams and ``margins watch``;
-16. ``jsbsim``: flights and aircraft files from JSBSim models;
-17. ``cli`` (and ``__main__``): the command line.
+9. ``plan``: test planning, the manoeuvre to fly and the expected precision of its margins (``margins plan``);
+10. ``analyse``: one segment, the stages in order (the unit of a flight's run, a campaign and a watch);
+11. ``report``: figures, HTML and PDF, the campaign overview page, the test cards;
+12. ``stamp``: what a flight's outputs were made from, ``runs.jsonl``;
+13. ``run``: one flight (``margins run``);
+14. ``batch``: a campaign of flights, locally or on Dask (``margins campaign``);
+15. ``evidence``: certification evidence packs (``margins evidence``, ``margins verify``);
+16. ``live``: telemetry streams and ``margins watch``;
+17. ``jsbsim``: flights and aircraft files from JSBSim models;
+18. ``cli`` (and ``__main__``): the command line.
 
 Here, re-exported: ``__version__`` and ``git_commit`` (:mod:`pipeline.version`) and ``stability_margins``
 (any python-control system's margins in this project's conventions).

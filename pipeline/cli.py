@@ -117,6 +117,9 @@ def parser() -> argparse.ArgumentParser:
     _campaign_parser(sub, kw)
     _evidence_parsers(sub, kw)
     add_watch_parser(sub, kw)
+    from .plan.cli import add_plan_parser
+
+    add_plan_parser(sub, kw)
     return p
 
 
@@ -345,6 +348,13 @@ def _keygen(args) -> int:
     return EXIT_OK
 
 
+def _plan(args) -> int:
+    from .plan.cli import plan_command
+    from .report.plan import write_plan_cards  # the cards are drawn on the report's floor
+
+    return plan_command(args, say=lambda t: _say(args, t), render=write_plan_cards)
+
+
 def _aircraft(args) -> int:
     from .jsbsim.cli import aircraft_command
 
@@ -361,7 +371,7 @@ def main(argv: list[str] | None = None) -> int:
     _logging(args)
     try:
         return {"simulate": _simulate, "run": _run, "campaign": _campaign, "evidence": _evidence, "verify": _verify,
-                "keygen": _keygen, "watch": _watch, "aircraft": _aircraft}[args.command](args)
+                "keygen": _keygen, "watch": _watch, "aircraft": _aircraft, "plan": _plan}[args.command](args)
     except MarginsError as exc:
         print(f"margins {args.command}: {exc}", file=sys.stderr)
         return exit_code(exc)

@@ -11,4 +11,5 @@
 * :mod:`.pdf` -- HTML to PDF through WeasyPrint (the same HTML, its print stylesheet).
 * :mod:`.html` -- the per-flight report: one self-contained HTML file and the same as PDF.
 * :mod:`.overview` -- the campaign overview page, ``OUT/index.html`` and ``OUT/index.pdf``.
+* :mod:`.plan` -- ``margins plan``'s test cards, ``OUT/plan.html`` and ``OUT/plan.pdf``.
 """
