@@ -57,21 +57,17 @@ def _density(f_src: np.ndarray, e: np.ndarray, t_s: float, f_dst: np.ndarray) ->
     return out
 
 
-def _gradient(fun, x: np.ndarray, rel: float = 1e-6) -> np.ndarray:
-    """Central differences of an array function of the parameters (rows: parameters)."""
-    h = rel * np.maximum(1.0, np.abs(x))
-    return np.array([(np.asarray(fun(x + hi)) - np.asarray(fun(x - hi))) / (2 * hi[i])
-                     for i, hi in enumerate(np.diag(h))])
-
-
 def point_bound(world: str, segment: str, seeds: int, cache: str | None) -> dict:
-    """The oracle bound of each margin at one test point (its flight data over ``seeds`` seeds)."""
-    from pipeline.estimate.margins.intervals import margin_gradients
-    from pipeline.estimate.margins.classical import loop_margins
-    from pipeline.model.loop import LoopFactory
+    """The oracle bound of each margin at one test point (its flight data over ``seeds`` seeds).
+
+    The information and the margins' gradients are the test planner's (:mod:`pipeline.plan.bound`), with the
+    noise spectrum measured from the seeds and the true parameters in place of the table's."""
+    from pipeline.estimate.methods.prior import physical_bounds, prior_form
+    from pipeline.plan.bound import central_gradient, fisher_information, loop_gradients, margin_sd, prior_precision
     from pipeline.settings import Settings
 
     settings = Settings()
+    iv = settings.methods.iv
     cases = [c for s in range(seeds) for c in cached_cases(world, s, cache) if c.name == segment]
     got = [_seed_noise(c, settings) for c in cases]
     dens = [(g[1].f_hz, g[4], g[5]) for g in got]
@@ -80,18 +76,15 @@ def point_bound(world: str, segment: str, seeds: int, cache: str | None) -> dict
         f = sp.f_hz
         S = np.mean([_density(fs, e, t, f) for fs, e, t in dens], axis=0)
         S = np.array([S[max(0, i - SMOOTH):i + SMOOTH + 1].mean(axis=0) for i in range(len(f))]) * t_s
-        J = _gradient(lambda x: np.stack(model(x)), xt)  # (7, 2, n_f)
-        F = sum(2.0 * np.real(J[:, :, i].conj() @ np.linalg.inv(S[i]) @ J[:, :, i].T) for i in range(len(f)))
-        x0 = ac.model_at(case.mach, case.alt_ft, case.gear_down)
-        lo, hi = ac.bounds.around(x0)
-        sd = settings.methods.iv.prior_scatter * 0.5 * (hi - lo)
-        Finv = np.linalg.inv(F + np.diag(1.0 / sd ** 2))
+        J = central_gradient(lambda x: np.stack(model(x)), xt)  # (7, 2, n_f)
+        x0 = ac.model_at(case.mach, case.alt_ft, case.gear_down).as_vector()
+        pf = prior_form(x0, ac.bounds.around(ac.model_at(case.mach, case.alt_ft, case.gear_down)),
+                        physical_bounds(x0, iv.bound_factor), iv)
+        info = fisher_information(J, S) + prior_precision(pf.prior_sd, len(xt))
         # the margins' total derivatives as the intervals take them (crossovers moving with the parameters)
-        loops = LoopFactory(ac, case.gear_down, mach=case.mach, alt_ft=case.alt_ft)
-        g = margin_gradients(loops, xt, loop_margins(loops(xt)), step=1e-5 * (hi - lo),
-                             nyquist_hz=0.5 * ac.sample_rate_hz)
+        _, g = loop_gradients(ac, xt, pf.scale, gear_down=case.gear_down, mach=case.mach, alt_ft=case.alt_ft)
         for k in MARGINS:
-            var[k].append(float(g[k] @ Finv @ g[k]))
+            var[k].append(margin_sd(g[k], info) ** 2)
     return {"world": world, "segment": segment, "n": len(cases),
             **{f"bound_{k}": math.sqrt(float(np.mean(v))) for k, v in var.items()}}
 

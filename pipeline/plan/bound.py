@@ -34,7 +34,7 @@ from types import SimpleNamespace
 import numpy as np
 from scipy.signal import lfilter
 
-from ..estimate.config import EstimatorConfig, MethodConfig, SegmentConfig
+from ..estimate.config import EstimatorConfig, ExclusionZone, MethodConfig, SegmentConfig
 from ..estimate.margins.classical import Margins, loop_margins
 from ..estimate.margins.intervals import margin_gradients, z_of
 from ..estimate.methods.closed_loop import ClosedLoop
@@ -125,10 +125,18 @@ def point_model(aircraft: Aircraft, *, mach: float, alt_ft: float, gear_down: bo
     else:
         form, x0, box = "coefficients", g.as_vector(), aircraft.bounds.around_general(g)
     pf = prior_form(x0, box, physical_bounds(x0, c.bound_factor), c)
-    loops = LoopFactory(aircraft, gear_down, mach=mach, alt_ft=alt_ft, nz_form=form)
-    m = loop_margins(loops(x0), zone=methods.zone)
-    grads = margin_gradients(loops, x0, m, step=GRADIENT_STEP * pf.scale, nyquist_hz=0.5 * aircraft.sample_rate_hz)
+    m, grads = loop_gradients(aircraft, x0, pf.scale, gear_down=gear_down, mach=mach, alt_ft=alt_ft, form=form,
+                              zone=methods.zone)
     return PointModel(aircraft, float(mach), float(alt_ft), bool(gear_down), form, x0, pf.prior_sd, m, grads)
+
+
+def loop_gradients(aircraft: Aircraft, x: np.ndarray, width: np.ndarray, *, gear_down: bool, mach: float,
+                   alt_ft: float, form: str = "zeros", zone=ExclusionZone()) -> tuple[Margins, dict]:
+    """The exact loop margins of the parameters ``x`` at a condition and their total derivatives by ``x`` (steps
+    :data:`GRADIENT_STEP` x ``width``, each parameter's box width), as Method IV's intervals take them."""
+    loops = LoopFactory(aircraft, gear_down, mach=mach, alt_ft=alt_ft, nz_form=form)
+    m = loop_margins(loops(x), zone=zone)
+    return m, margin_gradients(loops, x, m, step=GRADIENT_STEP * width, nyquist_hz=0.5 * aircraft.sample_rate_hz)
 
 
 def planned_window(aircraft: Aircraft, pulse_s: float, amplitude: float,
@@ -177,4 +185,4 @@ def half_widths(pm: PointModel, F: np.ndarray, *, ns=(1, 2, 3), level: float = 0
 
 
 __all__ = ["MARGINS", "JACOBIAN_STEP", "GRADIENT_STEP", "central_gradient", "fisher_information", "prior_precision",
-           "margin_sd", "PointModel", "point_model", "planned_window", "data_information", "HalfWidths", "half_widths"]
+           "margin_sd", "PointModel", "point_model", "loop_gradients", "planned_window", "data_information", "HalfWidths", "half_widths"]
