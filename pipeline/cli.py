@@ -350,9 +350,12 @@ def _keygen(args) -> int:
 
 def _plan(args) -> int:
     from .plan.cli import plan_command
-    from .report.plan import write_plan_cards  # the cards are drawn on the report's floor
 
-    return plan_command(args, say=lambda t: _say(args, t), render=write_plan_cards)
+    def render(out, plan):  # the cards are drawn on the report's floor (imported only to draw them)
+        from .report.plan import write_plan_cards
+
+        return write_plan_cards(out, plan)
+    return plan_command(args, say=lambda t: _say(args, t), render=render)
 
 
 def _aircraft(args) -> int:

@@ -12,7 +12,8 @@ For a planned manoeuvre (an ideal 3-2-1-1 of pulse width T and stick amplitude A
    from P1 (:class:`~pipeline.estimate.methods.closed_loop.ClosedLoop`); its Jacobian ``J_f`` by central
    differences;
 4. **the data's information** about the seven parameters: complex Gaussian bins of covariance
-   ``S(f) T`` (the noise density times the window length, :mod:`pipeline.plan.noise`),
+   ``C_f``: the measured noise density times the window length T, or the default model's density seen through
+   the window (its expected periodogram, :meth:`pipeline.plan.noise.NoiseModel.covariance`),
    ``F = sum_f 2 Re(J_f^H (S_f T)^-1 J_f)`` (:func:`fisher_information`);
 5. **n manoeuvres fused**: ``n F`` plus Method IV's prior precision once (``prior_scatter`` x half the
    table's ``[bounds]`` box: :func:`pipeline.estimate.methods.prior.prior_form`), as fusion counts the table
@@ -27,6 +28,7 @@ wider at 95 %).  ``benchmarks/bound.py`` computes the oracle bound of flown seed
 """
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from types import SimpleNamespace
@@ -149,8 +151,14 @@ def planned_window(aircraft: Aircraft, pulse_s: float, amplitude: float,
     fs = aircraft.sample_rate_hz
     n = int(round((segments.pre_s + 7.0 * pulse_s + segments.post_s) * fs))
     stick = ideal_3211(np.arange(n) / fs, start_s=segments.pre_s, pulse_s=pulse_s, amplitude=amplitude)
-    b, a = tf_lfilter(aircraft.stick_filter.discrete(aircraft.dt))
+    b, a = _stick_filter(aircraft.stick_filter, aircraft.dt)
     return stick, lfilter(b, a, stick)
+
+
+@functools.lru_cache(maxsize=16)
+def _stick_filter(tf, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """``lfilter``'s ``(b, a)`` of the stick filter at the FCS rate (its Tustin map made once per filter)."""
+    return tf_lfilter(tf.discrete(dt))
 
 
 def data_information(pm: PointModel, noise: NoiseModel, pulse_s: float, amplitude: float, *,
@@ -164,7 +172,7 @@ def data_information(pm: PointModel, noise: NoiseModel, pulse_s: float, amplitud
     f, P1 = spectrum(p1, fs=fs, config=methods.spectrum)
     model = ClosedLoop(ac, SimpleNamespace(f_hz=f, P1=P1), pm.gear_down, pm.mach, pm.alt_ft, nz_form=pm.form)
     J = central_gradient(lambda X: np.stack(model(X), axis=-2), pm.x0, stacked=True)  # (7, 2, n_f)
-    return fisher_information(J, noise.at(f) * (len(p1) / fs))
+    return fisher_information(J, noise.covariance(f, len(p1), fs))
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,7 @@ Two sources:
 """
 from __future__ import annotations
 
+import functools
 import json
 import math
 from dataclasses import dataclass, field
@@ -38,14 +39,21 @@ MAX_COHERENCE = 0.99
 
 @dataclass(frozen=True, eq=False)
 class NoiseModel:
-    """A 2x2 (q, Nz) noise power spectral density per frequency (module docstring: the convention)."""
+    """A 2x2 (q, Nz) noise power spectral density per frequency (module docstring: the convention).
 
-    f_hz: np.ndarray  #: frequency grid, Hz, increasing
+    Two kinds: **measured** in windows like the planned one (Method IV's residual spectra), whose bins'
+    covariance is the density times the window length; and **stationary** (``stationary``: the default model,
+    the process's own density on a uniform grid from 0 to Nyquist), which a window of finite length sees
+    through its rectangular window's Fejér kernel: the low-frequency turbulence leaks into the bins above it
+    (:meth:`covariance`)."""
+
+    f_hz: np.ndarray  #: frequency grid, Hz, increasing (stationary: uniform from 0 to half the sample rate)
     s_qq: np.ndarray  #: q noise density, (deg/s)^2/Hz, > 0
     s_nn: np.ndarray  #: Nz noise density, g^2/Hz, > 0
     s_qn: np.ndarray  #: cross density E[Q conj(NZ)] / T, complex, (deg/s)·g/Hz
     source: str  #: where it comes from, in words (printed on the test card)
     points: tuple[str, ...] = field(default=())  #: the test points it was measured at (empty: not measured)
+    stationary: bool = False  #: the process's density (a window sees it through its kernel), not a window's
 
     def at(self, f_hz) -> np.ndarray:
         """The density at ``f_hz``, ``(n_f, 2, 2)`` complex (linear interpolation, held at the grid's ends)."""
@@ -57,6 +65,39 @@ class NoiseModel:
         S[:, 1, 0] = S[:, 0, 1].conj()
         return S
 
+    @functools.cached_property
+    def _autocovariance(self) -> np.ndarray:
+        """``(3, M)``: r_qq, r_nn, r_qn at lags 0 … M-1 (negative lags wrap), samples at 2 f_max."""
+        M, fs = 2 * (len(self.f_hz) - 1), 2.0 * self.f_hz[-1]
+        return np.array([np.fft.irfft(np.asarray(x, complex), n=M) * fs for x in (self.s_qq, self.s_nn, self.s_qn)])
+
+    def covariance(self, f_hz, n: int, fs: float) -> np.ndarray:
+        """Each bin's noise covariance ``E[X X^H]`` ``(n_f, 2, 2)`` for a window of ``n`` samples at ``fs``.
+
+        Measured: the density times the window length ``n / fs``.  Stationary: the window's expected
+        periodogram, ``dt^2 sum_k (n - |k|) r(k) exp(-j 2 pi f k dt)`` over the lags ``|k| < n`` of the
+        autocovariance ``r`` (the density's inverse transform): the density seen through the Fejér kernel.  It is
+        evaluated by an FFT of ``2 n`` points, exact at the window's FFT bins (every second point), linearly
+        interpolated between the points elsewhere (a chirp-z grid)."""
+        f = np.asarray(f_hz, dtype=float)
+        if not self.stationary:
+            return self.at(f) * (n / fs)
+        r, dt = self._autocovariance, 1.0 / fs
+        if abs(2.0 * self.f_hz[-1] - fs) > 1e-9 * fs or n >= r.shape[1] // 2:
+            raise ValueError(f"a stationary noise model of {2 * self.f_hz[-1]:g} Hz and {r.shape[1]} lags cannot give "
+                             f"a window of {n} samples at {fs:g} Hz")
+        k = np.arange(-(n - 1), n)
+        c = np.zeros((3, 2 * n))
+        c[:, k % (2 * n)] = dt * dt * (n - np.abs(k)) * r[:, k % r.shape[1]]
+        E = np.fft.rfft(c, axis=1)  # at m fs / (2 n), m = 0 .. n
+        grid = np.arange(n + 1) * fs / (2 * n)
+        C = np.empty((len(f), 2, 2), complex)
+        C[:, 0, 0] = np.interp(f, grid, E[0].real)
+        C[:, 1, 1] = np.interp(f, grid, E[1].real)
+        C[:, 0, 1] = np.interp(f, grid, E[2].real) + 1j * np.interp(f, grid, E[2].imag)
+        C[:, 1, 0] = C[:, 0, 1].conj()
+        return C
+
     @property
     def label(self) -> str:
         """The source in a few words (plan.csv's ``noise_source``): ``default`` or ``measured: F8_seg3, …``."""
@@ -64,7 +105,8 @@ class NoiseModel:
 
     def scaled(self, k: float) -> "NoiseModel":
         """The same density times ``k`` (``k`` times the noise power)."""
-        return NoiseModel(self.f_hz, k * self.s_qq, k * self.s_nn, k * self.s_qn, self.source, self.points)
+        return NoiseModel(self.f_hz, k * self.s_qq, k * self.s_nn, k * self.s_qn, self.source, self.points,
+                          self.stationary)
 
 
 def _gust_psd(f_hz: np.ndarray, V: float, sim: SimConfig) -> np.ndarray:
@@ -80,13 +122,18 @@ def _gust_response(aircraft: Aircraft, sp, f_hz: np.ndarray) -> np.ndarray:
     see ``alpha + alpha_g`` (:func:`pipeline.model.loop.airframe_ss`'s gust column and direct Nz term)."""
     af, col = airframe_ss(sp, aircraft.nz_offset_m)
     s = 2j * math.pi * np.asarray(f_hz, dtype=float)
-    out = np.empty((2, len(s)), complex)
-    for i, si in enumerate(s):
-        out[:, i] = af.C @ np.linalg.solve(si * np.eye(2) - af.A, col) + af.C[:, 0]
-    return out
+    (a11, a12), (a21, a22) = af.A
+    det = (s - a11) * (s - a22) - a12 * a21
+    x = np.array([(s - a22) * col[0] + a12 * col[1], a21 * col[0] + (s - a11) * col[1]]) / det  # (sI - A)^-1 col
+    return af.C @ x + af.C[:, [0]]
 
 
-def default_noise(aircraft: Aircraft, *, mach: float, alt_ft: float, gear_down: bool, f_hz=None,
+#: points of the default model's uniform grid from 0 to Nyquist (autocovariance lags: twice as many, 205 s at
+#: 80 Hz, far beyond any window and the turbulence's correlation time)
+GRID = 8193
+
+
+def default_noise(aircraft: Aircraft, *, mach: float, alt_ft: float, gear_down: bool,
                   sim: SimConfig = SimConfig()) -> NoiseModel:
     """The noise of the simulator's defaults in Method IV's residuals at a condition.
 
@@ -100,19 +147,21 @@ def default_noise(aircraft: Aircraft, *, mach: float, alt_ft: float, gear_down: 
     used (the simulator flies it a few percent off); the gust response is the continuous airframe's
     (aliasing is negligible below the band's 5 Hz at 80 Hz).
 
+    The model is the process's density (``stationary``) on :data:`GRID` frequencies from 0 to Nyquist: a
+    planned window sees it through its kernel (:meth:`NoiseModel.covariance`).
+
     Parameters
     ----------
     aircraft
         The aircraft (design table, law, FCS rate, sensor offset).
     mach, alt_ft, gear_down
         The condition (true airspeed for the gust, the design airframe, the law).
-    f_hz
-        The grid (default: 300 frequencies from 0.02 Hz to 0.45 of the FCS rate).
     sim
         The simulator's settings whose noise and turbulence are taken (default: its defaults).
     """
     fs = aircraft.sample_rate_hz
-    f = np.geomspace(0.02, 0.45 * fs, 300) if f_hz is None else np.asarray(f_hz, dtype=float)
+    f = np.linspace(0.0, 0.5 * fs, GRID)
+    f[0] = 1e-9 * fs  # the law's integrator has its pole at f = 0: the density there is its limit
     sp = aircraft.model_at(mach, alt_ft, gear_down)
     V = true_airspeed_mps(mach, alt_ft)
     G = _gust_response(aircraft, sp, f)  # per deg of alpha_g
@@ -133,7 +182,8 @@ def default_noise(aircraft: Aircraft, *, mach: float, alt_ft: float, gear_down: 
     Se = M @ Sd @ np.conj(np.transpose(M, (0, 2, 1)))
     src = (f"default: the simulator's sensor noise (q {sim.q_noise_dps:g} deg/s, Nz {sim.nz_noise_g:g} g rms) and "
            f"light turbulence ({sim.turbulence_sigma_mps:g} m/s rms) through the design model's closed loop")
-    return NoiseModel(f, Se[:, 0, 0].real.copy(), Se[:, 1, 1].real.copy(), Se[:, 0, 1].copy(), src)
+    f[0] = 0.0
+    return NoiseModel(f, Se[:, 0, 0].real.copy(), Se[:, 1, 1].real.copy(), Se[:, 0, 1].copy(), src, (), True)
 
 
 @dataclass(frozen=True, eq=False)
@@ -281,7 +331,7 @@ def noise_from_results(results_dir, *, aircraft: Aircraft, mach: float, alt_ft: 
     d = default_noise(aircraft, mach=mach, alt_ft=alt_ft, gear_down=gear_down)
     why = (f"no measured test point within Mach ±{mach_tol:g}, ±{alt_tol_ft:g} ft with the same gear in {where}; "
            if got else f"no measured noise spectrum in {where}; ")
-    return NoiseModel(d.f_hz, d.s_qq, d.s_nn, d.s_qn, why + d.source)
+    return NoiseModel(d.f_hz, d.s_qq, d.s_nn, d.s_qn, why + d.source, (), True)
 
 
 __all__ = ["ARRAYS", "MAX_COHERENCE", "NoiseModel", "MeasuredNoise", "default_noise", "read_measured_noise",

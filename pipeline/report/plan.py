@@ -21,7 +21,6 @@ from ..resources import templates_dir
 from ..results import fmt
 from ..version import __version__, git_commit
 from . import pdf as _pdf
-from .overview import fixed
 
 #: the files :func:`write_plan_cards` writes in ``OUT``
 HTML_NAME, PDF_NAME = "plan.html", "plan.pdf"
@@ -34,6 +33,12 @@ def _env() -> Environment:
     env.filters["num"] = fmt.number
     env.filters["fixed"] = fixed
     return env
+
+
+def fixed(x, decimals: int = 2) -> str:
+    """A number with ``decimals`` decimals (plan.csv's for the manoeuvre and the half-widths); 'NaN' when missing
+    (as the overview's ``fixed``, without importing its figures)."""
+    return fmt.number(None) if x is None or x != x else f"{float(x):.{decimals}f}"
 
 
 def _css(name: str = "report.css") -> str:
@@ -72,4 +77,4 @@ def write_plan_cards(out: Path, plan: Plan) -> list[Path]:
     return [page, pdf]
 
 
-__all__ = ["render_plan", "write_plan_cards", "HTML_NAME", "PDF_NAME"]
+__all__ = ["render_plan", "write_plan_cards", "fixed", "HTML_NAME", "PDF_NAME"]
