@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import UsageError
 from ..model.aircraft import Aircraft
-from ..model.loop import D2R, LoopFactory, airframe_ss
+from ..model.loop import D2R, LoopFactory, airframe_ss, physical_derivatives
 from ..model.atmosphere import true_airspeed_mps
 from ..sim.config import SimConfig
 
@@ -54,6 +54,7 @@ class NoiseModel:
     source: str  #: where it comes from, in words (printed on the test card)
     points: tuple[str, ...] = field(default=())  #: the test points it was measured at (empty: not measured)
     stationary: bool = False  #: the process's density (a window sees it through its kernel), not a window's
+    short: str = ""  #: the source in a few words (empty: ``measured: <points>`` or ``default``)
 
     def at(self, f_hz) -> np.ndarray:
         """The density at ``f_hz``, ``(n_f, 2, 2)`` complex (linear interpolation, held at the grid's ends)."""
@@ -101,12 +102,12 @@ class NoiseModel:
     @property
     def label(self) -> str:
         """The source in a few words (plan.csv's ``noise_source``): ``default`` or ``measured: F8_seg3, …``."""
-        return "measured: " + ", ".join(self.points) if self.points else "default"
+        return self.short or ("measured: " + ", ".join(self.points) if self.points else "default")
 
     def scaled(self, k: float) -> "NoiseModel":
         """The same density times ``k`` (``k`` times the noise power)."""
         return NoiseModel(self.f_hz, k * self.s_qq, k * self.s_nn, k * self.s_qn, self.source, self.points,
-                          self.stationary)
+                          self.stationary, self.short)
 
 
 def _gust_psd(f_hz: np.ndarray, V: float, sim: SimConfig) -> np.ndarray:
@@ -133,6 +134,33 @@ def _gust_response(aircraft: Aircraft, sp, f_hz: np.ndarray) -> np.ndarray:
 GRID = 8193
 
 
+def _open_loop_noise(aircraft: Aircraft, sp, f: np.ndarray, V: float, sim: SimConfig, gusts: bool) -> np.ndarray:
+    """``(n_f, 2, 2)``: the density of ``d = G_g alpha_g + n`` at the outputs before the loop closes."""
+    fs = aircraft.sample_rate_hz
+    Sd = np.zeros((len(f), 2, 2), complex)
+    if gusts:
+        G = _gust_response(aircraft, sp, f)  # per deg of alpha_g
+        s_alpha = _gust_psd(f, V, sim) * (1.0 / (V * D2R)) ** 2  # deg^2/Hz of alpha_g = w_g / V
+        Sd += s_alpha[:, None, None] * np.einsum("if,jf->fij", G, G.conj())
+    Sd[:, 0, 0] += sim.q_noise_dps ** 2 / fs
+    Sd[:, 1, 1] += sim.nz_noise_g ** 2 / fs
+    return Sd
+
+
+def _closed(loop, f: np.ndarray, Sd: np.ndarray) -> np.ndarray:
+    """``M S_d M^H``, ``M = I - H c' / (1 + beta)``: the output noise fed back through the law."""
+    hq, hn = loop.plant_freqresp(f)
+    cq, cn = loop.law_freqresp(f)
+    den = 1.0 + cq * hq + cn * hn
+    M = np.zeros((len(f), 2, 2), complex)
+    M[:, 0, 0], M[:, 1, 1] = 1.0, 1.0
+    M[:, 0, 0] -= hq * cq / den
+    M[:, 0, 1] -= hq * cn / den
+    M[:, 1, 0] -= hn * cq / den
+    M[:, 1, 1] -= hn * cn / den
+    return M @ Sd @ np.conj(np.transpose(M, (0, 2, 1)))
+
+
 def default_noise(aircraft: Aircraft, *, mach: float, alt_ft: float, gear_down: bool,
                   sim: SimConfig = SimConfig()) -> NoiseModel:
     """The noise of the simulator's defaults in Method IV's residuals at a condition.
@@ -145,7 +173,10 @@ def default_noise(aircraft: Aircraft, *, mach: float, alt_ft: float, gear_down: 
     ``e = (I - H c' / (1 + beta)) d`` with ``H = (H_q, H_nz)`` the exact sampled-data plant and
     ``c = (C_q, C_nz)`` the law, so ``S_e = M S_d M^H``.  The design table's airframe at the condition is
     used (the simulator flies it a few percent off); the gust response is the continuous airframe's
-    (aliasing is negligible below the band's 5 Hz at 80 Hz).
+    (aliasing is negligible below the band's 5 Hz at 80 Hz).  The gusts need the table's (alpha, q)
+    realisation (:func:`pipeline.model.loop.physical_derivatives`): where it is not physical (``Z_alpha >= 0``:
+    no lift from the angle of attack, as in a table fitted to a JSBSim model's elevon responses, whose Nz zeros
+    are complex) they are left out, and ``source`` says so (the prediction is then optimistic).
 
     The model is the process's density (``stationary``) on :data:`GRID` frequencies from 0 to Nyquist: a
     planned window sees it through its kernel (:meth:`NoiseModel.covariance`).
@@ -159,31 +190,24 @@ def default_noise(aircraft: Aircraft, *, mach: float, alt_ft: float, gear_down: 
     sim
         The simulator's settings whose noise and turbulence are taken (default: its defaults).
     """
-    fs = aircraft.sample_rate_hz
-    f = np.linspace(0.0, 0.5 * fs, GRID)
-    f[0] = 1e-9 * fs  # the law's integrator has its pole at f = 0: the density there is its limit
+    f = np.linspace(0.0, 0.5 * aircraft.sample_rate_hz, GRID)
+    f[0] = 1e-9 * aircraft.sample_rate_hz  # the law's integrator has its pole at f = 0: the density there is its limit
     sp = aircraft.model_at(mach, alt_ft, gear_down)
-    V = true_airspeed_mps(mach, alt_ft)
-    G = _gust_response(aircraft, sp, f)  # per deg of alpha_g
-    s_alpha = _gust_psd(f, V, sim) * (1.0 / (V * D2R)) ** 2  # deg^2/Hz of alpha_g = w_g / V
-    Sd = s_alpha[:, None, None] * np.einsum("if,jf->fij", G, G.conj())
-    Sd[:, 0, 0] += sim.q_noise_dps ** 2 / fs
-    Sd[:, 1, 1] += sim.nz_noise_g ** 2 / fs
-    loop = LoopFactory(aircraft, gear_down, mach=mach, alt_ft=alt_ft)(sp)
-    hq, hn = loop.plant_freqresp(f)
-    cq, cn = loop.law_freqresp(f)
-    den = 1.0 + cq * hq + cn * hn
-    M = np.zeros((len(f), 2, 2), complex)
-    M[:, 0, 0], M[:, 1, 1] = 1.0, 1.0
-    M[:, 0, 0] -= hq * cq / den
-    M[:, 0, 1] -= hq * cn / den
-    M[:, 1, 0] -= hn * cq / den
-    M[:, 1, 1] -= hn * cn / den
-    Se = M @ Sd @ np.conj(np.transpose(M, (0, 2, 1)))
+    za = physical_derivatives(sp)["Z_a"]
+    gusts = za < 0 and sim.turbulence_sigma_mps > 0
+    Sd = _open_loop_noise(aircraft, sp, f, true_airspeed_mps(mach, alt_ft), sim, gusts)
+    Se = _closed(LoopFactory(aircraft, gear_down, mach=mach, alt_ft=alt_ft)(sp), f, Sd)
     src = (f"default: the simulator's sensor noise (q {sim.q_noise_dps:g} deg/s, Nz {sim.nz_noise_g:g} g rms) and "
            f"light turbulence ({sim.turbulence_sigma_mps:g} m/s rms) through the design model's closed loop")
+    short = "default"
+    if not gusts and sim.turbulence_sigma_mps > 0:
+        short = "default (no turbulence)"
+        src = (f"default: the simulator's sensor noise (q {sim.q_noise_dps:g} deg/s, Nz {sim.nz_noise_g:g} g rms) "
+               f"through the design model's closed loop, without turbulence: the design table has no physical "
+               f"angle-of-attack realisation here (Z_alpha = {za:+.3g} 1/s), so the gusts' effect cannot be derived "
+               f"from it (optimistic: plan with --noise-from measured noise)")
     f[0] = 0.0
-    return NoiseModel(f, Se[:, 0, 0].real.copy(), Se[:, 1, 1].real.copy(), Se[:, 0, 1].copy(), src, (), True)
+    return NoiseModel(f, Se[:, 0, 0].real.copy(), Se[:, 1, 1].real.copy(), Se[:, 0, 1].copy(), src, (), True, short)
 
 
 @dataclass(frozen=True, eq=False)
@@ -331,7 +355,7 @@ def noise_from_results(results_dir, *, aircraft: Aircraft, mach: float, alt_ft: 
     d = default_noise(aircraft, mach=mach, alt_ft=alt_ft, gear_down=gear_down)
     why = (f"no measured test point within Mach ±{mach_tol:g}, ±{alt_tol_ft:g} ft with the same gear in {where}; "
            if got else f"no measured noise spectrum in {where}; ")
-    return NoiseModel(d.f_hz, d.s_qq, d.s_nn, d.s_qn, why + d.source, (), True)
+    return NoiseModel(d.f_hz, d.s_qq, d.s_nn, d.s_qn, why + d.source, (), True, d.short)
 
 
 __all__ = ["ARRAYS", "MAX_COHERENCE", "NoiseModel", "MeasuredNoise", "default_noise", "read_measured_noise",

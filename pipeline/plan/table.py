@@ -70,14 +70,14 @@ def card_lines(card: TestCard, index: int) -> list[str]:
 
 
 def _noise_words(card: TestCard) -> str:
-    """The noise model in a few words: the measured points, the default, or why the default (no near point)."""
-    if card.noise_label != "default":
+    """The noise model in a few words: the measured points, the default (and whether without turbulence), or why
+    the default (no near point)."""
+    if card.noise_label.startswith("measured"):
         return card.noise_label.replace("measured: ", "measured at ")
     if card.noise_source.startswith("default"):
-        return "default (the simulator's sensor noise and light turbulence, docs/plan.md)"
+        return card.noise_label + (" (the simulator's sensor noise and light turbulence, docs/plan.md)"
+                                   if card.noise_label == "default" else ": " + card.noise_source.split("without turbulence: ")[-1])
     return "default: " + card.noise_source.split(";")[0]
-
-
 
 
 __all__ = ["PLAN_COLUMNS", "plan_rows", "plan_csv", "card_lines"]

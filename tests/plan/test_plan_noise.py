@@ -64,6 +64,18 @@ def test_the_default_is_the_simulators_noise_through_the_closed_loop(aircraft):
     assert np.all(turb.s_qq[lo] > nz.s_qq[lo])  # turbulence adds where the airframe responds
 
 
+def test_without_a_physical_realisation_the_turbulence_is_left_out_and_said():
+    """The F-16 file's tables (fitted to JSBSim's elevon responses) realise Z_alpha > 0: no gust response can be
+    derived from them; the default is the sensors' noise through the loop, labelled."""
+    f16 = load_aircraft("f16", ROOT / "configs" / "aircraft")
+    nz = default_noise(f16, mach=0.5, alt_ft=10000.0, gear_down=False)
+    assert nz.label == "default (no turbulence)" and "Z_alpha = +25 1/s" in nz.source and "optimistic" in nz.source
+    from pipeline.sim.config import SimConfig
+
+    quiet = default_noise(f16, mach=0.5, alt_ft=10000.0, gear_down=False, sim=SimConfig(turbulence_sigma_mps=0.0))
+    assert np.allclose(quiet.s_qq, nz.s_qq) and quiet.label == "default"
+
+
 @pytest.mark.slow
 def test_the_default_is_what_the_simulator_leaves_in_method_ivs_residuals(aircraft):
     """The planned input flown by the design airframe in the simulator's default noise and turbulence (20 seeds):
