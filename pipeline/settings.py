@@ -79,8 +79,8 @@ class PlanSettings(Section):
     """Largest normal load-factor increment from trim, g, that a recommended 3-2-1-1 may reach (its predicted
     peak by the design model, linear): the recommended amplitude is the largest within it.  Used where the
     aircraft file has no ``[limits] dnz_max_g``.  1.5 g keeps an identification input in the linear range (the
-    aerodynamics are not linear over a ±2 g manoeuvre: docs/conventions.md); the default campaign's
-    1-stick-unit inputs reach 1.1-2.9 g."""
+    aerodynamics are not linear over a ±2 g manoeuvre: docs/conventions.md); the default campaign's inputs of 1
+    stick unit and T ≈ 1 s reach 1.1-2.5 g."""
     pulse_step_s: float = Field(0.05, gt=0.0, le=0.5)
     """Step of the pulse widths T tried for the recommendation, s, from ``[segments] min_pulse_s`` to
     ``max_pulse_s`` (the widths the detector finds)."""

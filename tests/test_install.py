@@ -1,6 +1,6 @@
 """Installed, not only checked out: the wheel (not an editable install) simulates and renders a full
-report from an empty directory, with the checkout off ``sys.path`` and nothing read from the current
-directory."""
+report, and plans a test point (``margins plan``), from an empty directory, with the checkout off ``sys.path``
+and nothing read from the current directory."""
 import os
 import subprocess
 import sys
@@ -55,4 +55,12 @@ def test_wheel_runs_simulate_and_run_in_an_empty_directory(tmp_path):
     assert len(list((out / "figures").glob("*.png"))) == 1 + 1 * 6  # envelope + six per segment
     html = (out / "report.html").read_text()
     assert "F10_seg1" in html and "Nichols" in html
-    assert sorted(p.name for p in empty.iterdir()) == ["d", "reports"]  # nothing else written or needed
+    # margins plan from the installed package: the packaged aircraft, templates and settings (issue 27)
+    (empty / "points.csv").write_text("mach,alt_ft,gear_down\n0.385,2000,true\n")
+    r = _run([margins, "plan", "--aircraft", "lca-like", "--points", "points.csv", "--out", "plan"], cwd=empty,
+             env=env)
+    assert "test point 1 (row 2)" in r.stdout and r.stdout.rstrip().endswith("plan/plan.pdf")
+    for f in ("plan.csv", "plan.html", "plan.pdf"):
+        assert (empty / "plan" / f).stat().st_size > 0, f
+    (empty / "points.csv").unlink()
+    assert sorted(p.name for p in empty.iterdir()) == ["d", "plan", "reports"]  # nothing else written or needed
