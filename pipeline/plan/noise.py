@@ -24,10 +24,13 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import UsageError
+from pydantic import ValidationError
+
+from ..errors import ResultsFileError, UsageError
 from ..model.aircraft import Aircraft
 from ..model.loop import D2R, LoopFactory, airframe_ss, physical_derivatives
 from ..model.atmosphere import true_airspeed_mps
+from ..results.noise import NoisePoint, flight_noise_points, read_noise_json
 from ..sim.config import SimConfig
 
 #: the five arrays of a measured noise spectrum, as ``fit.noise`` and ``noise.json`` hold them
@@ -252,17 +255,18 @@ def _arrays(obj, where: str, path: Path) -> NoiseModel:
 
 
 def _campaign_file(path: Path) -> list[MeasuredNoise]:
-    """The campaign's ``noise.json``: a list of objects (flight, segment, mach, alt_ft, gear_down, the arrays)."""
-    raw = _json(path)
-    if not isinstance(raw, list):
-        raise UsageError(f"{path}: not a JSON list of test points' noise spectra", file=path)
-    out = []
-    for i, e in enumerate(raw):
-        where = f"[{i}]"
-        if not isinstance(e, dict) or not all(k in e for k in ("segment", "mach", "alt_ft", "gear_down")):
-            raise UsageError(f"{path}: {where}: needs segment, mach, alt_ft, gear_down and the arrays", file=path)
-        out.append(_measured(e["segment"], e["mach"], e["alt_ft"], e["gear_down"], _arrays(e, where, path), path, where))
-    return out
+    """The campaign's ``noise.json``, read by its home (:func:`pipeline.results.noise.read_noise_json`)."""
+    try:
+        points = read_noise_json(path.parent)
+    except ResultsFileError as exc:
+        raise UsageError(str(exc), file=path) from None
+    return [_point(p, f"[{i}]", path) for i, p in enumerate(points)]
+
+
+def _point(p: NoisePoint, where: str, path: Path) -> MeasuredNoise:
+    """A stored test point's noise, its spectrum checked (:func:`_arrays`)."""
+    noise = _arrays(p.spectrum.model_dump(), where, path)
+    return _measured(p.segment, p.mach, p.alt_ft, p.gear_down, noise, path, where)
 
 
 def _measured(label, mach, alt_ft, gear_down, noise: NoiseModel, path: Path, where: str) -> MeasuredNoise:
@@ -281,22 +285,23 @@ def _json(path: Path):
 
 
 def _flight_file(path: Path) -> list[MeasuredNoise]:
-    """Method IV's flight-data noise spectra (``estimates[i].fit.noise``) of one ``results.json``, read as plain
-    JSON (any schema version that has the field); segments without it are skipped."""
+    """Method IV's flight-data noise spectra (``estimates[i].fit.noise``) of one ``results.json``, read by the
+    format's home (:func:`pipeline.results.noise.flight_noise_points`); segments without it are skipped."""
     raw = _json(path)
-    out = []
-    for j, seg in enumerate(raw.get("segments", []) if isinstance(raw, dict) else []):
-        info = seg.get("segment") or {}
-        for i, est in enumerate(seg.get("estimates") or []):
-            if not isinstance(est, dict) or est.get("source") != "flight" or est.get("method") != "IV":
-                continue
-            noise = (est.get("fit") or {}).get("noise")
-            if noise is None:
-                continue
-            where = f"segments[{j}].estimates[{i}].fit.noise"
-            out.append(_measured(info.get("name", f"segment {j + 1}"), info.get("mach"), info.get("alt_ft"),
-                                 info.get("gear_down"), _arrays(noise, where, path), path, where))
-    return out
+    try:
+        points = flight_noise_points(raw.get("flight", 0) if isinstance(raw, dict) else 0, raw)
+    except (KeyError, TypeError, AttributeError, ValueError) as exc:  # pydantic's ValidationError is a ValueError
+        raise UsageError(f"{path}: not a results file with Method IV noise spectra ({_first_error(exc)})",
+                         file=path) from None
+    return [_point(p, f"{p.segment}: fit.noise", path) for p in points]
+
+
+def _first_error(exc: Exception) -> str:
+    """A short reason: pydantic's first error with its location, else the exception's text."""
+    if isinstance(exc, ValidationError):
+        e = exc.errors()[0]
+        return f"'{'.'.join(str(x) for x in e['loc'])}': {e['msg']}"
+    return f"{type(exc).__name__}: {exc}"
 
 
 def read_measured_noise(results_dir) -> tuple[list[MeasuredNoise], str]:

@@ -62,8 +62,16 @@ class NoisePoint(Record):
                              s_qn_im=self.s_qn_im)
 
 
-def _flight_points(flight: int, results: dict) -> list[NoisePoint]:
-    """The noise points of one flight's ``results.json`` (parsed): its segments' flight-data Method IV noise."""
+def flight_noise_points(flight: int, results: dict) -> list[NoisePoint]:
+    """The noise points of one flight's ``results.json`` read as plain JSON (any schema version that has
+    ``fit.noise``): its segments' flight-data Method IV noise, in the file's order; segments without it are
+    skipped.
+
+    Raises
+    ------
+    KeyError, TypeError, AttributeError, pydantic.ValidationError
+        When ``results`` is not a results file's structure or a spectrum is malformed.
+    """
     points = []
     for s in results.get("segments") or []:
         seg = s["segment"]
@@ -84,7 +92,7 @@ def noise_points(out: Path, flights: Iterable[int]) -> list[NoisePoint]:
     for n in sorted(flights):
         path = Path(out) / f"flight_{n:03d}" / "results.json"
         try:
-            points += _flight_points(n, json.loads(path.read_text(encoding="utf-8")))
+            points += flight_noise_points(n, json.loads(path.read_text(encoding="utf-8")))
         except (OSError, ValueError, KeyError, TypeError, AttributeError):
             continue  # no current results (pydantic's ValidationError is a ValueError)
     return points
@@ -125,4 +133,4 @@ def read_noise_json(out: Path) -> list[NoisePoint]:
     return points
 
 
-__all__ = ["NOISE_JSON", "NoisePoint", "noise_points", "noise_json", "read_noise_json"]
+__all__ = ["NOISE_JSON", "NoisePoint", "flight_noise_points", "noise_points", "noise_json", "read_noise_json"]

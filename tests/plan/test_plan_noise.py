@@ -161,12 +161,12 @@ def test_an_overshooting_cross_spectrum_is_shrunk_to_a_valid_density(tmp_path):
 
 
 @pytest.mark.parametrize("change, match", [
-    (lambda e: e.pop("s_nn"), r"\[0\]: missing s_nn"),
+    (lambda e: e.pop("s_nn"), r"'0\.s_nn': Field required"),
     (lambda e: e.update(f_hz=[0.1, 1.0, 0.5, 5.0]), "f_hz must be strictly increasing"),
     (lambda e: e.update(s_qq=[1e-3, -1.0, 1e-3, 1e-3]), "s_qq and s_nn must be positive"),
     (lambda e: e.update(s_qq=[1e-3, 1e-3]), "must be lists of one length"),
-    (lambda e: e.update(s_qq=["a"] * 4), "numbers only"),
-    (lambda e: e.update(gear_down="yes"), "gear_down true or false"),
+    (lambda e: e.update(s_qq=["a"] * 4), r"'0\.s_qq': Value error, could not convert"),
+    (lambda e: e.update(gear_down="maybe"), r"'0\.gear_down': Input should be a valid boolean"),
 ])
 def test_a_malformed_spectrum_names_the_file_and_the_entry(tmp_path, change, match):
     e = _entry("F8_seg3", 0.58, 14000.0, False, 1.0)
@@ -187,5 +187,5 @@ def test_a_bad_results_directory_or_file_is_a_usage_error(tmp_path):
     bad = _results([("F8_seg3", 0.58, 14000.0, False, 1.0)])
     bad["segments"][0]["estimates"][2]["fit"]["noise"]["s_qq"] = [0.0] * 4
     (tmp_path / "flight_008" / "results.json").write_text(json.dumps(bad))
-    with pytest.raises(UsageError, match=r"segments\[0\]\.estimates\[2\]\.fit\.noise: s_qq and s_nn must be positive"):
+    with pytest.raises(UsageError, match=r"F8_seg3: fit\.noise: s_qq and s_nn must be positive"):
         read_measured_noise(tmp_path)
