@@ -1,6 +1,6 @@
 """``make bench``: accuracy (Monte Carlo against the simulator's truth), speed, and the campaign.
 
-Usage: ``python -m benchmarks [accuracy|estimators|speed|live|campaign|jsbsim|design] [--seeds N] [--workers N]
+Usage: ``python -m benchmarks [accuracy|estimators|speed|live|campaign|jsbsim|design|advice] [--seeds N] [--workers N]
 [--flights N] [--long-segments N] [--trials N] [--cache DIR] [--config FILE]``; without a name (or ``--only NAME``) every benchmark runs.
 Prints the tables and writes them to ``benchmarks/results/``.  The campaign
 benchmark's flight count may also be set with ``BENCH_CAMPAIGN_FLIGHTS``.
@@ -13,6 +13,7 @@ import sys
 from pathlib import Path
 
 from .accuracy import run_accuracy
+from .advice import run_advice
 from .campaign import run_campaign_bench
 from .design import run_design
 from .estimators import run_estimators
@@ -21,7 +22,7 @@ from .live import run_live
 from .speed import run_speed
 
 RESULTS = Path(__file__).resolve().parent / "results"
-BENCHMARKS = ("accuracy", "estimators", "speed", "live", "campaign", "jsbsim", "design")
+BENCHMARKS = ("accuracy", "estimators", "speed", "live", "campaign", "jsbsim", "design", "advice")
 
 
 def main(argv=None) -> int:
@@ -56,6 +57,8 @@ def main(argv=None) -> int:
         print(run_jsbsim(RESULTS, seeds=a.seeds, workers=a.workers))
     if only in (None, "design"):
         print(run_design(RESULTS))
+    if only in (None, "advice"):
+        print(run_advice(RESULTS, seeds=a.seeds, workers=a.workers))
     if only in (None, "campaign"):
         print(run_campaign_bench(RESULTS, flights=a.flights, long_segments=a.long_segments))
     return 0

@@ -34,6 +34,7 @@ from .io.flightlog import Flight
 from .io.plausibility import check_window
 from .model.aircraft import Aircraft
 from .model.loop import broken_loop
+from .plan.advice import next_manoeuvre
 from .results import build
 from .results.schema import SegmentResult, SourceData
 from .settings import Settings
@@ -237,6 +238,8 @@ def segment_outcome(flight: Flight, aircraft: Aircraft, seg, *, settings: Settin
         log.error("%s: %s: internal error: %s (run with --debug for the traceback)", flight.path, seg.name, why)
         o = _internal(flight, aircraft, seg, settings, why)
     o.result = build.with_verdicts(o.result, settings.requirement)
+    if o.result.verdict == "inconclusive":  # what to fly next, from this manoeuvre's measured noise
+        o.result = o.result.model_copy(update={"next": next_manoeuvre(aircraft, o.result, settings)})
     o.elapsed_s = time.perf_counter() - t_seg
     o.timings_s = dict(parts)
     return o

@@ -40,9 +40,14 @@ def point_line(name: str, verdict: str, reason: str | None) -> str:
     return f"  {name}  {verdict.upper()} — {reason or verdict}"
 
 
-def point_lines(points: list[tuple[str, str, str | None]], *, where: Path | str) -> list[str]:
-    """:func:`point_line` of each ``(name, verdict, reason)`` (at most :data:`MAX_POINTS`, then a count)."""
-    lines = [point_line(*p) for p in points[:MAX_POINTS]]
+def point_lines(points: list[tuple], *, where: Path | str) -> list[str]:
+    """:func:`point_line` of each ``(name, verdict, reason[, advice])`` (at most :data:`MAX_POINTS`, then a
+    count); an inconclusive point's advice on what to fly next (``SegmentResult.next``) on a line of its own."""
+    lines = []
+    for p in points[:MAX_POINTS]:
+        lines.append(point_line(*p[:3]))
+        if len(p) > 3 and p[3]:
+            lines.append(f"    next: {p[3]}")
     if len(points) > MAX_POINTS:
         lines.append(f"  … and {len(points) - MAX_POINTS} more test points not cleared (see {where})")
     return lines
@@ -52,7 +57,8 @@ def flight_verdict_lines(results, *, where: Path | str) -> list[str]:
     """The not-cleared test points of one flight and its verdict line, pointing at ``where`` (its report, or
     its margins.csv without one)."""
     v = results.verdict
-    bad = [(s.segment.name, s.verdict, s.verdict_reason) for s in results.segments if s.verdict != "cleared"]
+    bad = [(s.segment.name, s.verdict, s.verdict_reason, s.next.advice if getattr(s, "next", None) else None)
+           for s in results.segments if s.verdict != "cleared"]
     return point_lines(bad, where=where) + [
         f"flight {results.flight}: {v.verdict.upper()}: {counts_phrase(v.counts)} -> {where}"]
 

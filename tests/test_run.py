@@ -174,7 +174,12 @@ def test_run_writes_the_stamp_the_campaign_reads_and_ends_with_the_verdict(campa
     rows = list(csv.DictReader(open(out / "flight_010" / "margins.csv")))
     head = next(r for r in rows if r["source"] == "flight" and r["method"] == "IV")
     if head["verdict"] != "cleared":  # one line per test point not cleared, in margins.csv's words
-        assert lines[-2] == f"  F10_seg1  {head['verdict'].upper()} — {head['verdict_reason']}"
+        i = lines.index(f"  F10_seg1  {head['verdict'].upper()} — {head['verdict_reason']}")
+        if head["verdict"] == "inconclusive":  # then what to fly next (SegmentResult.next)
+            nxt = json.loads((out / "flight_010" / "results.json").read_text())["segments"][0]["next"]
+            assert lines[i + 1] == f"    next: {nxt['advice']}" and i + 2 == len(lines) - 1
+        else:
+            assert i == len(lines) - 2
     assert (out / "flight_010" / "stamp.json").is_file()
     before = (out / "flight_010" / "margins.csv").stat().st_mtime_ns
     # the campaign right after: flight 10 is up to date, nothing of it rewritten; the verdict names campaign.csv

@@ -214,6 +214,8 @@ class Watcher:
             self._done[key] = name
             self.result.verdicts.append(LiveVerdict(name, seg.start_s, line, out.result.verdict, seg.win_end_s, lat))
             self.say(line)  # the console first: the page (a chart to draw) after
+            if out.result.next is not None:  # inconclusive: what to fly next, from this manoeuvre's noise
+                self.say(f"  next: {out.result.next.advice}")
             self._page_row(name, seg, out.result)
 
     def finish(self, *, ended: bool) -> None:
@@ -235,7 +237,8 @@ class Watcher:
             self.result.verdicts.append(LiveVerdict(name, key, line, None, win_end))
             self.say(line)
             self._rows.append({"segment": name, "mach": "", "alt_ft": "", "gear": "", "gm_db": "", "gm_lower_db": "",
-                               "pm_deg": "", "status": "", "verdict": None, "reason": line.split(" — ", 1)[-1]})
+                               "pm_deg": "", "status": "", "verdict": None, "reason": line.split(" — ", 1)[-1],
+                               "next": ""})
         if self._writer is not None:
             self._flush()
             self._writer.close()
@@ -254,7 +257,8 @@ class Watcher:
                            "gear": "down" if seg.gear_down else "up", "gm_db": num("gm_db"),
                            "gm_lower_db": num("gm_lower_db"), "pm_deg": num("pm_deg"),
                            "status": e.status if e is not None else "", "verdict": result.verdict,
-                           "reason": result.verdict_reason})
+                           "reason": result.verdict_reason,
+                           "next": result.next.advice if result.next is not None else ""})
         self._latest = {"segment": name, "uri": nichols_uri(result, self.settings.methods.zone)}
         self._page()
 

@@ -5,6 +5,7 @@ the margins, before the flight (docs/plan.md).
 * :mod:`.noise` -- the noise model: a 2x2 (q, Nz) density per frequency, the default or the campaign's own;
 * :mod:`.bound` -- the Cramér–Rao bound of Method IV's margins for a planned manoeuvre, n manoeuvres fused;
 * :mod:`.card` -- a test point's card: the recommended pulse width and amplitude, the expected half-widths;
+* :mod:`.advice` -- during the flight: what to fly next at an inconclusive test point, from its measured noise;
 * :mod:`.table` -- the cards' words: ``plan.csv`` and the console;
 * :mod:`.cli` -- ``margins plan``: the cards printed and ``plan.csv`` (the HTML and PDF cards: :mod:`pipeline.report.plan`).
 

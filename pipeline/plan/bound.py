@@ -109,16 +109,19 @@ class PointModel:
     alt_ft: float  #: pressure altitude, ft
     gear_down: bool  #: configuration
     form: str  #: "zeros" (the paper's Nz form) or "coefficients" (the file's general Nz table)
-    x0: np.ndarray  #: the table's parameters in that form (the prior's centre)
+    x0: np.ndarray  #: the parameters linearised at, in that form (the table's, the prior's centre, unless given)
     prior_sd: np.ndarray | None  #: Method IV's prior 1-sigma per parameter (None: no prior)
     margins: Margins  #: the exact loop margins of ``x0`` (dB, deg, Hz)
     grads: dict  #: margin name -> its gradient by the parameters (None: the loop has no such margin)
 
 
 def point_model(aircraft: Aircraft, *, mach: float, alt_ft: float, gear_down: bool,
-                methods: MethodConfig = MethodConfig()) -> PointModel:
+                methods: MethodConfig = MethodConfig(), x: np.ndarray | None = None) -> PointModel:
     """The :class:`PointModel` at a condition: the table, its form and prior as Method IV's, the margins' gradients
-    as its intervals take them (crossovers moving with the parameters)."""
+    as its intervals take them (crossovers moving with the parameters).
+
+    ``x``: the parameters to linearise at, in the table's form (e.g. Method IV's identified model after a
+    manoeuvre); None: the table's.  The prior stays the table's."""
     c: EstimatorConfig = methods.iv
     sp = aircraft.model_at(mach, alt_ft, gear_down)
     g = aircraft.general_model_at(mach, alt_ft, gear_down) if c.nz_structure == "auto" else None
@@ -127,9 +130,10 @@ def point_model(aircraft: Aircraft, *, mach: float, alt_ft: float, gear_down: bo
     else:
         form, x0, box = "coefficients", g.as_vector(), aircraft.bounds.around_general(g)
     pf = prior_form(x0, box, physical_bounds(x0, c.bound_factor), c)
-    m, grads = loop_gradients(aircraft, x0, pf.scale, gear_down=gear_down, mach=mach, alt_ft=alt_ft, form=form,
+    at = x0 if x is None else np.asarray(x, dtype=float)
+    m, grads = loop_gradients(aircraft, at, pf.scale, gear_down=gear_down, mach=mach, alt_ft=alt_ft, form=form,
                               zone=methods.zone)
-    return PointModel(aircraft, float(mach), float(alt_ft), bool(gear_down), form, x0, pf.prior_sd, m, grads)
+    return PointModel(aircraft, float(mach), float(alt_ft), bool(gear_down), form, at, pf.prior_sd, m, grads)
 
 
 def loop_gradients(aircraft: Aircraft, x: np.ndarray, width: np.ndarray, *, gear_down: bool, mach: float,
@@ -170,9 +174,16 @@ def data_information(pm: PointModel, noise: NoiseModel, pulse_s: float, amplitud
     _, p1 = planned_window(ac, pulse_s, amplitude, segments)
     p1 = debias(p1, fs=fs, trim_end_s=segments.pre_s, trim_s=methods.spectrum.trim_s)
     f, P1 = spectrum(p1, fs=fs, config=methods.spectrum)
-    model = ClosedLoop(ac, SimpleNamespace(f_hz=f, P1=P1), pm.gear_down, pm.mach, pm.alt_ft, nz_form=pm.form)
+    return spectra_information(pm, noise, f, P1, len(p1))
+
+
+def spectra_information(pm: PointModel, noise: NoiseModel, f_hz: np.ndarray, P1: np.ndarray, n: int) -> np.ndarray:
+    """The information ``F`` (7 x 7) about the parameters of a window of ``n`` samples whose P1 has the spectrum
+    ``P1`` on the bins ``f_hz`` (a planned input's, :func:`data_information`, or a flown one's)."""
+    ac = pm.aircraft
+    model = ClosedLoop(ac, SimpleNamespace(f_hz=f_hz, P1=P1), pm.gear_down, pm.mach, pm.alt_ft, nz_form=pm.form)
     J = central_gradient(lambda X: np.stack(model(X), axis=-2), pm.x0, stacked=True)  # (7, 2, n_f)
-    return fisher_information(J, noise.covariance(f, len(p1), fs))
+    return fisher_information(J, noise.covariance(f_hz, n, ac.sample_rate_hz))
 
 
 @dataclass(frozen=True)
@@ -193,4 +204,5 @@ def half_widths(pm: PointModel, F: np.ndarray, *, ns=(1, 2, 3), level: float = 0
 
 
 __all__ = ["MARGINS", "JACOBIAN_STEP", "GRADIENT_STEP", "central_gradient", "fisher_information", "prior_precision",
-           "margin_sd", "PointModel", "point_model", "loop_gradients", "planned_window", "data_information", "HalfWidths", "half_widths"]
+           "margin_sd", "PointModel", "point_model", "loop_gradients", "planned_window", "data_information",
+           "spectra_information", "HalfWidths", "half_widths"]

@@ -124,6 +124,21 @@ def pulse_grid(settings: Settings) -> np.ndarray:
     return np.round(lo + step * np.arange(int(math.floor((hi - lo) / step + 1e-9)) + 1), 6)
 
 
+def recommend(pm: PointModel, noise: NoiseModel, settings: Settings, *, dnz_max_g: float,
+              amplitude: float | None = None, widths=None) -> tuple[Trial, list[Trial]]:
+    """The recommended manoeuvre at ``pm`` with ``noise`` and every width tried (module docstring: the rules).
+
+    ``widths``: the pulse widths to try, s (None: :func:`pulse_grid`); ``amplitude``: a given stick amplitude
+    (None: at each width the largest within ``dnz_max_g``)."""
+    widths = list(pulse_grid(settings)) if widths is None else list(widths)
+    n_max = int(round((settings.segments.pre_s + 7 * max(widths) + settings.segments.post_s)
+                      * pm.aircraft.sample_rate_hz))
+    nz = NzResponse(pm, n_max)
+    own = (pm.margins.gm_db, pm.margins.gm_lower_db, pm.margins.pm_deg)
+    trials = [_trial(pm, noise, nz, T, amplitude, dnz_max_g, own, settings) for T in widths]
+    return _best(trials), trials
+
+
 def _best(trials: list[Trial]) -> Trial:
     ok = [t for t in trials if math.isfinite(t.score)]
     if not ok:  # nothing to plan for: the width nearest the middle of the grid
@@ -179,14 +194,9 @@ def plan_card(aircraft, point: TestPoint, noise: NoiseModel, settings: Settings,
     """The :class:`TestCard` of one test point with the noise model ``noise`` (module docstring: the rules)."""
     pm = point_model(aircraft, mach=point.mach, alt_ft=point.alt_ft, gear_down=point.gear_down,
                      methods=settings.methods)
-    widths = [point.pulse_width_s] if point.pulse_width_s is not None else list(pulse_grid(settings))
-    n_max = int(round((settings.segments.pre_s + 7 * max(widths) + settings.segments.post_s)
-                      * aircraft.sample_rate_hz))
-    nz = NzResponse(pm, n_max)
+    widths = [point.pulse_width_s] if point.pulse_width_s is not None else None
+    best, trials = recommend(pm, noise, settings, dnz_max_g=dnz_max_g, amplitude=point.amplitude, widths=widths)
     m = _design_margins(pm, settings)
-    own = (pm.margins.gm_db, pm.margins.gm_lower_db, pm.margins.pm_deg)
-    trials = [_trial(pm, noise, nz, T, point.amplitude, dnz_max_g, own, settings) for T in widths]
-    best = _best(trials)
     pr, ar = _rules(point, best, len(trials), dnz_max_g, dnz_source)
     notes = _notes(pm, point, best.peak_dnz_g, dnz_max_g, settings, m)
     return TestCard(point, aircraft.name, m.gm_db, m.gm_lower_db, m.pm_deg, m.wgc_hz, m.wpc_hz, best.pulse_s,
@@ -206,4 +216,4 @@ class Plan:
     settings: Settings  #: the settings used (requirement, confidence level, [plan])
 
 
-__all__ = ["PAD_S", "NzResponse", "Trial", "TestCard", "Plan", "score", "pulse_grid", "plan_card"]
+__all__ = ["PAD_S", "NzResponse", "Trial", "TestCard", "Plan", "score", "pulse_grid", "recommend", "plan_card"]

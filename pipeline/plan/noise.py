@@ -213,6 +213,20 @@ def default_noise(aircraft: Aircraft, *, mach: float, alt_ft: float, gear_down: 
     return NoiseModel(f, Se[:, 0, 0].real.copy(), Se[:, 1, 1].real.copy(), Se[:, 0, 1].copy(), src, (), True, short)
 
 
+def level_matched(shape: NoiseModel, measured: NoiseModel, *, n: int, fs: float, source: str) -> NoiseModel:
+    """``shape`` (a stationary model, e.g. :func:`default_noise`) at the level of ``measured`` in each channel: the
+    median over the measured bins of the measured density over ``shape``'s as a window of ``n`` samples sees it
+    (q and Nz each; the cross density by the geometric mean).  A measured spectrum of one window is a noisy
+    estimate bin by bin (a few degrees of freedom each, a gust burst): its level is kept, its shape is the
+    model's."""
+    f = measured.f_hz
+    C = shape.covariance(f, n, fs) / (n / fs)
+    kq = float(np.median(measured.s_qq / C[:, 0, 0].real))
+    kn = float(np.median(measured.s_nn / C[:, 1, 1].real))
+    return NoiseModel(shape.f_hz, kq * shape.s_qq, kn * shape.s_nn, math.sqrt(kq * kn) * shape.s_qn, source,
+                      measured.points, shape.stationary, shape.short)
+
+
 @dataclass(frozen=True, eq=False)
 class MeasuredNoise:
     """One test point's measured noise density (Method IV's residual spectra of a flown manoeuvre)."""
@@ -252,6 +266,17 @@ def _arrays(obj, where: str, path: Path) -> NoiseModel:
     cap = MAX_COHERENCE * np.sqrt(a["s_qq"] * a["s_nn"])
     c = np.where(np.abs(c) > cap, c * cap / np.maximum(np.abs(c), 1e-300), c)
     return NoiseModel(a["f_hz"], a["s_qq"], a["s_nn"], c, "measured")
+
+
+def spectrum_noise(spectrum, *, label: str, source: str) -> NoiseModel | None:
+    """The measured :class:`NoiseModel` of a stored spectrum (a :class:`~pipeline.results.types.NoiseSpectrum`,
+    e.g. ``fit.noise`` of the manoeuvre just flown), checked as a file's; None when it is no valid density (a
+    missing or non-positive value)."""
+    try:
+        m = _arrays(spectrum.model_dump(), "fit.noise", Path("results.json"))
+    except UsageError:
+        return None
+    return NoiseModel(m.f_hz, m.s_qq, m.s_nn, m.s_qn, source, (label,))
 
 
 def _campaign_file(path: Path) -> list[MeasuredNoise]:
@@ -363,5 +388,5 @@ def noise_from_results(results_dir, *, aircraft: Aircraft, mach: float, alt_ft: 
     return NoiseModel(d.f_hz, d.s_qq, d.s_nn, d.s_qn, why + d.source, (), True, d.short)
 
 
-__all__ = ["ARRAYS", "MAX_COHERENCE", "NoiseModel", "MeasuredNoise", "default_noise", "read_measured_noise",
+__all__ = ["ARRAYS", "MAX_COHERENCE", "NoiseModel", "MeasuredNoise", "default_noise", "level_matched", "spectrum_noise", "read_measured_noise",
            "select_noise", "noise_from_results"]

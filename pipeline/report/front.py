@@ -107,7 +107,8 @@ def verdict_rows(results: FlightResults) -> list[dict]:
                     "iii": iii.margins if iii is not None and HEADLINE_METHOD != "III" else None,
                     "iii_verdict": iii.verdict if iii is not None else None,
                     "cleared": seg.verdict == "cleared", "verdict": seg.verdict,
-                    "reasons": verdict_reasons(seg, req), "notes": verdict_notes(seg, e)})
+                    "reasons": verdict_reasons(seg, req), "notes": verdict_notes(seg, e),
+                    "next": seg.next.advice if seg.next is not None else None})
     return out
 
 

@@ -303,7 +303,7 @@ def segment_view(seg: SegmentResult, rank: dict, figs: dict[str, str]) -> dict:
     name = g.name
     return {
         "name": name, "g": g, "failed": seg.failed, "quality": seg.quality, "quality_rows": quality_rows(seg.quality),
-        "rank": rank.get(name), "flags": list(g.flags),
+        "rank": rank.get(name), "flags": list(g.flags), "next": seg.next,
         "window_s": diff(g.win_end_s, g.win_start_s),
         "methods_rows": method_rows(seg), "coherence_rows": coherence_rows(seg),
         "tables": {s: margin_table(seg, s) for s in ("replay", "flight")},

@@ -2,6 +2,7 @@
 
 * :mod:`.types` -- building blocks: numbers, arrays, responses, margins, status entries.
 * :mod:`.quality` -- records of a segment's labelling and input quality.
+* :mod:`.advice` -- the record of what to fly next at an inconclusive test point.
 * :mod:`.schema` -- the typed results of one flight: what ``results.json`` holds (``FlightResults``).
 * :mod:`.fmt` -- number formatting in one place: margins.csv, results.json and the report agree.
 * :mod:`.build` -- results records from the estimation's objects (the one place that converts them).

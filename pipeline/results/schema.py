@@ -35,6 +35,7 @@ import numpy as np
 from pydantic import Field
 
 from ..settings import Settings
+from .advice import NextManoeuvre
 from .quality import ExcitationRecord, IdealFitRecord, Quality, ScoreTermsRecord, SegmentInfo
 from .types import (Bools, CrossingRecord, Floats, FreqResponse, IssueRecord, MarginInterval, MarginSet, NoiseSpectrum, Num,
                     Record, RobustSet, ZoneCheckRecord)
@@ -267,6 +268,9 @@ class SegmentResult(Record):
     """The test point's verdict: that of its headline method (IV) on flight data."""
     verdict_reason: str = ""
     """Why, in words."""
+    next: NextManoeuvre | None = None
+    """For an ``inconclusive`` test point: what to fly next and the intervals it is expected to give after fusion
+    (None: cleared, not cleared, or no Method IV noise to plan from)."""
 
     def estimate(self, source: str, method: str) -> Estimate | None:
         """The estimate of ``method`` on ``source`` (None if absent)."""

@@ -98,6 +98,13 @@ def test_a_batch_that_breaks_the_contract_is_reported_and_the_watch_goes_on(camp
     assert len(r.refused) == 1 and "tele: batch from t=-95.000 s to t=-94.7" in r.refused[0]
     assert "breaks the contract (time_s not increasing): skipped" in r.refused[0]
     assert [v.segment for v in r.verdicts] == ["F10_seg1"] and r.verdicts[0].verdict is not None
+    # F10_seg1 of this campaign is inconclusive (its fit's note 'unmodelled'): the console says what to fly next
+    # under its line, and the live page shows it (pipeline.plan.advice)
+    v = r.verdicts[0]
+    assert v.verdict == "inconclusive"
+    nxt = lines[lines.index(v.line) + 1]
+    assert nxt.startswith("  next: ") and "3-2-1-1" in nxt and "after fusion" in nxt
+    assert "<b>Next:</b> " + nxt[len("  next: "):].split(" (")[0] in (tmp_path / "live.html").read_text()
 
 
 @pytest.mark.slow

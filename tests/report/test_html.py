@@ -359,3 +359,25 @@ def test_the_identified_model_in_results_json_and_the_report(html_run, results8,
     text = _html_text(html_run["html"])
     assert text.count("Table 4b. Identified model, Method IV, flight data") == n
     assert "Prior–data conflict test: the data agree with the design table's scatter" in text
+
+
+def test_an_inconclusive_point_shows_what_to_fly_next(results8, aircraft8):
+    """The advice stored in results.json (SegmentResult.next) on page 1 under the point, and at the top of its
+    section with the expected half-widths now and after 1, 2, 3 more, as stored (the report computes nothing)."""
+    from pipeline.plan.advice import next_manoeuvre
+    from pipeline.results.build import with_verdicts
+
+    seg = results8.segments[0]
+    pm = seg.estimate("flight", "IV").margins.pm_deg
+    s = Settings()
+    s = s.model_copy(update={"requirement": s.requirement.model_copy(update={"pm_deg_min": pm - 0.3})})
+    seg = with_verdicts(seg, s.requirement)
+    seg = seg.model_copy(update={"next": next_manoeuvre(aircraft8, seg, s)})
+    html = render_html(with_segments(results8, [seg] + list(results8.segments[1:])), aircraft=aircraft8, figures={})
+    text = _html_text(html)
+    advice = seg.next.advice
+    assert text.count(advice) == 2 and "Next: " + advice in text
+    assert f'id="next-{seg.segment.name}"' in html and "what to fly next:" in text
+    for h in seg.next.pm_deg_half:
+        assert fmt.number(h, "pm_deg") in text
+    assert text.count("what to fly next:") == 1  # only the inconclusive point
