@@ -18,6 +18,7 @@ import hashlib
 import json
 import os
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .version import __version__, git_commit
 from .errors import EXIT_OK
@@ -26,6 +27,9 @@ from .io.overrides import override_path
 from .record import FlightRecord, flight_log_path
 from .resources import configs_dir, default_aircraft_dir, package_dir, templates_dir
 from .trace import settings_hash
+
+if TYPE_CHECKING:  # for the annotations only
+    from .settings import Settings
 
 
 def append_run(out: Path, rec, *, stamp: str | None, run_id: str | None = None) -> None:

@@ -15,7 +15,6 @@ from __future__ import annotations
 
 from ..estimate.config import RequirementConfig
 from ..estimate.clearance.verdict import HEADLINE_METHOD
-from ..results import fmt
 from ..results.schema import FlightResults, SegmentResult
 from ..trace import SHORT
 

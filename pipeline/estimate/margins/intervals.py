@@ -38,7 +38,6 @@ from typing import Callable
 
 import numpy as np
 
-from ...model.aircraft import ShortPeriod
 from ...model.loop import BrokenLoop
 from .classical import Margins
 

@@ -26,7 +26,6 @@ import numpy as np
 from scipy.optimize import least_squares
 
 from ...model.aircraft import PARAM_NAMES, Aircraft, ShortPeriod
-from ...model.loop import broken_loop
 from ...model.modal import ModalPlant
 from ..config import MethodConfig
 from .fitting import StackedResiduals
