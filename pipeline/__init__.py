@@ -8,20 +8,21 @@ import counted, deferred and type-only ones too; ``tests/test_layout.py`` holds 
    hashes), ``record`` (what a flight's run returns), ``console`` (the console's words);
 2. ``model``: the aircraft definition and the exact sampled-data loop;
 3. ``io``: the flight log, the aircraft file, TOML, overrides, atomic files, the data checks;
-4. ``estimate``: segments, spectra, input quality, margins, methods, clearance (the verdict's rule);
-5. ``sim``: the simulator (pilot, closed loop, campaign writer) that plays the aircraft;
-6. ``settings``: every run setting, one typed table each;
-7. ``results``: the typed, versioned results (``results.json``, ``margins.csv``, ``campaign.json``, the overview's model);
-8. ``fusion``: manoeuvres at one flight condition fused, over results;
-9. ``analyse``: one segment, the stages in order (the unit of a flight's run, a campaign and a watch);
-10. ``report``: figures, HTML and PDF, the campaign overview page;
-11. ``stamp``: what a flight's outputs were made from, ``runs.jsonl``;
-12. ``run``: one flight (``margins run``);
-13. ``batch``: a campaign of flights, locally or on Dask (``margins campaign``);
-14. ``evidence``: certification evidence packs (``margins evidence``, ``margins verify``);
-15. ``live``: telemetry streams and ``margins watch``;
-16. ``jsbsim``: flights and aircraft files from JSBSim models;
-17. ``cli`` (and ``__main__``): the command line.
+4. ``convert``: foreign flight logs (CSV, MATLAB, HDF5, MDF) into the contract (``margins import``), and out;
+5. ``estimate``: segments, spectra, input quality, margins, methods, clearance (the verdict's rule);
+6. ``sim``: the simulator (pilot, closed loop, campaign writer) that plays the aircraft;
+7. ``settings``: every run setting, one typed table each;
+8. ``results``: the typed, versioned results (``results.json``, ``margins.csv``, ``campaign.json``, the overview's model);
+9. ``fusion``: manoeuvres at one flight condition fused, over results;
+10. ``analyse``: one segment, the stages in order (the unit of a flight's run, a campaign and a watch);
+11. ``report``: figures, HTML and PDF, the campaign overview page;
+12. ``stamp``: what a flight's outputs were made from, ``runs.jsonl``;
+13. ``run``: one flight (``margins run``);
+14. ``batch``: a campaign of flights, locally or on Dask (``margins campaign``);
+15. ``evidence``: certification evidence packs (``margins evidence``, ``margins verify``);
+16. ``live``: telemetry streams and ``margins watch``;
+17. ``jsbsim``: flights and aircraft files from JSBSim models;
+18. ``cli`` (and ``__main__``): the command line.
 
 Here, re-exported: ``__version__`` and ``git_commit`` (:mod:`pipeline.version`) and ``stability_margins``
 (any python-control system's margins in this project's conventions).

@@ -105,6 +105,9 @@ def parser() -> argparse.ArgumentParser:
     from .jsbsim.cli import add_aircraft_parser, add_engine_options
 
     add_engine_options(s)
+    from .convert.cli import add_format_options, add_import_parser
+
+    add_format_options(s)
     add_aircraft_parser(sub, kw)
     r = sub.add_parser("run", help="one flight: segments, quality, Methods I–IV, margins, replay, report",
                        description="Process one flight log: label the 3-2-1-1 segments, grade the inputs, run "
@@ -117,6 +120,7 @@ def parser() -> argparse.ArgumentParser:
     _campaign_parser(sub, kw)
     _evidence_parsers(sub, kw)
     add_watch_parser(sub, kw)
+    add_import_parser(sub, kw)
     return p
 
 
@@ -205,6 +209,9 @@ def _say(args, text: str) -> None:
 
 
 def _simulate(args) -> int:
+    from .convert.cli import check_format_options
+
+    check_format_options(args)
     if args.engine == "jsbsim":
         from .jsbsim.cli import simulate_jsbsim
 
@@ -345,6 +352,12 @@ def _keygen(args) -> int:
     return EXIT_OK
 
 
+def _import(args) -> int:
+    from .convert.cli import import_command
+
+    return import_command(args, say=lambda t: _say(args, t))
+
+
 def _aircraft(args) -> int:
     from .jsbsim.cli import aircraft_command
 
@@ -361,7 +374,7 @@ def main(argv: list[str] | None = None) -> int:
     _logging(args)
     try:
         return {"simulate": _simulate, "run": _run, "campaign": _campaign, "evidence": _evidence, "verify": _verify,
-                "keygen": _keygen, "watch": _watch, "aircraft": _aircraft}[args.command](args)
+                "keygen": _keygen, "watch": _watch, "aircraft": _aircraft, "import": _import}[args.command](args)
     except MarginsError as exc:
         print(f"margins {args.command}: {exc}", file=sys.stderr)
         return exit_code(exc)

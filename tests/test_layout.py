@@ -59,7 +59,7 @@ def test_modules_and_functions_are_small():
 #: (every import counted, deferred and type-only ones too).  The same order as pipeline/__init__.py says it.
 FLOORS = (
     ("version", "errors", "resources", "threads", "text", "trace", "record", "console"),  # the foundation
-    ("model",), ("io",), ("estimate",), ("sim",), ("settings",), ("results",), ("fusion",), ("analyse",),
+    ("model",), ("io",), ("convert",), ("estimate",), ("sim",), ("settings",), ("results",), ("fusion",), ("analyse",),
     ("report",), ("stamp",), ("run",), ("batch",), ("evidence",), ("live",), ("jsbsim",), ("cli", "__main__"),
 )
 FLOOR = {room: i for i, rooms in enumerate(FLOORS) for room in rooms}
@@ -207,7 +207,7 @@ def test_every_package_says_what_each_of_its_modules_does():
 
 def test_numerical_floors_never_import_plotting_or_templating():
     for name, p in _modules().items():
-        if name.count(".") and name.split(".")[1] in ("model", "io", "estimate", "results", "sim"):
+        if name.count(".") and name.split(".")[1] in ("model", "io", "convert", "estimate", "results", "sim"):
             bad = {m for m in _imports(name, p, top_level_only=False) if m.split(".")[0] in ("matplotlib", "jinja2",
                                                                                         "weasyprint")}
             assert not bad, (name, bad)

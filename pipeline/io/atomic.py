@@ -12,7 +12,7 @@ import tempfile
 from collections.abc import Callable
 from pathlib import Path
 
-__all__ = ["atomic_write"]
+__all__ = ["atomic_write", "atomic_write_many"]
 
 
 def atomic_write(path: str | os.PathLike, data: bytes | Callable[[Path], None]) -> Path:
@@ -63,3 +63,41 @@ def atomic_write(path: str | os.PathLike, data: bytes | Callable[[Path], None]) 
         tmp.unlink(missing_ok=True)
         raise
     return path
+
+
+def atomic_write_many(files: dict[Path, bytes]) -> list[Path]:
+    """Write several files that belong together (a log and its sidecar): every one or none of them.
+
+    Parameters
+    ----------
+    files : dict
+        ``{path: content}``; parent directories are created.
+
+    Returns
+    -------
+    list of Path
+        The paths, in order.
+
+    Notes
+    -----
+    Every file is first written in full to its temporary file (as :func:`atomic_write` does); only when all are
+    written are they renamed into place, one after the other.  A failure before the renames (the disk full, an
+    interrupt) removes every temporary file and leaves each target as it was.
+    """
+    tmps: list[tuple[Path, Path]] = []
+    try:
+        for path, data in files.items():
+            path = Path(path)
+            path.parent.mkdir(parents=True, exist_ok=True)
+            fd, name = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+            tmps.append((Path(name), path))
+            with os.fdopen(fd, "wb") as fh:
+                fh.write(data)
+            os.chmod(name, 0o644)
+        for tmp, path in tmps:
+            os.replace(tmp, path)
+    except BaseException:
+        for tmp, _ in tmps:
+            tmp.unlink(missing_ok=True)
+        raise
+    return [path for _, path in tmps]

@@ -11,6 +11,20 @@ from .atomic import atomic_write
 from .channels import BOOL_CHANNELS, FLOAT_CHANNELS
 
 
+def flight_table(df: pd.DataFrame, *, flight: int, aircraft: str, sample_rate_hz: float,
+                 extra_metadata: dict[str, str] | None = None, contract_types: bool = False) -> pa.Table:
+    """The Arrow table :func:`write_flight` writes (its parameters); for a caller that writes the bytes itself."""
+    meta = {"flight": str(int(flight)), "aircraft": str(aircraft), "sample_rate_hz": repr(float(sample_rate_hz))}
+    meta.update(extra_metadata or {})
+    md = {k.encode(): str(v).encode() for k, v in meta.items()}
+    if contract_types:
+        fields = [pa.field(c, pa.float64()) for c in FLOAT_CHANNELS] + [pa.field(c, pa.bool_()) for c in BOOL_CHANNELS]
+        return pa.Table.from_arrays([pa.array(df[fl.name].to_numpy(), type=fl.type) for fl in fields],
+                                    schema=pa.schema(fields, metadata=md))
+    table = pa.Table.from_pandas(df, preserve_index=False)  # as it is, pandas' own metadata kept
+    return table.replace_schema_metadata({**(table.schema.metadata or {}), **md})
+
+
 def write_flight(df: pd.DataFrame, path, *, flight: int, aircraft: str, sample_rate_hz: float,
                  extra_metadata: dict[str, str] | None = None, contract_types: bool = False) -> Path:
     """Write ``df`` as a flight log with the contract's schema metadata; the inverse of :func:`read_flight`.
@@ -36,17 +50,9 @@ def write_flight(df: pd.DataFrame, path, *, flight: int, aircraft: str, sample_r
     Path
         ``path``.
     """
-    meta = {"flight": str(int(flight)), "aircraft": str(aircraft), "sample_rate_hz": repr(float(sample_rate_hz))}
-    meta.update(extra_metadata or {})
-    md = {k.encode(): str(v).encode() for k, v in meta.items()}
-    if contract_types:
-        fields = [pa.field(c, pa.float64()) for c in FLOAT_CHANNELS] + [pa.field(c, pa.bool_()) for c in BOOL_CHANNELS]
-        table = pa.Table.from_arrays([pa.array(df[fl.name].to_numpy(), type=fl.type) for fl in fields],
-                                     schema=pa.schema(fields, metadata=md))
-    else:  # as it is, pandas' own metadata kept
-        table = pa.Table.from_pandas(df, preserve_index=False)
-        table = table.replace_schema_metadata({**(table.schema.metadata or {}), **md})
+    table = flight_table(df, flight=flight, aircraft=aircraft, sample_rate_hz=sample_rate_hz,
+                         extra_metadata=extra_metadata, contract_types=contract_types)
     return atomic_write(Path(path), lambda tmp: pq.write_table(table, tmp))
 
 
-__all__ = ["write_flight"]
+__all__ = ["flight_table", "write_flight"]

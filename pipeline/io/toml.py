@@ -98,7 +98,7 @@ def describe_errors(exc: ValidationError, model: type[BaseModel], path: Path, *,
         first = first or key
         if e["type"] == "extra_forbidden":
             parent = _model_at(model, loc[:-1])
-            known = sorted(parent.model_fields) if parent else []
+            known = sorted(f.alias or n for n, f in parent.model_fields.items()) if parent else []  # TOML's spelling
             hint = difflib.get_close_matches(str(loc[-1]), known, n=1)
             what = "table" if isinstance(e.get("input"), dict) else "key"
             msg = f"{path}: unknown {what} [{key}]" if what == "table" else f"{path}: unknown key '{key}'"

@@ -108,7 +108,8 @@ def write_flight_files(out_dir: str | Path, df, truth: dict) -> tuple[Path, Path
 
 def write_campaign(out_dir: str | Path, *, seed: int = 0,
                    campaign_path: str | Path | None = None, aircraft_dir: str | Path | None = None,
-                   config: SimConfig | None = None, flights=None, campaign: dict | None = None) -> list[Path]:
+                   config: SimConfig | None = None, flights=None, campaign: dict | None = None,
+                   fmt: str = "parquet", style=None) -> list[Path]:
     """Write the synthetic campaign: ``flight_<NNN>.parquet`` + ``.truth.json`` per flight.
 
     Deterministic: the same seed gives byte-identical files.  ``flights`` restricts
@@ -117,8 +118,10 @@ def write_campaign(out_dir: str | Path, *, seed: int = 0,
     ``[simulator]`` table (noise, turbulence, mismatch, pilot: any SimConfig field).
     ``campaign``, a campaign already read or generated (:func:`pipeline.sim.plan.plan_campaign`),
     is used instead of ``campaign_path``.  One flight is simulated and written at a time,
-    so memory follows the longest flight, not the campaign.
-    Returns the paths written (parquet, truth, parquet, truth, ...).
+    so memory follows the longest flight, not the campaign.  ``fmt`` other than ``parquet`` (``csv``,
+    ``mat``, ``mat73``, ``h5``, ``mf4``) writes each log as that format's file with its ``MAP.toml``
+    instead (:func:`pipeline.convert.export.export_flight`, ``style`` its jitter and rates).
+    Returns the paths written (parquet, truth, parquet, truth, ...; other formats: file, map, truth, ...).
     """
     camp = campaign if campaign is not None else load_campaign(campaign_path)
     where = "generated campaign" if campaign is not None else str(campaign_path or default_campaign_path())
@@ -135,6 +138,13 @@ def write_campaign(out_dir: str | Path, *, seed: int = 0,
     paths: list[Path] = []
     for f in order:
         df, truth = simulate_flight(ac, f, segs, config=config, seed=seed)
-        paths.extend(write_flight_files(out_dir, df, truth))
+        if fmt == "parquet":
+            paths.extend(write_flight_files(out_dir, df, truth))
+        else:
+            from ..convert.export import export_flight
+
+            paths.extend(export_flight(df, out_dir, fmt, flight=f, aircraft=str(truth["aircraft"]),
+                                       fs=float(truth["sample_rate_hz"]), style=style))
+            paths.append(write_truth(Path(out_dir) / f"flight_{f:03d}.truth.json", truth))
         del df, truth  # the next flight is simulated without this one's log in memory
     return paths

@@ -39,8 +39,12 @@ def simulate_command(args, *, say) -> int:
                                regions=envelope_regions(load_campaign(camp)["segment"]))
             say(str(write_campaign_file(args.write_campaign, plan, header=head)))
             return EXIT_OK
+    from ..convert.cli import export_style
+
+    style = export_style(args)
     with single_blas_thread():  # tiny matrices: one BLAS thread (pipeline.threads)
-        paths = write_campaign(args.out, seed=args.seed, campaign_path=camp, aircraft_dir=adir, campaign=plan)
+        paths = write_campaign(args.out, seed=args.seed, campaign_path=camp, aircraft_dir=adir, campaign=plan,
+                               fmt=args.format, style=style)
     for p in paths:
         say(str(p))
     return EXIT_OK

@@ -64,3 +64,28 @@ def test_bad_bytes_leave_no_temporary(tmp_path):
         atomic_write(p, "text, not bytes")
     assert p.read_bytes() == b"previous"
     assert [x.name for x in tmp_path.iterdir()] == ["out.txt"]
+
+
+def test_several_files_are_written_together_or_not_at_all(tmp_path, monkeypatch):
+    from pipeline.io import atomic
+    from pipeline.io.atomic import atomic_write_many
+
+    a, b = tmp_path / "flight_001.parquet", tmp_path / "sub" / "flight_001.import.json"
+    assert atomic_write_many({a: b"log", b: b"summary"}) == [a, b]
+    assert (a.read_bytes(), b.read_bytes()) == (b"log", b"summary")
+    assert stat.S_IMODE(a.stat().st_mode) == 0o644
+    real = atomic.os.fdopen
+    calls = []
+
+    def failing(fd, mode):  # the second file cannot be written (a full disk): neither is replaced
+        calls.append(fd)
+        if len(calls) == 2:
+            atomic.os.close(fd)
+            raise OSError(28, "No space left on device")
+        return real(fd, mode)
+
+    monkeypatch.setattr(atomic.os, "fdopen", failing)
+    with pytest.raises(OSError):
+        atomic_write_many({a: b"new log", b: b"new summary"})
+    assert (a.read_bytes(), b.read_bytes()) == (b"log", b"summary")
+    assert sorted(p.name for p in tmp_path.rglob("*") if p.is_file()) == ["flight_001.import.json", "flight_001.parquet"]
