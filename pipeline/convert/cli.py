@@ -74,12 +74,6 @@ def export_style(args):
     return Style(jitter_s=args.jitter_ms * 1e-3, rates=rates, seed=args.seed)
 
 
-def check_format_options(args) -> None:
-    """``--format`` goes with the builtin engine's campaign files (not --live, not --engine jsbsim)."""
-    if getattr(args, "format", "parquet") != "parquet" and (args.live or args.engine != "builtin"):
-        raise UsageError("--format goes with the builtin engine's campaign files (not --live, not --engine jsbsim)")
-
-
 def import_command(args, *, say) -> int:
     """``margins import``: the exit code; the summary said by ``say`` (which prints unless --quiet)."""
     from ..io.outdir import check_output_dir
@@ -96,5 +90,5 @@ def import_command(args, *, say) -> int:
     return EXIT_OK
 
 
-__all__ = ["FORMAT_CHOICES", "add_import_parser", "add_format_options", "export_style", "check_format_options",
+__all__ = ["FORMAT_CHOICES", "add_import_parser", "add_format_options", "export_style", 
            "import_command"]

@@ -12,7 +12,8 @@ channels whose responses differ by two orders) alike.  Method IV instead:
    plant ``H_q(X), H_nz(X)`` (actuator, hold, delay: :mod:`pipeline.model.loop`)
    and the known control law give ``beta = C_q H_q + C_nz H_nz`` and the
    predicted outputs ``Q = H_q/(1 + beta) P1``, ``NZ = H_nz/(1 + beta) P1``; the
-   residuals ``Q - Q(X)``, ``NZ - NZ(X)`` are then the noise alone (output error);
+   residuals ``Q - Q(X)``, ``NZ - NZ(X)`` are then the noise alone (output error;
+   the model: :class:`~pipeline.estimate.methods.closed_loop.ClosedLoop`);
 2. **weights each bin by the noise actually present in it**: the first fit's
    residuals, smoothed over the neighbouring bins (``smooth_bins`` each side, the
    bin itself left out), give each bin's 2x2 noise covariance of (q, Nz): each
@@ -40,7 +41,9 @@ channels whose responses differ by two orders) alike.  Method IV instead:
 5. **says how well it knows**: the posterior covariance ``s^2 (J'J)^-1`` through
    the exact margins gives each margin's interval
    (:mod:`pipeline.estimate.margins.intervals`), with Student-t ends on ``4 smooth_bins``
-   degrees of freedom (the real residuals each noise estimate rests on).
+   degrees of freedom (the real residuals each noise estimate rests on); and stores the noise it
+   measured: the weights' covariance of the final fit's residuals as a power spectral density
+   (:func:`~pipeline.estimate.methods.weights.measured_noise`), the noise model of a test planner.
 
 The fitted loop's margins come from the exact loop as for Method III
 (:func:`pipeline.estimate.margins.classical.loop_margins`), bounds, ``on bound`` and the
@@ -58,8 +61,8 @@ from scipy.optimize import least_squares
 
 from ...model.aircraft import NZQ_NAMES, PARAM_NAMES, Aircraft, NzQuadratic, ShortPeriod
 from ...model.loop import LoopFactory
-from ...model.modal import ModalPlant
 from ..config import EstimatorConfig, MethodConfig
+from .closed_loop import ClosedLoop
 from .fitting import StackedResiduals
 from ..margins.intervals import gauss_newton_cov, model_interval, widened
 from .prior import (RELEASED, Conflict, PriorForm, general_bounds, identified_model, physical_bounds, prior_conflict,
@@ -68,34 +71,15 @@ from ..margins.classical import Margins, loop_margins
 from .results import FitResult, MethodResult
 from ..margins.robust import robust_margins
 from ..status import Issue, Status
-from .structure import fit_whiteness
+from .structure import chi2_1_quantile, fit_whiteness
 from ..timing import timed
-from .weights import whitener
+from .weights import measured_noise, whitener
 
 #: the method's name in margins.csv
 NAME = "IV"
 
 
-class _ClosedLoop:
-    """Predicted Q and NZ spectra from P1 for parameters X (the exact plant and the known law)."""
-
-    def __init__(self, aircraft: Aircraft, sp, gear_down: bool, mach: float, alt_ft: float, nz_form: str = "zeros"):
-
-        ctl = aircraft.controller(gear_down, mach, alt_ft)
-        self.f = sp.f_hz
-        self.cq = ctl.q.discrete(aircraft.dt).freqresp(self.f, aircraft.dt)
-        self.cn = ctl.nz.discrete(aircraft.dt).freqresp(self.f, aircraft.dt)
-        self.plant = ModalPlant(aircraft, nz_form=nz_form)  # the exact P2 -> (q, Nz) response of X, as III's
-        self.P1 = sp.P1
-
-    def __call__(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Predicted (Q, NZ) for ``x`` or a stack ``(k, 7)`` of vectors (then ``(k, n_f)`` each)."""
-        hq, hn = self.plant(x, self.f)
-        s = self.P1 / (1.0 + self.cq * hq + self.cn * hn)
-        return hq * s, hn * s
-
-
-def _fit(sp, model: _ClosedLoop, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, c: EstimatorConfig, *,
+def _fit(sp, model: ClosedLoop, x0: np.ndarray, lo: np.ndarray, hi: np.ndarray, c: EstimatorConfig, *,
          prior_sd: np.ndarray | None, scale: np.ndarray, weights=None, x_start: np.ndarray | None = None):
     """The reweighted MAP fit; ``(solution, residual function, number of data residuals, weights)``.
 
@@ -143,7 +127,7 @@ class _Structure(NamedTuple):
     form: str  #: "zeros" (the paper's) or "coefficients" (the general Nz numerator)
     sol: object  #: scipy's least-squares result
     resid: StackedResiduals
-    model: _ClosedLoop
+    model: ClosedLoop
     x0: np.ndarray  #: prior centre (the table) in the form's parameters
     lo: np.ndarray  #: physical lower bounds (:func:`physical_bounds`)
     hi: np.ndarray  #: physical upper bounds
@@ -174,7 +158,7 @@ def _general_form(aircraft: Aircraft, cond: tuple, x0: ShortPeriod, box, c: Esti
     return prior_form(gv, aircraft.bounds.around_general(g), physical_bounds(gv, c.bound_factor), c), True
 
 
-def _fit_form(sp, model: _ClosedLoop, f: PriorForm, c: EstimatorConfig, **kw):
+def _fit_form(sp, model: ClosedLoop, f: PriorForm, c: EstimatorConfig, **kw):
     """:func:`_fit` with a form's prior and bounds."""
     return _fit(sp, model, f.x0, f.lo, f.hi, c, prior_sd=f.prior_sd, scale=f.scale, **kw)
 
@@ -200,21 +184,21 @@ def _structure(sp, aircraft: Aircraft, cond: tuple, x0: ShortPeriod, box, c: Est
     """
     gf, from_table = _general_form(aircraft, cond, x0, box, c, general_table)
     if c.nz_structure == "auto" and from_table:
-        gmodel = _ClosedLoop(aircraft, sp, *cond, nz_form="coefficients")
+        gmodel = ClosedLoop(aircraft, sp, *cond, nz_form="coefficients")
         gsol, gresid, _, _ = _fit_form(sp, gmodel, gf, c)
         q = NzQuadratic.from_vector(gsol.x)
         note = _complex_note(q, "about the aircraft file's general table") if q.complex_zeros else None
         return _Structure("coefficients", gsol, gresid, gmodel, *gf, NZQ_NAMES, note)
     xv = x0.as_vector()
     pf = prior_form(xv, box, physical_bounds(xv, c.bound_factor), c)
-    model = _ClosedLoop(aircraft, sp, *cond)
+    model = ClosedLoop(aircraft, sp, *cond)
     sol, resid, n_data, W = _fit_form(sp, model, pf, c)
     paper = _Structure("zeros", sol, resid, model, *pf, PARAM_NAMES, None)
     glo, ghi = gf.lo, gf.hi
     s2_min = 0.0 if glo[5] <= 0.0 <= ghi[5] else min(glo[5] ** 2, ghi[5] ** 2)
     if c.nz_structure == "paper" or s2_min >= 4.0 * ghi[6]:  # or the bounds admit no complex pair
         return paper
-    gmodel = _ClosedLoop(aircraft, sp, *cond, nz_form="coefficients")
+    gmodel = ClosedLoop(aircraft, sp, *cond, nz_form="coefficients")
     start = np.clip(NzQuadratic.of(ShortPeriod.from_vector(sol.x)).as_vector(), glo, ghi)
     fixed, _, _, _ = _fit_form(sp, gmodel, gf, c, weights=W, x_start=start)
     lr = float(np.sum(sol.fun[:n_data] ** 2) - np.sum(fixed.fun[:n_data] ** 2))
@@ -273,13 +257,6 @@ def _complex_note(q: NzQuadratic, how: str) -> Issue:
     z = q.nz_zeros[0]
     return Issue(Status.STRUCTURE, f"Nz zeros complex ({z.real:.3g} ± {abs(z.imag):.3g}j 1/s): the general Nz "
                                    f"numerator fitted {how}")
-
-
-def chi2_1_quantile(p: float) -> float:
-    """Quantile of chi-squared with 1 degree of freedom (the square of a normal quantile)."""
-    from scipy.special import ndtri
-
-    return float(ndtri(0.5 + 0.5 * p) ** 2)
 
 
 def _dof(config: MethodConfig) -> float | None:
@@ -390,7 +367,8 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
     fit = FitResult(kind.from_vector(sol.x), kind.from_vector(st.x0), lo, hi, float(np.sqrt(np.sum(sol.fun[:n_data] ** 2))),
                     float(np.sqrt(np.sum(resid(np.clip(st.x0, lo, hi))[:n_data] ** 2))), len(sp.f_hz), len(sp.f_hz),
                     on_bound, int(sol.nfev), hq, hn, _bound_beta(loop_of, lo, f_dense_hz), _bound_beta(loop_of, hi, f_dense_hz),
-                    f_dense_hz, _identified(st, cov, conflict, config), conflict)
+                    f_dense_hz, _identified(st, cov, conflict, config), conflict,
+                    measured_noise(sp, model(sol.x), config.iv))  # the noise model, as the weights measure it
     with timed("robust"):
         rob = robust_margins(loop, m)
     return MethodResult(NAME, m, f_dense_hz, loop.freqresp(f_dense_hz), m.issues, fit, iv, rob)
