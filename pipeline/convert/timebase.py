@@ -10,7 +10,7 @@ so that such a channel is taken sample for sample (:func:`make_grid`).  Then eac
 2. otherwise its own uniform frame is fitted to its stamps (least squares over the frame counts), every stamp
    within ``jitter`` of its own frames (a stamp further off is an error: an irregular time base), and each run of
    it between gaps is resampled onto the grid: a channel **faster** than ``fs`` (by more than 1 %) is first
-   low-passed, zero phase (a linear-phase Kaiser-window FIR, cut-off 0.8 of the log's Nyquist frequency, 80 dB
+   low-passed, zero phase (a linear-phase Kaiser-window FIR, cut-off 0.9 of the log's Nyquist frequency, 80 dB
    stop band from the Nyquist frequency on, so nothing above it aliases), then interpolated by a cubic spline at
    the grid's points; a channel at ``fs`` off its frame, drifting, or **slower**, is interpolated by the cubic
    spline through its samples (a flag, ``gear_down``, holds its last sample).  Nothing is extrapolated beyond
@@ -32,7 +32,7 @@ from scipy.signal import firwin, kaiserord, oaconvolve
 from ..errors import FlightLogError
 
 RATE_TOL = 0.01  #: a channel faster than the log's rate by more than this (relative) is low-passed first
-LOWPASS = 0.8  #: the anti-alias filter's cut-off, as a fraction of the log's Nyquist frequency
+LOWPASS = 0.9  #: the anti-alias filter's cut-off, as a fraction of the log's Nyquist frequency
 STOPBAND_DB = 80.0  #: its attenuation from the log's Nyquist frequency on
 
 
@@ -108,19 +108,28 @@ def make_grid(t_base: np.ndarray, channel_times: list[np.ndarray], fs: float, ji
 
 def own_frame(t: np.ndarray, jitter: float, where: str) -> tuple[np.ndarray, float, float, float]:
     """``(k, a, b, jitter)``: each stamp's frame number ``k`` of the channel's uniform frame ``a + b k`` (s),
-    fitted by least squares, and the largest stamp's distance from it in frames; an error beyond ``jitter``."""
+    fitted by least squares, and the largest stamp's distance from it in frames; an error beyond ``jitter``.
+
+    The frame numbers are first counted step by step (each step rounded to whole frames of the median step),
+    then, twice, taken from the fitted frame itself (``k = round((t - a) / b)``), so that neither a jittered
+    step nor a long record's drift miscounts them."""
     dt = np.diff(t)
-    b0 = float(np.median(dt))
-    steps = np.rint(dt / b0).astype(np.int64)
-    k = np.concatenate([[0], np.cumsum(steps)]).astype(np.float64)
-    kc = k - k.mean()
-    b = float(np.dot(kc, t - t.mean()) / np.dot(kc, kc))
-    a = float(t.mean() - b * k.mean())
+    b = float(np.median(dt))
+    k = np.concatenate([[0.0], np.cumsum(np.rint(dt / b))])
+    for _ in range(3):
+        kc = k - k.mean()
+        b = float(np.dot(kc, t - t.mean()) / np.dot(kc, kc))
+        a = float(t.mean() - b * k.mean())
+        k_next = np.rint((t - a) / b)
+        if np.array_equal(k_next, k) or (np.diff(k_next) < 1).any():
+            break
+        k = k_next
     r = (t - (a + b * k)) / b
     i = int(np.argmax(np.abs(r)))
+    steps = np.diff(k)
     if (steps < 1).any() or abs(r[i]) > jitter:
         if (steps < 1).any():
-            i = int(np.flatnonzero(steps < 1)[0])
+            i = int(np.flatnonzero(steps < 1)[0]) + 1
         raise FlightLogError(
             f"{where}: irregular time base: the stamp at t={t[i]:.4f} s (sample {i}) is {abs(r[i]):.2f} of a frame "
             f"off the channel's uniform {b * 1e3:.4g} ms frame; the map's [time] jitter = {jitter:g} frame is "

@@ -30,6 +30,7 @@ NNN = "<NNN>"  #: the flight's three digits, in a name of :data:`FILES`
 INPUTS = "inputs"  #: the files the run read, laid out as it read them (:mod:`.stage`)
 LOG = f"{INPUTS}/flight_{NNN}.parquet"
 LOG_REF = f"{LOG}.json"  #: with --no-inputs, in the log's stead: its SHA-256 and size
+IMPORT = f"{INPUTS}/flight_{NNN}.import.json"  #: ``margins import``'s summary, when it lies beside the log
 SETTINGS = f"{INPUTS}/settings.toml"
 AIRCRAFT_DIR = f"{INPUTS}/aircraft"
 OVERRIDES_DIR = f"{INPUTS}/overrides"
@@ -59,6 +60,11 @@ def log_name(flight: int) -> str:
 def log_ref_name(flight: int) -> str:
     """The flight log's SHA-256 and size, in its stead in a ``--no-inputs`` pack."""
     return of_flight(LOG_REF, flight)
+
+
+def import_name(flight: int) -> str:
+    """The packed import summary (``flight_<NNN>.import.json``, when the log was made by ``margins import``)."""
+    return of_flight(IMPORT, flight)
 
 
 def overrides_name(flight: int) -> str:
@@ -104,6 +110,8 @@ FILES: tuple[File, ...] = (
     File(LOG, "the flight log, exactly as read", IF_PRESENT),
     File(LOG_REF, "the SHA-256 and size of the flight log (made with `--no-inputs`: the log itself is not in the "
                   "pack)", IF_PRESENT),
+    File(IMPORT, "the summary `margins import` wrote beside the log it made: the SHA-256 of the source file, of "
+                 "its map and of the log (`log.sha256`), and how each channel was converted and resampled", IF_PRESENT),
     File(f"{AIRCRAFT_DIR}/*.toml", "the exact aircraft file the run used"),
     File(SETTINGS, f"the exact settings file the run used (its `[run] overrides_dir` is replaced by `{OVERRIDES_DIR}`)"),
     File(f"{OVERRIDES_DIR}/", "the segment override file the run used, if any (`flight_<NNN>.toml`)"),
@@ -133,7 +141,8 @@ def table(flight: int, names: list[str], *, signed: bool) -> str:
     return "| file | what it is |\n|---|---|\n" + "".join(rows)
 
 
-__all__ = ["FILES", "File", "file_of", "listed", "table", "of_flight", "log_name", "log_ref_name", "overrides_name",
+__all__ = ["FILES", "File", "file_of", "listed", "table", "of_flight", "log_name", "log_ref_name", "import_name",
+           "overrides_name",
            "NNN", "README", "MANIFEST", "SIGNATURE", "OWN", "RESULTS", "MARGINS", "RESULTS_JSON", "SCHEMA", "INPUTS",
-           "LOG", "LOG_REF", "SETTINGS", "AIRCRAFT_DIR", "OVERRIDES_DIR", "OVERRIDES", "SOFTWARE", "LOCK", "PLATFORM",
+           "LOG", "LOG_REF", "IMPORT", "SETTINGS", "AIRCRAFT_DIR", "OVERRIDES_DIR", "OVERRIDES", "SOFTWARE", "LOCK", "PLATFORM",
            "SOURCE", "ALWAYS", "SIGNED", "IF_PRESENT"]

@@ -31,6 +31,7 @@ class Inputs:
     aircraft: Path
     settings: Path
     overrides: Path | None
+    imported: Path | None = None  #: ``flight_<NNN>.import.json`` beside the log (``margins import``'s summary)
 
 
 @dataclass
@@ -58,7 +59,9 @@ def find_inputs(flight: int, *, data_dir: Path, aircraft_dir: Path | None, confi
     settings = with_overrides_dir(load_settings(src), overrides_dir)  # a bad settings file: exit 2 here
     od = settings.run.overrides_dir
     ov = override_path(flight, od) if od is not None else None
-    return Inputs(flight, logp, stage.aircraft_file(logp, aircraft_dir), src, ov if ov and ov.is_file() else None)
+    imp = logp.with_name(f"flight_{flight:03d}.import.json")
+    return Inputs(flight, logp, stage.aircraft_file(logp, aircraft_dir), src, ov if ov and ov.is_file() else None,
+                  imp if imp.is_file() else None)
 
 
 def _copy_inputs(inp: Inputs, root: Path) -> None:
@@ -69,6 +72,22 @@ def _copy_inputs(inp: Inputs, root: Path) -> None:
     shutil.copyfile(inp.settings, root / layout.SETTINGS)
     if inp.overrides is not None:
         shutil.copyfile(inp.overrides, root / layout.overrides_name(inp.flight))
+    if inp.imported is not None:
+        shutil.copyfile(inp.imported, root / layout.import_name(inp.flight))
+        _check_import(root / layout.import_name(inp.flight), root / layout.log_name(inp.flight), inp.imported)
+
+
+def _check_import(summary: Path, log_copy: Path, shown: Path) -> None:
+    """A warning when the import summary is not of this log (the log changed after ``margins import``)."""
+    import json
+
+    try:
+        want = json.loads(summary.read_text(encoding="utf-8"))["log"]["sha256"]
+    except (ValueError, KeyError, TypeError):
+        want = None
+    if want != sha256_file(log_copy):
+        log.warning("%s: not the summary of this flight log (its log SHA-256 is not the log's): packed as it is",
+                    shown)
 
 
 def _tree_entries(root: Path, prefix: str) -> dict[str, Entry]:

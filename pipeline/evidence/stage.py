@@ -7,6 +7,7 @@ pack holds them (:mod:`pipeline.evidence.layout`):
     inputs/aircraft/<name>.toml         the aircraft file the log names
     inputs/settings.toml                the settings file
     inputs/overrides/flight_<NNN>.toml  the segment override file (when there is one)
+    inputs/flight_<NNN>.import.json     margins import's summary (when it lies beside the log; not read)
 
 and the flight run from that directory (the current directory for the time of the run) into
 ``<out>/flight_<NNN>/``, so that the settings' ``[run] overrides_dir`` the results record is
