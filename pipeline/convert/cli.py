@@ -13,6 +13,58 @@ log = logging.getLogger("pipeline.cli")
 
 FORMAT_CHOICES = ("parquet", "csv", "mat", "mat73", "h5", "mf4")
 
+IMPORT_TEXT = """MAP.toml (docs/import.md has a worked map for each format):
+  [time]                 from = "<source path>", unit = "s" | "ms" | "us"; jitter = 0.25 (frames absorbed),
+                         gap = {gap:g} (frames: a longer hole is a gap, NaN in the log)
+  [channels.<column>]    for each of {columns}:
+                         from = "<source path>", unit = "<unit>"; optional sign = -1, scale, offset (in this
+                         order, after the unit's conversion), time = "<path>" (its own time base: a channel at
+                         another rate), full_scale (with unit "percent"), check = false (no range check);
+                         gear_down may be value = true | false instead
+  [metadata]             flight, aircraft, sample_rate_hz (default: the aircraft's FCS rate); --flight and
+                         --aircraft win
+  [csv]                  delimiter, skip_rows, units_row
+A source path is a CSV column, a MATLAB variable (struct.field), an HDF5 dataset (/group/name) or an MDF
+channel name (its time: its channel group's master).
+
+units (per column):
+{units}
+
+time base: the log's grid is k / sample_rate_hz; a channel at the log's rate whose stamps lie within
+jitter frames of it is taken sample for sample; any other is fitted to its own uniform frame (stamps
+within jitter of it, else an error) and resampled: a faster one low-passed first (zero-phase Kaiser FIR,
+pass to {lowpass:g} of the log's Nyquist frequency, {stop:g} dB from it on), then a cubic spline; a slower one a
+cubic spline; gear_down holds its last sample. A hole longer than gap frames stays a gap (NaN samples:
+the run's own gap rules apply); a shorter one is bridged. Nothing is extrapolated.
+
+checks at the door: a channel whose values do not fit its physical range in the declared unit (q in
+rad/s declared deg/s, Nz in m/s² declared g, Nz's sign reversed), a missing channel, a time base that
+is not finite and strictly increasing, a unit the file states otherwise: each an error naming the
+source file, the path and the time; then the log's own contract checks. Nothing is written on an
+error: the log and DIR/flight_<NNN>.import.json are written together, or neither.
+
+exit codes:
+  0  the log and its summary were written
+  1  the source does not hold what the map says (a data error: missing channel, bad time base, a unit
+     the values do not fit, a log that would break the contract)
+  2  usage or configuration: the command line, a missing source file, an unknown format, the map, the
+     aircraft, a missing optional package (pip install 'stability-margins[import]')
+"""
+
+
+#: what ``--help`` says without importing the numerical modules (tests/convert/test_cli.py keeps it in step with
+#: them: :func:`pipeline.convert.units.units_of`, the time base's filter, the contract's gap factor)
+HELP_UNITS = {"stick_pitch": "stick, percent", "p1_deg": "deg, rad", "p2_deg": "deg, rad", "q_dps": "deg/s, rad/s",
+              "nz_g": "g, m/s², ft/s²", "mach": "kt, m/s, ft/s, 1", "alt_ft": "ft, m", "gear_down": "bool"}
+HELP_LOWPASS, HELP_STOPBAND_DB, HELP_GAP = 0.9, 80.0, 1.5
+
+
+def import_text() -> str:
+    """The epilog of ``margins import --help``: the map's keys, the unit table, the time base, the checks."""
+    rows = [f"  {ch:<12} {units}" for ch, units in HELP_UNITS.items()]
+    return IMPORT_TEXT.format(gap=HELP_GAP, columns=", ".join(CHANNELS[1:]), units="\n".join(rows),
+                              lowpass=HELP_LOWPASS, stop=HELP_STOPBAND_DB)
+
 
 def add_import_parser(sub, kw: dict) -> None:
     """``margins import SRC --map MAP.toml --out DIR [--flight N] [--aircraft NAME] [--aircraft-dir DIR]``."""
@@ -24,7 +76,7 @@ def add_import_parser(sub, kw: dict) -> None:
                     "gaps kept as NaN); a unit the values do not fit, a missing channel or a time base that is not "
                     "strictly increasing is an error naming the file, path and time. Prints a summary per channel "
                     "and writes it beside the log (DIR/flight_<NNN>.import.json); writes nothing on an error. HDF5, "
-                    "MATLAB v7.3 and MDF need pip install 'stability-margins[import]'.", **kw)
+                    "MATLAB v7.3 and MDF need pip install 'stability-margins[import]'.", **{**kw, "epilog": import_text()})
     i.add_argument("src", type=Path, metavar="SRC", help="the source file")
     i.add_argument("--map", type=Path, required=True, metavar="MAP.toml", help="its channel map (docs/import.md)")
     i.add_argument("--out", type=Path, required=True, metavar="DIR", help="where flight_<NNN>.parquet is written")
@@ -90,5 +142,5 @@ def import_command(args, *, say) -> int:
     return EXIT_OK
 
 
-__all__ = ["FORMAT_CHOICES", "add_import_parser", "add_format_options", "export_style", 
-           "import_command"]
+__all__ = ["FORMAT_CHOICES", "IMPORT_TEXT", "HELP_UNITS", "HELP_LOWPASS", "HELP_STOPBAND_DB", "HELP_GAP",
+           "import_text", "add_import_parser", "add_format_options", "export_style", "import_command"]

@@ -222,7 +222,8 @@ def _outputs(df: pd.DataFrame, src: Path, mp: Path, m: ImportMap, grid: Grid, re
               "duration_s": (grid.n - 1) / fs},
         tolerances={"jitter_frames": m.time.jitter, "gap_frames": m.time.gap, "lowpass_nyquist_frac": LOWPASS,
                     "stopband_db": STOPBAND_DB},
-        channels=recs, warnings=warnings, software=__version__)
+        channels=recs, warnings=[w.replace(str(log), log.name).replace(str(src), src.name) for w in warnings],
+        software=__version__)  # the files by their names: no path of this machine in the summary
     return blob, record
 
 
