@@ -115,3 +115,20 @@ def test_the_evidence_pack_records_the_import_summary(small_log, tmp_path):
         assert zf.read(name) == imp.summary_path.read_bytes()
     assert man["files"][name]["sha256"] == sha256_of(imp.summary_path)[0]
     assert f"| `{name}` |" in readme and layout.file_of(name, FLIGHT).shown == layout.IMPORT
+
+
+def test_a_summary_not_of_the_log_is_packed_with_a_warning(small_log, tmp_path, monkeypatch):
+    from pipeline.evidence import pack
+    from pipeline.evidence.pack import build_pack
+
+    said = []  # the logger itself (the command line's set-up stops 'pipeline' records at its own handler)
+    monkeypatch.setattr(pack.log, "warning", lambda msg, *args: said.append(msg % args))
+
+    df, fs, aircraft = small_log
+    data, mp = export_flight(df, tmp_path / "src", "csv", flight=FLIGHT, aircraft=aircraft, fs=fs)
+    imp = import_flight(data, mp, tmp_path / "data", aircraft_dir=ADIR)
+    rec = json.loads(imp.summary_path.read_text(encoding="utf-8"))
+    rec["log"]["sha256"] = "0" * 64  # as if the log had been changed after the import
+    imp.summary_path.write_text(json.dumps(rec), encoding="utf-8")
+    build_pack(FLIGHT, data_dir=tmp_path / "data", out_dir=tmp_path / "ev", aircraft_dir=ADIR, report=False)
+    assert any("flight_003.import.json: not the summary of this flight log" in m for m in said), said
