@@ -99,12 +99,15 @@ def parser() -> argparse.ArgumentParser:
     s.add_argument("--write-campaign", type=Path, default=None, metavar="FILE",
                    help="with --n-flights: write the generated campaign as a campaign TOML FILE and stop (no logs); "
                         "'--campaign FILE' with the same --seed then writes the same logs")
+    from .convert.cli import add_format_options, add_import_parser
+    from .evidence.cli import add_evidence_parsers
+    from .jsbsim.cli import add_aircraft_parser, add_engine_options
     from .live.cli import add_live_options, add_watch_parser
+    from .plan.cli import add_plan_parser
 
     add_live_options(s)
-    from .jsbsim.cli import add_aircraft_parser, add_engine_options
-
     add_engine_options(s)
+    add_format_options(s)
     add_aircraft_parser(sub, kw)
     r = sub.add_parser("run", help="one flight: segments, quality, Methods I–IV, margins, replay, report",
                        description="Process one flight log: label the 3-2-1-1 segments, grade the inputs, run "
@@ -115,11 +118,10 @@ def parser() -> argparse.ArgumentParser:
     r.add_argument("--flight", type=flight_number, required=True, metavar="N", help="flight number N (reads flight_<NNN>.parquet)")
     _inputs(r)
     _campaign_parser(sub, kw)
-    _evidence_parsers(sub, kw)
+    add_evidence_parsers(sub, kw, inputs=_inputs)
     add_watch_parser(sub, kw)
-    from .plan.cli import add_plan_parser
-
     add_plan_parser(sub, kw)
+    add_import_parser(sub, kw)
     return p
 
 
@@ -146,46 +148,6 @@ def _campaign_parser(sub, kw: dict) -> None:
                         "(default: such a flight is run again only when its inputs or the software change)")
 
 
-def _evidence_parsers(sub, kw: dict) -> None:
-    """``margins evidence``, ``margins verify``, ``margins keygen`` (docs/evidence.md)."""
-    e = sub.add_parser("evidence", help="one certification evidence pack per flight (a signed, reproducible zip)",
-                       description="Run the flight afresh from copies of its inputs and write OUT/flight_<NNN>_<short "
-                                   "input hash>.zip: reports, margins.csv, results.json and its schema, figures, the "
-                                   "inputs and configuration, the software (version, commit, source, locked "
-                                   "dependencies, platform) and MANIFEST.json (optionally signed). Prints the zip's "
-                                   "SHA-256 and path on stdout (sha256sum format), also with --quiet.", **kw)
-    which = e.add_mutually_exclusive_group(required=True)
-    which.add_argument("--flight", type=flight_number, metavar="N", help="flight number N (reads flight_<NNN>.parquet)")
-    which.add_argument("--all", action="store_true", help="every flight_<NNN>.parquet of DIR, one pack each")
-    _inputs(e, out="evidence", out_help="where the packs are written", report=False)
-    e.add_argument("--no-inputs", action="store_true",
-                   help="leave the flight log out of the pack: only its SHA-256 and size ('margins verify --data "
-                        "DIR' re-runs from DIR)")
-    e.add_argument("--sign", type=Path, default=None, metavar="KEY",
-                   help="sign MANIFEST.json with this Ed25519 private key (from 'margins keygen') into MANIFEST.sig")
-    v = sub.add_parser("verify", help="check an evidence pack: files, signature, and re-derive every number",
-                       description="Re-hash every file of PACK against MANIFEST.json, check its signature (with "
-                                   "--pubkey), re-run the estimation from the packed inputs and configuration and "
-                                   "compare every number of margins.csv (bit for bit in the same environment, else "
-                                   "within the stated tolerance). Exit 0 only when all of it holds.", **kw)
-    v.add_argument("pack", type=Path, metavar="PACK", help="the evidence pack flight_<NNN>_<hash>.zip")
-    v.add_argument("--pubkey", type=Path, default=None, metavar="KEY",
-                   help="the signer's public key (signing.pub): the signature must be valid (an unsigned pack fails)")
-    v.add_argument("--data", type=Path, default=None, metavar="DIR",
-                   help="for a pack made with --no-inputs: the directory holding its flight log flight_<NNN>.parquet")
-    v.add_argument("--no-rerun", action="store_true",
-                   help="check the files and the signature only (the numbers are not re-derived)")
-    v.add_argument("--max-member-mib", type=float, default=1024.0, metavar="MIB",
-                   help="the largest file of the pack read, unpacked (default 1024 MiB: a 12-hour flight's log)")
-    v.add_argument("--max-total-mib", type=float, default=4096.0, metavar="MIB",
-                   help="the most all files of the pack may unpack to together (default 4096 MiB)")
-    k = sub.add_parser("keygen", help="a new Ed25519 key pair for signing evidence packs",
-                       description="Write DIR/signing.key (the private key, mode 0600: keep it secret) and "
-                                   "DIR/signing.pub (the public key: give it to whoever verifies). Never "
-                                   "overwrites a key.", **kw)
-    k.add_argument("--out", type=Path, required=True, metavar="DIR", help="directory of the new key pair")
-
-
 class _Format(logging.Formatter):
     def format(self, record: logging.LogRecord) -> str:
         msg = record.getMessage()
@@ -208,6 +170,8 @@ def _say(args, text: str) -> None:
 
 
 def _simulate(args) -> int:
+    if args.format != "parquet" and (args.live or args.engine != "builtin"):
+        raise UsageError("--format goes with the builtin engine's campaign files (not --live, not --engine jsbsim)")
     if args.engine == "jsbsim":
         from .jsbsim.cli import simulate_jsbsim
 
@@ -268,7 +232,6 @@ def _watch(args) -> int:
 
 def _campaign(args) -> int:
     from .batch.campaign import run_campaign
-
     from .batch.executors import default_workers
 
     settings, src = _settings(args)  # a bad settings file is a usage error, before any flight runs
@@ -324,9 +287,7 @@ def _evidence(args) -> int:
 
 
 def _verify(args) -> int:
-    from .evidence.verify import verify_pack
-
-    from .evidence.verify import Limits
+    from .evidence.verify import Limits, verify_pack
 
     if not (args.max_member_mib > 0 and args.max_total_mib > 0):
         raise UsageError("--max-member-mib and --max-total-mib must be positive")
@@ -358,6 +319,12 @@ def _plan(args) -> int:
     return plan_command(args, say=lambda t: _say(args, t), render=render)
 
 
+def _import(args) -> int:
+    from .convert.cli import import_command
+
+    return import_command(args, say=lambda t: _say(args, t))
+
+
 def _aircraft(args) -> int:
     from .jsbsim.cli import aircraft_command
 
@@ -374,7 +341,8 @@ def main(argv: list[str] | None = None) -> int:
     _logging(args)
     try:
         return {"simulate": _simulate, "run": _run, "campaign": _campaign, "evidence": _evidence, "verify": _verify,
-                "keygen": _keygen, "watch": _watch, "aircraft": _aircraft, "plan": _plan}[args.command](args)
+                "keygen": _keygen, "watch": _watch, "aircraft": _aircraft, "plan": _plan,
+                "import": _import}[args.command](args)
     except MarginsError as exc:
         print(f"margins {args.command}: {exc}", file=sys.stderr)
         return exit_code(exc)

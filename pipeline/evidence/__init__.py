@@ -14,4 +14,5 @@ size, optionally signed with Ed25519 (``MANIFEST.sig``).  ``docs/evidence.md`` i
 * :mod:`.pack` -- builds a pack (``margins evidence``).
 * :mod:`.rerun` -- re-derives a pack's numbers and compares its ``margins.csv`` (bit for bit, or within a tolerance).
 * :mod:`.verify` -- checks a pack: its files, its signature, then the re-run (``margins verify``).
+* :mod:`.cli` -- the command line's side: the options of ``margins evidence``, ``verify`` and ``keygen``.
 """
