@@ -1,6 +1,6 @@
 """``make bench``: accuracy (Monte Carlo against the simulator's truth), speed, and the campaign.
 
-Usage: ``python -m benchmarks [accuracy|estimators|speed|live|campaign|jsbsim|design] [--seeds N] [--workers N]
+Usage: ``python -m benchmarks [accuracy|estimators|speed|live|campaign|jsbsim|design|plan] [--seeds N] [--workers N]
 [--flights N] [--long-segments N] [--trials N] [--cache DIR] [--config FILE]``; without a name (or ``--only NAME``) every benchmark runs.
 Prints the tables and writes them to ``benchmarks/results/``.  The campaign
 benchmark's flight count may also be set with ``BENCH_CAMPAIGN_FLIGHTS``.
@@ -18,10 +18,11 @@ from .design import run_design
 from .estimators import run_estimators
 from .jsbsim import run_jsbsim
 from .live import run_live
+from .plan import run_plan
 from .speed import run_speed
 
 RESULTS = Path(__file__).resolve().parent / "results"
-BENCHMARKS = ("accuracy", "estimators", "speed", "live", "campaign", "jsbsim", "design")
+BENCHMARKS = ("accuracy", "estimators", "speed", "live", "campaign", "jsbsim", "design", "plan")
 
 
 def main(argv=None) -> int:
@@ -37,7 +38,7 @@ def main(argv=None) -> int:
     p.add_argument("--trials", type=int, default=20,
                    help="estimators: fusion trials (one airframe, eight 3-2-1-1s each; default 20)")
     p.add_argument("--cache", default=None,
-                   help="estimators: keep the simulated segments in DIR and reuse them on the next run")
+                   help="estimators, plan: keep the simulated segments in DIR and reuse them on the next run")
     p.add_argument("--config", default=None,
                    help="estimators: a settings file to run the estimators with (a candidate); default: the defaults")
     a = p.parse_args(argv)
@@ -56,6 +57,8 @@ def main(argv=None) -> int:
         print(run_jsbsim(RESULTS, seeds=a.seeds, workers=a.workers))
     if only in (None, "design"):
         print(run_design(RESULTS))
+    if only in (None, "plan"):
+        print(run_plan(RESULTS, seeds=a.seeds, workers=a.workers, cache=a.cache, sweep_seeds=a.seeds))
     if only in (None, "campaign"):
         print(run_campaign_bench(RESULTS, flights=a.flights, long_segments=a.long_segments))
     return 0
