@@ -70,6 +70,7 @@ def oracle(aircraft, case, noise, settings):
     import dataclasses
 
     from pipeline.model.aircraft import PARAM_NAMES
+    from pipeline.estimate.methods.method_iv import interval_dof
     from pipeline.plan.bound import data_information, half_widths, loop_gradients, point_model
     from pipeline.estimate.methods.prior import physical_bounds, prior_form
 
@@ -84,7 +85,7 @@ def oracle(aircraft, case, noise, settings):
     pt = dataclasses.replace(pm, x0=xt, margins=m, grads=g)
     F = data_information(pt, noise, case.truth["pulse_s"], case.truth["amplitude"], methods=settings.methods,
                          segments=settings.segments)
-    return half_widths(pt, F, level=settings.methods.confidence)[0]
+    return half_widths(pt, F, level=settings.methods.confidence, dof=interval_dof(settings.methods))[0]
 
 
 def _iv(case, aircraft, settings):

@@ -19,12 +19,15 @@ For a planned manoeuvre (an ideal 3-2-1-1 of pulse width T and stick amplitude A
    table's ``[bounds]`` box: :func:`pipeline.estimate.methods.prior.prior_form`), as fusion counts the table
    once;
 6. **each margin**: ``sd = sqrt(g' (n F + P)^-1 g)`` with ``g`` its total derivative through the exact loop
-   margins (:func:`pipeline.estimate.margins.intervals.margin_gradients`), and the half-width of its
-   interval ``z((1 + level) / 2) sd`` (``level``: ``[methods] confidence``; 1.96 sd at 95 %).
+   margins (:func:`pipeline.estimate.margins.intervals.margin_gradients`), and the half-width of the interval
+   Method IV will report, ``q sd``: its quantile ``q``, the Student-t one of ``level`` (``[methods]
+   confidence``) on :func:`pipeline.estimate.methods.method_iv.interval_dof` degrees of freedom (``4
+   smooth_bins`` = 16: 2.12 sd at 95 %), since Method IV estimates the noise it weights by from its residuals;
+   ``z((1 + level) / 2)`` (1.96 sd) when it does not (:func:`half_widths`' ``dof``).
 
-It is the bound of an efficient estimator that knew the noise spectrum: Method IV estimates it from its
-residuals, and its own intervals have Student-t ends on ``4 smooth_bins`` degrees of freedom (about 8 %
-wider at 95 %).  ``benchmarks/bound.py`` computes the oracle bound of flown seeds with the same functions.
+The sd is the bound of an efficient estimator that knew the noise spectrum.  ``benchmarks/bound.py`` computes
+the oracle bound of flown seeds with the same functions; ``benchmarks/plan.py`` checks the half-widths against
+Method IV's reported intervals and its scatter.
 """
 from __future__ import annotations
 
@@ -38,7 +41,7 @@ from scipy.signal import lfilter
 
 from ..estimate.config import EstimatorConfig, ExclusionZone, MethodConfig, SegmentConfig
 from ..estimate.margins.classical import Margins, loop_margins
-from ..estimate.margins.intervals import margin_gradients, z_of
+from ..estimate.margins.intervals import margin_gradients, t_of, z_of
 from ..estimate.methods.closed_loop import ClosedLoop
 from ..estimate.methods.prior import physical_bounds, prior_form
 from ..estimate.quality.ideal import ideal_3211
@@ -185,10 +188,13 @@ class HalfWidths:
     pm_deg_half: float  #: phase margin, deg
 
 
-def half_widths(pm: PointModel, F: np.ndarray, *, ns=(1, 2, 3), level: float = 0.95) -> tuple[HalfWidths, ...]:
-    """:class:`HalfWidths` for each ``n`` of ``ns``: ``z((1 + level) / 2) sqrt(g' (n F + P)^-1 g)``."""
+def half_widths(pm: PointModel, F: np.ndarray, *, ns=(1, 2, 3), level: float = 0.95,
+                dof: float | None = None) -> tuple[HalfWidths, ...]:
+    """:class:`HalfWidths` for each ``n`` of ``ns``: ``q sqrt(g' (n F + P)^-1 g)``, ``q`` the two-sided quantile of
+    ``level``: Student-t on ``dof`` degrees of freedom (Method IV's intervals':
+    :func:`~pipeline.estimate.methods.method_iv.interval_dof`), normal (``z((1 + level) / 2)``) with ``dof`` None."""
     P = prior_precision(pm.prior_sd, len(pm.x0))
-    z = z_of(level)
+    z = z_of(level) if dof is None else t_of(level, dof)
     return tuple(HalfWidths(int(n), *(z * margin_sd(pm.grads[k], n * F + P) for k in MARGINS)) for n in ns)
 
 

@@ -8,7 +8,8 @@ worst margin is measured best relative to the room it has: it minimises
 
     score(T) = max over the margins k of  half_k(T) / max(|m_k - r_k|, 0.1 |r_k|, 0.1)
 
-with ``half_k`` the predicted 95 % half-width of one manoeuvre (:mod:`pipeline.plan.bound`), ``m_k`` the design
+with ``half_k`` the predicted 95 % half-width of one manoeuvre (:mod:`pipeline.plan.bound`: Method IV's interval,
+its Student-t quantile times the bound), ``m_k`` the design
 table's margin and ``r_k`` its requirement (``[requirement]``); margins the loop does not have are left out.  A
 score of 1 means the interval just reaches the requirement.  Ties go to the shorter width.
 
@@ -29,6 +30,7 @@ import numpy as np
 
 from ..estimate.margins.classical import loop_margins
 from ..estimate.methods.closed_loop import ClosedLoop
+from ..estimate.methods.method_iv import interval_dof
 from ..model.loop import broken_loop
 from ..results import fmt
 from ..settings import Settings
@@ -114,7 +116,7 @@ def _trial(pm: PointModel, noise: NoiseModel, nz: NzResponse, T: float, amplitud
     peak1 = float(np.max(np.abs(nz(p1))))
     a = amplitude if amplitude is not None else dnz_max / peak1
     F = a * a * data_information(pm, noise, T, 1.0, methods=settings.methods, segments=settings.segments)
-    h = half_widths(pm, F, ns=(1, 2, 3), level=settings.methods.confidence)
+    h = half_widths(pm, F, ns=(1, 2, 3), level=settings.methods.confidence, dof=interval_dof(settings.methods))
     return Trial(float(T), float(a), float(a * peak1), score(h[0], margins, settings), h)
 
 

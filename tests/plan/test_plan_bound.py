@@ -156,3 +156,16 @@ def test_the_prediction_agrees_with_the_benchmarks_oracle_bound(aircraft):
     for k in ("gm_db", "gm_lower_db", "pm_deg"):
         ratio = margin_sd(pm.grads[k], planned + P) / margin_sd(pm.grads[k], oracle + P)
         assert 0.85 < ratio < 1.15, (k, ratio)
+
+
+def test_the_quantile_is_student_t_on_the_dof_given(aircraft):
+    """half_widths' dof: the Student-t quantile instead of the normal one, the same sd."""
+    from pipeline.estimate.margins.intervals import t_of, z_of
+
+    mach, alt, gear = POINTS[0]
+    pm = point_model(aircraft, mach=mach, alt_ft=alt, gear_down=gear)
+    F = data_information(pm, default_noise(aircraft, mach=mach, alt_ft=alt, gear_down=gear), 1.0, 1.0)
+    for level, dof in ((0.95, 16.0), (0.9, 5.0)):
+        z, t = half_widths(pm, F, level=level)[0], half_widths(pm, F, level=level, dof=dof)[0]
+        assert t.pm_deg_half == pytest.approx(z.pm_deg_half * t_of(level, dof) / z_of(level), rel=1e-12)
+        assert t.gm_db_half == pytest.approx(z.gm_db_half * t_of(level, dof) / z_of(level), rel=1e-12)

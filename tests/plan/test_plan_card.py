@@ -90,3 +90,29 @@ def test_a_point_outside_the_table_and_the_envelope_says_so(aircraft):
     c = _card(aircraft, TestPoint(2, 0.9, 45000.0, False, 1.0, None))
     assert any("outside the design table" in n for n in c.notes)
     assert any("outside the declared flight envelope" in n for n in c.notes)
+
+
+def test_the_half_widths_are_method_ivs_intervals(aircraft):
+    """The card's half-widths are those of the interval Method IV reports: its Student-t quantile (on
+    interval_dof = 4 smooth_bins degrees of freedom, its noise weights being estimated) times the bound's sd;
+    with normal ends (no reweighting: iterations = 0) the normal quantile, 1.96 sd."""
+    from pipeline.estimate.margins.intervals import t_of, z_of
+    from pipeline.estimate.methods.method_iv import interval_dof
+    from pipeline.plan.bound import data_information, half_widths
+
+    pt = TestPoint(2, 0.373, 6000.0, True, 1.2, 0.9)
+    c = _card(aircraft, pt)
+    assert interval_dof(COARSE.methods) == 4 * COARSE.methods.iv.smooth_bins
+    pm = point_model(aircraft, mach=pt.mach, alt_ft=pt.alt_ft, gear_down=pt.gear_down)
+    F = data_information(pm, default_noise(aircraft, mach=pt.mach, alt_ft=pt.alt_ft, gear_down=pt.gear_down), 1.2,
+                         0.9)
+    z = half_widths(pm, F)
+    q = t_of(0.95, interval_dof(COARSE.methods)) / z_of(0.95)
+    assert 1.07 < q < 1.09
+    for a, b in zip(c.half, z):
+        for k in ("gm_db_half", "gm_lower_db_half", "pm_deg_half"):
+            assert getattr(a, k) == pytest.approx(q * getattr(b, k), rel=1e-6)
+    iv = COARSE.methods.iv.model_copy(update={"iterations": 0})
+    normal = COARSE.model_copy(update={"methods": COARSE.methods.model_copy(update={"iv": iv})})
+    assert interval_dof(normal.methods) is None
+    assert _card(aircraft, pt, normal).half[0].pm_deg_half == pytest.approx(z[0].pm_deg_half, rel=1e-6)

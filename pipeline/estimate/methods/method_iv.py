@@ -259,7 +259,7 @@ def _complex_note(q: NzQuadratic, how: str) -> Issue:
                                    f"numerator fitted {how}")
 
 
-def _dof(config: MethodConfig) -> float | None:
+def interval_dof(config: MethodConfig) -> float | None:
     """Degrees of freedom of the intervals' Student-t ends (None: normal ends): the weights are noise variances
     estimated from 2 (2 smooth_bins) real residuals each."""
     return float(4 * config.iv.smooth_bins) if config.iv.iterations > 0 and config.iv.smooth_bins > 0 else None
@@ -269,7 +269,7 @@ def _identified(st: _Structure, cov: np.ndarray | None, conflict: Conflict | Non
     """The identified model of the kept fit (:func:`~pipeline.estimate.methods.prior.identified_model`)."""
     from ..margins.intervals import t_of, z_of
 
-    dof = _dof(config)
+    dof = interval_dof(config)
     q = z_of(config.confidence) if dof is None else t_of(config.confidence, dof)
     k = len(st.x0)
     released = st.released if st.released is not None else np.zeros(k, bool)
@@ -282,7 +282,7 @@ def _identified(st: _Structure, cov: np.ndarray | None, conflict: Conflict | Non
 def _interval(loop_of: LoopFactory, sol, m: Margins, cov: np.ndarray | None, st: _Structure, nyq: float,
               config: MethodConfig):
     """The margins' intervals from the fit's posterior covariance, and each margin's sd under the prior alone."""
-    dof = _dof(config)
+    dof = interval_dof(config)
     # the prior's covariance (as _fit's prior rows, a released one flat): its margin sds let fusion count the
     # table once
     prior_cov = np.diag(st.prior_sd ** 2) if st.prior_sd is not None else None
@@ -374,4 +374,4 @@ def method_iv(sp, aircraft: Aircraft, *, x0: ShortPeriod, gear_down: bool, mach:
     return MethodResult(NAME, m, f_dense_hz, loop.freqresp(f_dense_hz), m.issues, fit, iv, rob)
 
 
-__all__ = ["method_iv", "NAME", "EstimatorConfig"]
+__all__ = ["method_iv", "interval_dof", "NAME", "EstimatorConfig"]
