@@ -229,10 +229,11 @@ def criteria(ratios: dict) -> list[str]:
     lo, hi = TARGET
     out = []
     for (w, name, kind, k), v in ratios.items():
-        if name != "default" or k == "gm_lower_db":
+        if name != "default":
             continue
         ok = lo <= v <= hi
-        out.append(f"- {'PASS' if ok else 'FAIL'}: {w} {k}: median predicted / {kind} {_f(v)} in {lo:g}–{hi:g}")
+        extra = " (informational: the issue's target names GM and PM)" if k == "gm_lower_db" else ""
+        out.append(f"- {'PASS' if ok else 'FAIL'}: {w} {k}: median predicted / {kind} {_f(v)} in {lo:g}–{hi:g}{extra}")
     return out
 
 

@@ -84,7 +84,7 @@ def fly(ac, sp, point, T: float, A: float, rng, settings):
                      mach=mach, alt_ft=alt, config=settings.methods)
 
 
-def _row(r, truth, **kw) -> dict:
+def estimate_row(r, truth, **kw) -> dict:
     row = dict(kw, usable=bool(r.usable and r.interval is not None))
     for i, (k, _) in enumerate(MARGINS):
         lo, hi = getattr(r.interval, k) if r.interval is not None else (math.nan, math.nan)
@@ -112,7 +112,7 @@ def _airframe(args) -> list[dict]:
     truth = loop_margins(broken_loop(ac, sp, gear, mach=mach, alt_ft=alt), zone=s.methods.zone)
     flights = [(T, amps[T], "sweep", 0) for T in WIDTHS] + [(rec[0], rec[1], "recommended", i) for i in range(FUSED)]
     with single_blas_thread():
-        return [_row(fly(ac, sp, point, T, A, rng, s), truth, point=point[0], seed=seed, pulse_s=T, amplitude=A,
+        return [estimate_row(fly(ac, sp, point, T, A, rng, s), truth, point=point[0], seed=seed, pulse_s=T, amplitude=A,
                      kind=kind, repeat=i) for T, A, kind, i in flights]
 
 
@@ -136,9 +136,10 @@ def realised_score(rows: list[dict], margins, settings, kind: str = "reported") 
 def fused(rows: list[dict], margins, n: int) -> dict:
     """Per margin: ``(median fused reported half-width, 1.96 sd of the fused error)`` over the airframes, the first
     ``n`` manoeuvres at the recommended width of each fused with the table's prior counted once."""
+    from pipeline.estimate.margins.intervals import z_of
     from pipeline.fusion.fuse import inverse_variance, sigma_of
 
-    out = {}
+    out, z = {}, z_of(0.95)
     for i, (k, _) in enumerate(MARGINS):
         halves, errs = [], []
         for seed in sorted({r["seed"] for r in rows}):
@@ -149,7 +150,7 @@ def fused(rows: list[dict], margins, n: int) -> dict:
                 continue
             m, sd, _ = inverse_variance([r[f"IV_{k}"] for r in mem], sds,
                                         [(margins[i], r[f"prior_sd_{k}"]) for r in mem])
-            halves.append(1.96 * sd)
+            halves.append(z * sd)  # the fused interval's half-width
             errs.append(m - mem[0][f"true_{k}"])
         out[k] = (float(np.median(halves)) if halves else math.nan,
                   1.96 * float(np.std(errs, ddof=1)) if len(errs) > 2 else math.nan)
@@ -176,8 +177,8 @@ def _point_lines(pi: int, rows: list[dict]) -> tuple[list[str], list[str], list[
         got[T] = (realised_score(rs, own, s), realised_score(rs, own, s, "scatter"))
         mark = " (recommended)" if abs(T - card.pulse_width_s) < 1e-9 else ""
         t = trial[round(T, 6)]
-        sweep.append(f"| {name} | {T:.2f}{mark} | {t.amplitude:.2f} | {len(rs)} | {_f(t.score)} | {_f(got[T][0])} | "
-                     f"{_f(got[T][1])} |")
+        sweep.append(f"| {name} | {T:.2f}{mark} | {t.amplitude:.2f} | {len(rs)} | {_f(t.score, 3)} | {_f(got[T][0], 3)} | "
+                     f"{_f(got[T][1], 3)} |")
     crit = []
     for j, kind in enumerate(("reported half-width", "scatter (informational)")):
         best = min((v[j] for v in got.values() if math.isfinite(v[j])), default=math.nan)
@@ -223,4 +224,4 @@ def run_sweep(*, seeds: int = 12, workers: int = 2) -> tuple[list[str], list[str
     return text, crit
 
 
-__all__ = ["run_sweep", "fly", "realised_score", "fused", "POINTS", "WIDTHS"]
+__all__ = ["run_sweep", "fly", "estimate_row", "realised_score", "fused", "POINTS", "WIDTHS"]
