@@ -28,7 +28,7 @@ def write_live_page(out: Path, *, flight: int, aircraft: str, rows: list[dict], 
                     ended: bool = False, refresh_s: int = 2) -> Path:
     """Write ``OUT/live.html``: ``rows`` (one dict per test point: segment, mach, alt_ft, gear, margins,
     status, verdict, reason), ``latest`` (segment and its chart's data URI)."""
-    from ..report.html import template_env  # the flight report's: packaged templates, autoescape, strict
+    from ..report.env import template_env  # the flight report's: packaged templates, autoescape, strict
 
     html = template_env().get_template("live.html.j2").render(flight=flight, aircraft=aircraft, rows=rows, latest=latest,
                                                    ended=ended, refresh_s=refresh_s)

@@ -8,6 +8,7 @@
 * :mod:`.render` -- draw every figure of a flight and write it as PNG.
 * :mod:`.front` -- page 1: the title block and the stored verdict.
 * :mod:`.view` -- what the report's tables show, read from the results.
+* :mod:`.env` -- the pages' Jinja2 environment (templates, autoescape, number filters) and stylesheets.
 * :mod:`.pdf` -- HTML to PDF through WeasyPrint (the same HTML, its print stylesheet).
 * :mod:`.html` -- the per-flight report: one self-contained HTML file and the same as PDF.
 * :mod:`.overview` -- the campaign overview page, ``OUT/index.html`` and ``OUT/index.pdf``.

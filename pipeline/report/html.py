@@ -34,38 +34,16 @@ document's, and nothing else of the clock.
 """
 from __future__ import annotations
 
-import functools
 import time
 from pathlib import Path
 
-from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoescape
 
 from ..io.atomic import atomic_write
-from ..resources import templates_dir
-from ..results import fmt
 from ..results.schema import FlightResults
+from .env import stylesheet, template_env
 from . import pdf
 from .render import render_all
 from .view import context
-
-
-@functools.lru_cache(maxsize=1)
-def _env() -> Environment:
-    env = Environment(loader=FileSystemLoader(str(templates_dir())), autoescape=select_autoescape(["html", "j2"]),
-                      undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
-    env.filters["num"] = fmt.number
-    return env
-
-
-def template_env() -> Environment:
-    """The report's Jinja2 environment (packaged templates, autoescape, strict undefined, the ``num`` filter),
-    shared with the live page (:mod:`pipeline.live.page`)."""
-    return _env()
-
-
-def _css(name: str = "report.css") -> str:
-    """A packaged stylesheet: ``report.css`` (screen and print) or ``screen.css`` (screen only)."""
-    return (templates_dir() / name).read_text(encoding="utf-8")
 
 
 def render_html(results: FlightResults, *, aircraft=None, figures: dict | None = None) -> str:
@@ -76,7 +54,7 @@ def render_html(results: FlightResults, *, aircraft=None, figures: dict | None =
     ``(path, data_uri)``; figures missing from it are left out with a note.
     """
     figs = {k: (v[1] if isinstance(v, tuple) else v) for k, v in (figures or {}).items()}
-    return _env().get_template("report.html.j2").render(css=_css(), screen_css=_css("screen.css"),
+    return template_env().get_template("report.html.j2").render(css=stylesheet(), screen_css=stylesheet("screen.css"),
                                                         pdf_date=pdf.w3c_date(), **context(results, aircraft, figs))
 
 
@@ -123,4 +101,4 @@ def write_report(results: FlightResults, out_dir: Path, *, aircraft=None, timing
     return paths + [out_dir / f for f in files.values()]
 
 
-__all__ = ["render_html", "write_report", "attached_files", "template_env"]
+__all__ = ["render_html", "write_report", "attached_files"]

@@ -22,16 +22,13 @@ scroll sideways on a narrow screen.  The PDF is the flight report's kind
 """
 from __future__ import annotations
 
-import functools
 from pathlib import Path
 
-from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoescape
 
 from ..version import __version__, git_commit
 from ..results.overview import CampaignOverview
 from ..io.atomic import atomic_write
-from ..resources import templates_dir
-from ..results import fmt
+from .env import stylesheet, template_env
 from . import pdf as _pdf
 from .fig_campaign import fig_campaign_envelope, fig_identified_vs_condition, fig_margins_vs_condition
 from .front import HEADERS
@@ -40,24 +37,6 @@ from .style import DPI
 
 #: the files :func:`write_overview` writes in ``OUT``
 HTML_NAME, PDF_NAME = "index.html", "index.pdf"
-
-
-def fixed(x, decimals: int = 2) -> str:
-    """A derived number (not a margins.csv column) with ``decimals`` decimals; 'NaN' when missing."""
-    return fmt.number(None) if x is None else f"{float(x):.{decimals}f}"
-
-
-@functools.lru_cache(maxsize=1)
-def _env() -> Environment:
-    env = Environment(loader=FileSystemLoader(str(templates_dir())), autoescape=select_autoescape(["html", "j2"]),
-                      undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
-    env.filters["num"] = fmt.number
-    env.filters["fixed"] = fixed
-    return env
-
-
-def _css(name: str = "report.css") -> str:
-    return (templates_dir() / name).read_text(encoding="utf-8")
 
 
 def figures(overview: CampaignOverview, *, dpi: int = DPI) -> dict[str, str]:
@@ -73,8 +52,8 @@ def render_overview(overview: CampaignOverview, *, figs: dict[str, str] | None =
     """The overview's HTML (a string); ``figs`` as :func:`figures` gives them (missing ones are left out
     with a note)."""
     figs = figs or {}
-    return _env().get_template("overview.html.j2").render(
-        css=_css(), screen_css=_css("screen.css"), o=overview, r=overview.requirement,
+    return template_env().get_template("overview.html.j2").render(
+        css=stylesheet(), screen_css=stylesheet("screen.css"), o=overview, r=overview.requirement,
         fig={k: figs.get(k) for k in ("envelope", "margins", "identified")},
         software="stability-margins", version=__version__, commit=git_commit(), pdf_date=_pdf.w3c_date(),
         headers=HEADERS, fusion=overview.fusion)
@@ -106,4 +85,4 @@ def write_overview(out: Path, overview: CampaignOverview, *, pdf: bool = True, d
     return paths
 
 
-__all__ = ["write_overview", "render_overview", "write_overview_pdf", "figures", "fixed", "HTML_NAME", "PDF_NAME"]
+__all__ = ["write_overview", "render_overview", "write_overview_pdf", "figures", "HTML_NAME", "PDF_NAME"]

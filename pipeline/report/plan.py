@@ -9,40 +9,19 @@ The cards are computed by :mod:`pipeline.plan`; nothing is computed here.
 """
 from __future__ import annotations
 
-import functools
 from pathlib import Path
 
-from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoescape
 
 from ..io.atomic import atomic_write
 from ..plan.card import Plan
 from ..plan.table import plan_csv
-from ..resources import templates_dir
 from ..results import fmt
 from ..version import __version__, git_commit
+from .env import stylesheet, template_env
 from . import pdf as _pdf
 
 #: the files :func:`write_plan_cards` writes in ``OUT``
 HTML_NAME, PDF_NAME = "plan.html", "plan.pdf"
-
-
-@functools.lru_cache(maxsize=1)
-def _env() -> Environment:
-    env = Environment(loader=FileSystemLoader(str(templates_dir())), autoescape=select_autoescape(["html", "j2"]),
-                      undefined=StrictUndefined, trim_blocks=True, lstrip_blocks=True)
-    env.filters["num"] = fmt.number
-    env.filters["fixed"] = fixed
-    return env
-
-
-def fixed(x, decimals: int = 2) -> str:
-    """A number with ``decimals`` decimals (plan.csv's for the manoeuvre and the half-widths); 'NaN' when missing
-    (as the overview's ``fixed``, without importing its figures)."""
-    return fmt.number(None) if x is None or x != x else f"{float(x):.{decimals}f}"
-
-
-def _css(name: str = "report.css") -> str:
-    return (templates_dir() / name).read_text(encoding="utf-8")
 
 
 def _rows(plan: Plan) -> list[tuple[str, str, str, str]]:
@@ -54,8 +33,8 @@ def _rows(plan: Plan) -> list[tuple[str, str, str, str]]:
 
 def render_plan(plan: Plan) -> str:
     """The test cards' HTML (a string)."""
-    return _env().get_template("plan.html.j2").render(
-        css=_css(), screen_css=_css("screen.css"), plan=plan, req=plan.settings.requirement, rows=_rows(plan),
+    return template_env().get_template("plan.html.j2").render(
+        css=stylesheet(), screen_css=stylesheet("screen.css"), plan=plan, req=plan.settings.requirement, rows=_rows(plan),
         level_pct=f"{100 * plan.settings.methods.confidence:g}", software="stability-margins", version=__version__,
         commit=git_commit(), pdf_date=_pdf.w3c_date())
 
@@ -77,4 +56,4 @@ def write_plan_cards(out: Path, plan: Plan) -> list[Path]:
     return [page, pdf]
 
 
-__all__ = ["render_plan", "write_plan_cards", "fixed", "HTML_NAME", "PDF_NAME"]
+__all__ = ["render_plan", "write_plan_cards", "HTML_NAME", "PDF_NAME"]

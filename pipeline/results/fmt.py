@@ -36,5 +36,10 @@ def number(x, name: str = "") -> str:
     return "0" + s[2:] if s.startswith("-0") and float(s) == 0 else s
 
 
+def fixed(x, decimals: int = 2) -> str:
+    """A derived number (not a margins.csv column) with ``decimals`` decimals; 'NaN' when missing."""
+    return number(None) if x is None or x != x else f"{float(x):.{decimals}f}"
+
+
 def csv_value(x, name: str = ""):
     return x if isinstance(x, str) else number(x, name)

@@ -310,7 +310,9 @@ def test_templates_are_package_data(results8, tmp_path, monkeypatch):
 
     monkeypatch.chdir(tmp_path)
     h = render_html(with_segments(results8, results8.segments[:1]), aircraft=None)
-    assert report_html._env().loader.searchpath == [str(templates_dir())]
+    from pipeline.report.env import template_env
+
+    assert template_env().loader.searchpath == [str(templates_dir())]
     css = (templates_dir() / "report.css").read_text(encoding="utf-8")
     assert css.strip() in h and "Table 5." in h
 
