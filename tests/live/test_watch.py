@@ -79,11 +79,13 @@ def test_a_stream_that_stops_a_second_after_the_input_is_window_cut_live_and_bat
     r = watch(_stream(cut, md), name="s", out=tmp_path / "cut", settings=Settings(), aircraft_dir=ADIR,
               report=False, say=lines.append)
     (lv,) = r.verdicts
-    assert lv.verdict == "inconclusive" and "window cut: the log ends 1.0" in lines[-1], lines[-1]
+    assert lv.verdict == "inconclusive" and "window cut: the log ends 1.0" in lv.line, lv.line
+    # what to fly next follows the inconclusive point's line, naming the note that bars its clearance
+    assert lines[lines.index(lv.line) + 1].startswith("  next: ") and "window cut" in lines[-1]
     batch = {x["segment"]: x for x in _rows(tmp_path / "cut" / "flight_006" / "margins.csv")
              if (x["source"], x["method"]) == ("flight", HEADLINE_METHOD)}
     assert batch[lv.segment]["verdict"] == lv.verdict and "window cut" in batch[lv.segment]["status"]
-    assert f"{lv.verdict.upper()} — {batch[lv.segment]['verdict_reason']}" in lines[-1]
+    assert f"{lv.verdict.upper()} — {batch[lv.segment]['verdict_reason']}" in lv.line
 
 
 @pytest.mark.slow

@@ -77,7 +77,8 @@ def _live_rows(res) -> list[dict]:
         rows.append({"segment": s.segment.name, "mach": fmt.number(s.segment.mach, "mach"),
                      "alt_ft": fmt.number(s.segment.alt_ft, "alt_ft"), "gear": "down" if s.segment.gear_down else "up",
                      **{k: fmt.number(getattr(e.margins, k), k) for k in ("gm_db", "gm_lower_db", "pm_deg")},
-                     "status": e.status, "verdict": s.verdict, "reason": s.verdict_reason})
+                     "status": e.status, "verdict": s.verdict, "reason": s.verdict_reason,
+                     "next": s.next.advice if s.next is not None else ""})
     return rows
 
 
