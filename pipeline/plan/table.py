@@ -48,19 +48,25 @@ def plan_csv(cards) -> bytes:
     return buf.getvalue().encode("utf-8")
 
 
-def _pm(x: float, name: str) -> str:
-    return "none" if math.isnan(x) else f"±{_d(x, name)}"
+def _pm(x: float, name: str, unit: str) -> str:
+    """``±0.20 dB``; ``none`` where the loop has no such margin."""
+    return "none" if math.isnan(x) else f"±{_d(x, name)}{unit}"
+
+
+def _margin(x: float) -> str:
+    """A lower gain margin on the console: ``-12.10 dB``, or ``none`` where the loop has none."""
+    return "none" if math.isnan(x) else f"{fmt.number(x, 'gm_db')} dB"
 
 
 def card_lines(card: TestCard, index: int) -> list[str]:
     """The card on the console: a few lines in the report's words."""
     p, h = card.point, card.half
     gear = "gear down" if p.gear_down else "gear up"
-    fused = "; ".join(f"{x.n}: GM {_pm(x.gm_db_half, 'gm_db')} dB, GM− {_pm(x.gm_lower_db_half, 'gm_db')} dB, "
-                      f"PM {_pm(x.pm_deg_half, 'pm_deg')}°" for x in h)
+    fused = "; ".join(f"{x.n}: GM {_pm(x.gm_db_half, 'gm_db', ' dB')}, GM− {_pm(x.gm_lower_db_half, 'gm_db', ' dB')}, "
+                      f"PM {_pm(x.pm_deg_half, 'pm_deg', '°')}" for x in h)
     out = [f"test point {index} (row {p.row}): Mach {fmt.number(p.mach, 'mach')}, {fmt.number(p.alt_ft, 'alt_ft')} ft, "
            f"{gear}",
-           f"  design table: GM {fmt.number(card.gm_db, 'gm_db')} dB, GM− {fmt.number(card.gm_lower_db, 'gm_db')} dB, "
+           f"  design table: GM {fmt.number(card.gm_db, 'gm_db')} dB, GM− {_margin(card.gm_lower_db)}, "
            f"PM {fmt.number(card.pm_deg, 'pm_deg')}°",
            f"  fly: 3-2-1-1 with T = {_d(card.pulse_width_s, 'pulse_width_s')} s ({card.pulse_rule.split(':')[0]}), "
            f"amplitude {_d(card.amplitude, 'amplitude')} stick units ({card.amplitude_rule})",
