@@ -35,13 +35,12 @@ import numpy as np
 
 from ..errors import MarginsError
 from ..estimate.clearance.verdict import BARRING, HEADLINE_METHOD
-from ..estimate.spectra.transform import debias, spectrum
 from ..fusion.fuse import sigma_of, z_of
 from ..model.aircraft import Aircraft
 from ..results.advice import NextManoeuvre
 from ..results.schema import SegmentResult
 from ..settings import Settings
-from .bound import MARGINS, data_information, point_model, prior_precision, spectra_information
+from .bound import MARGINS, data_information, point_model, prior_precision, window_information
 from .card import recommend
 from .noise import NoiseModel, default_noise, level_matched, spectrum_noise
 
@@ -85,13 +84,10 @@ def _ahead(aircraft: Aircraft, res: SegmentResult, noise: NoiseModel) -> NoiseMo
 
 
 def _flown_information(pm, noise, res: SegmentResult, settings: Settings) -> np.ndarray:
-    """The information of the manoeuvre just flown: its own P1 spectrum, this noise."""
-    fs = pm.aircraft.sample_rate_hz
-    w = res.source_data("flight").window
-    p1 = debias(np.asarray(w.p1, dtype=float), fs=fs, trim_end_s=res.segment.start_s - res.segment.win_start_s,
-                trim_s=settings.methods.spectrum.trim_s)
-    f, P1 = spectrum(p1, fs=fs, config=settings.methods.spectrum)
-    return spectra_information(pm, noise, f, P1, len(p1))
+    """The information of the manoeuvre just flown: its own P1 window, this noise."""
+    g = res.segment
+    return window_information(pm, noise, res.source_data("flight").window.p1, input_start_s=g.start_s - g.win_start_s,
+                              methods=settings.methods)
 
 
 def _variance(g: np.ndarray, info: np.ndarray) -> float:

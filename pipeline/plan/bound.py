@@ -172,21 +172,22 @@ def data_information(pm: PointModel, noise: NoiseModel, pulse_s: float, amplitud
                      methods: MethodConfig = MethodConfig(), segments: SegmentConfig = SegmentConfig()) -> np.ndarray:
     """The information ``F`` (7 x 7) of one planned manoeuvre's spectra about the parameters (module docstring,
     steps 1-4), in the units of the parameters."""
+    _, p1 = planned_window(pm.aircraft, pulse_s, amplitude, segments)
+    return window_information(pm, noise, p1, input_start_s=segments.pre_s, methods=methods)
+
+
+def window_information(pm: PointModel, noise: NoiseModel, p1: np.ndarray, *, input_start_s: float,
+                       methods: MethodConfig = MethodConfig()) -> np.ndarray:
+    """The information ``F`` (7 x 7) about the parameters of an analysis window whose P1 (deg, at the FCS rate) is
+    ``p1``, the input starting ``input_start_s`` into it: a planned input's (:func:`data_information`) or a flown
+    one's.  P1 is de-biased and transformed as the segment spectra are (module docstring, steps 2-4)."""
     ac = pm.aircraft
     fs = ac.sample_rate_hz
-    _, p1 = planned_window(ac, pulse_s, amplitude, segments)
-    p1 = debias(p1, fs=fs, trim_end_s=segments.pre_s, trim_s=methods.spectrum.trim_s)
+    p1 = debias(np.asarray(p1, dtype=float), fs=fs, trim_end_s=input_start_s, trim_s=methods.spectrum.trim_s)
     f, P1 = spectrum(p1, fs=fs, config=methods.spectrum)
-    return spectra_information(pm, noise, f, P1, len(p1))
-
-
-def spectra_information(pm: PointModel, noise: NoiseModel, f_hz: np.ndarray, P1: np.ndarray, n: int) -> np.ndarray:
-    """The information ``F`` (7 x 7) about the parameters of a window of ``n`` samples whose P1 has the spectrum
-    ``P1`` on the bins ``f_hz`` (a planned input's, :func:`data_information`, or a flown one's)."""
-    ac = pm.aircraft
-    model = ClosedLoop(ac, SimpleNamespace(f_hz=f_hz, P1=P1), pm.gear_down, pm.mach, pm.alt_ft, nz_form=pm.form)
+    model = ClosedLoop(ac, SimpleNamespace(f_hz=f, P1=P1), pm.gear_down, pm.mach, pm.alt_ft, nz_form=pm.form)
     J = central_gradient(lambda X: np.stack(model(X), axis=-2), pm.x0, stacked=True)  # (7, 2, n_f)
-    return fisher_information(J, noise.covariance(f_hz, n, ac.sample_rate_hz))
+    return fisher_information(J, noise.covariance(f, len(p1), fs))
 
 
 @dataclass(frozen=True)
@@ -211,4 +212,4 @@ def half_widths(pm: PointModel, F: np.ndarray, *, ns=(1, 2, 3), level: float = 0
 
 __all__ = ["MARGINS", "JACOBIAN_STEP", "GRADIENT_STEP", "central_gradient", "fisher_information", "prior_precision",
            "margin_sd", "PointModel", "point_model", "loop_gradients", "planned_window", "data_information",
-           "spectra_information", "HalfWidths", "half_widths"]
+           "window_information", "HalfWidths", "half_widths"]

@@ -82,6 +82,16 @@ def test_software_hash_covers_sub_packages_templates_and_configs(monkeypatch, tm
     assert software_hash() != h
 
 
+def _flights_6_and_10(campaign_dir: Path, tmp_path: Path) -> tuple[Path, Path, list[str]]:
+    """``(data, out, args)``: flights 6 and 10 of the campaign copied to ``tmp_path/data``, and the command line of
+    a campaign on them into ``tmp_path/out`` without reports."""
+    data, out = tmp_path / "data", tmp_path / "out"
+    data.mkdir()
+    for n in (6, 10):
+        shutil.copy(campaign_dir / f"flight_{n:03d}.parquet", data)
+    return data, out, ["campaign", "--data", str(data), "--out", str(out), "--no-report"]
+
+
 def test_run_log_campaign_table_force_and_lock(campaign_dir, tmp_path, capsys):
     import json
     import os
@@ -89,11 +99,7 @@ def test_run_log_campaign_table_force_and_lock(campaign_dir, tmp_path, capsys):
 
     import pandas as pd
 
-    data, out = tmp_path / "data", tmp_path / "out"
-    data.mkdir()
-    for n in (6, 10):
-        shutil.copy(campaign_dir / f"flight_{n:03d}.parquet", data)
-    args = ["campaign", "--data", str(data), "--out", str(out), "--no-report"]
+    data, out, args = _flights_6_and_10(campaign_dir, tmp_path)
     assert main(args) == 0
     assert main(args) == 0 and "flight  10: up to date" in capsys.readouterr().out
     noise = (out / NOISE_JSON).read_bytes()
@@ -171,11 +177,7 @@ def _check_noise_json(out: Path, flights) -> None:
 
 def test_noise_json_leaves_a_failed_flight_out(campaign_dir, tmp_path, capsys):
     """A flight that fails is left out of ``noise.json``, though its previous results stay in its directory."""
-    data, out = tmp_path / "data", tmp_path / "out"
-    data.mkdir()
-    for n in (6, 10):
-        shutil.copy(campaign_dir / f"flight_{n:03d}.parquet", data)
-    args = ["campaign", "--data", str(data), "--out", str(out), "--no-report"]
+    data, out, args = _flights_6_and_10(campaign_dir, tmp_path)
     assert main(args) == 0
     _check_noise_json(out, (6, 10))
     (data / "flight_010.parquet").write_bytes(b"not a log")  # flight 10 fails now
